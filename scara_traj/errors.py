@@ -1,0 +1,84 @@
+"""The one exception hierarchy of scara-traj.
+
+Every error the toolkit raises on purpose derives from :class:`ScaraTrajError`; the CLI turns
+any of them into a one-line message on stderr and exit code 2. Subclasses carry the data that
+explains the failure, so callers can react without parsing messages.
+"""
+
+from __future__ import annotations
+
+
+class ScaraTrajError(Exception):
+    """Base class of every error raised by scara-traj."""
+
+
+class ConfigError(ScaraTrajError):
+    """A configuration file is missing, malformed, or holds an invalid value.
+
+    Attributes:
+        source: The file (or label) the value came from.
+        key: The dotted key path of the culprit, e.g. ``limits.velocity.J2``.
+    """
+
+    def __init__(self, source: str, key: str, problem: str) -> None:
+        self.source = source
+        self.key = key
+        self.problem = problem
+        where = f"{source}: {key}" if key else source
+        super().__init__(f"{where} {problem}")
+
+
+class UnreachableError(ScaraTrajError):
+    """A location cannot be reached by the robot.
+
+    Attributes:
+        location: Name of the location (``c5``, ``s1,3``, ``start`` or a pose).
+        detail: What is out of reach and by how much.
+    """
+
+    def __init__(self, location: str, detail: str) -> None:
+        self.location = location
+        self.detail = detail
+        super().__init__(f"location {location} is unreachable: {detail}")
+
+
+class InvalidMoveError(ScaraTrajError):
+    """A game move, transcript or board is not legal."""
+
+
+class InfeasibleError(ScaraTrajError):
+    """No trajectory satisfying every limit could be computed.
+
+    Attributes:
+        reason: Why, in words a user can act on.
+    """
+
+    def __init__(self, reason: str) -> None:
+        self.reason = reason
+        super().__init__(reason)
+
+
+class LimitViolation(ScaraTrajError):
+    """A trajectory breaks a limit or a rule of SPEC §4.
+
+    Attributes:
+        rule: Name of the rule (``position``, ``velocity``, ``torque``, ``retention`` ...).
+        joint: Joint name (``J1`` .. ``J4``) or ``None`` for Cartesian rules.
+        time_s: Time of the worst sample in [s].
+        value: The offending value, in the rule's unit.
+        bound: The bound it exceeds, in the same unit.
+    """
+
+    def __init__(
+        self, rule: str, joint: str | None, time_s: float, value: float, bound: float, unit: str
+    ) -> None:
+        self.rule = rule
+        self.joint = joint
+        self.time_s = time_s
+        self.value = value
+        self.bound = bound
+        who = f" {joint}" if joint else ""
+        super().__init__(
+            f"{rule}{who} limit broken at t={time_s:.4f} s: {value:.6g} {unit} "
+            f"(bound {bound:.6g} {unit})"
+        )
