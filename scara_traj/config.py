@@ -51,6 +51,9 @@ class Geometry:
     h2_m: float
 
 
+_LIMIT_FIELDS = ("position_min", "position_max", "velocity", "acceleration", "jerk", "effort")
+
+
 @dataclass(frozen=True)
 class JointLimits:
     """Per-joint limits, arrays of shape (4,) ordered J1..J4 (read-only).
@@ -82,6 +85,16 @@ class JointLimits:
                 raise ConfigError("limits", name, "must be > 0 for every joint")
         if np.any(self.position_max <= self.position_min):
             raise ConfigError("limits", "position_max", "must exceed position_min for every joint")
+
+    # The generated dataclass __eq__/__hash__ would compare/hash numpy arrays (ValueError /
+    # TypeError), which also broke ``Robot == Robot`` for two separately loaded robots.
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, JointLimits):
+            return NotImplemented
+        return all(np.array_equal(getattr(self, f), getattr(other, f)) for f in _LIMIT_FIELDS)
+
+    def __hash__(self) -> int:
+        return hash(tuple(tuple(getattr(self, f).tolist()) for f in _LIMIT_FIELDS))
 
     def scaled(self, speed: float) -> JointLimits:
         """The limits under the speed factor ``speed`` (V+ ``SPEED`` with ``SCALE.ACCEL``).

@@ -1,0 +1,50 @@
+"""The report's stop-and-go strategy (the baseline of every comparison, SPEC §4).
+
+Every piece of a leg — rise, transit, descent — is a separate V+ ``MOVE`` followed by
+``BREAK``: rest to rest, joint-interpolated and time-synchronised, with a trapezoidal velocity
+(``seed``, V+ ``ACCEL`` profile 0) or a jerk-limited S-curve at the robot's jerk limits
+(``seed-scurve``). After each ``BREAK`` the controller settles for the cell's ``settle_s``.
+A piece that would break a torque or payload-retention limit (neither scales with the speed
+factor) is slowed down uniformly, as a lower ``SPEED`` on that one motion would.
+"""
+
+from __future__ import annotations
+
+from scara_traj.cell import Workcell
+from scara_traj.planner import Leg
+from scara_traj.timing.common import (
+    fit_and_validate,
+    scurve_line,
+    segment_samples,
+    slow_down_factor,
+    trapezoid_line,
+)
+from scara_traj.trajectory import PolySegment, Segment, Trajectory
+from scara_traj.validate import LimitSet
+
+
+def time_leg_seed(leg: Leg, work: Workcell, limits: LimitSet, *, scurve: bool) -> Trajectory:
+    """Time a leg stop-and-go.
+
+    Args:
+        leg: The leg.
+        work: Robot and cell.
+        limits: Limits at the chosen speed and payload.
+        scurve: S-curve pieces (``seed-scurve``) instead of trapezoids (``seed``).
+    """
+    method = "seed-scurve" if scurve else "seed"
+    segments: list[Segment] = []
+    labels: list[str] = []
+    for i, kind in enumerate(leg.kinds):
+        q0, q1 = leg.waypoints[i], leg.waypoints[i + 1]
+        seg = scurve_line(q0, q1, limits) if scurve else trapezoid_line(q0, q1, limits)
+        lam = slow_down_factor(work, limits, segment_samples(seg, leg.carrying), scurve)
+        if lam < 1.0:
+            seg = seg.time_scaled(lam)
+        segments.append(seg)
+        labels.append(f"{kind} {leg.label}")
+        if work.cell.settle_s > 0:
+            segments.append(PolySegment.hold(q1, work.cell.settle_s))
+            labels.append("settle")
+    traj, _ = fit_and_validate(leg, segments, labels, work, limits, method, scurve)
+    return traj

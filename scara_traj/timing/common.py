@@ -1,0 +1,296 @@
+"""Building blocks shared by the timing methods.
+
+* exact rest-to-rest profiles along a straight joint-space line (trapezoid and S-curve),
+* conversion of ruckig trajectories into :class:`~scara_traj.trajectory.PolySegment` s,
+* the uniform slow-down that brings a motion inside the torque and payload-retention limits
+  (which do not scale with the speed factor), and leg-level dense validation.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import ruckig
+
+from scara_traj.cell import Workcell
+from scara_traj.errors import InfeasibleError
+from scara_traj.planner import Leg
+from scara_traj.trajectory import DOF, Event, PolySegment, Samples, Segment, Trajectory
+from scara_traj.validate import LimitSet, ValidationReport, joint_torques, validate
+
+SCALE_MARGIN = 0.999
+"""Safety factor on a computed slow-down, for what lies between dense samples."""
+FIT_RATE_HZ = 4000.0
+"""Sampling rate used to compute slow-downs [Hz]; finer than validation."""
+
+
+def trapezoid_profile(v_max: float, a_max: float) -> tuple[float, float, float]:
+    """Rest-to-rest time-optimal trapezoid over a unit distance.
+
+    Args:
+        v_max: Velocity bound [1/s] along the unit path.
+        a_max: Acceleration bound [1/s²].
+
+    Returns:
+        (t_acc, t_cruise, peak velocity) in [s], [s], [1/s]; the duration is
+        ``2 t_acc + t_cruise``.
+    """
+    if v_max * v_max / a_max >= 1.0:
+        t_acc = math.sqrt(1.0 / a_max)
+        return t_acc, 0.0, a_max * t_acc
+    return v_max / a_max, 1.0 / v_max - v_max / a_max, v_max
+
+
+def line_bounds(
+    delta: np.ndarray, limits: LimitSet, jerk: bool
+) -> tuple[float, float, float]:
+    """Bounds on the unit path s ∈ [0, 1] of the line q0 + delta·s (time synchronisation).
+
+    Returns:
+        (v, a, j) bounds of ṡ, s̈, s⃛ so that every joint stays inside its own limit.
+    """
+    moving = np.abs(delta) > 1e-15
+    d = np.abs(delta[moving])
+    lim = limits.joints
+    v = float(np.min(lim.velocity[moving] / d))
+    a = float(np.min(lim.acceleration[moving] / d))
+    j = float(np.min(lim.jerk[moving] / d)) if jerk else math.inf
+    return v, a, j
+
+
+def _line_segment(q0: np.ndarray, delta: np.ndarray, pieces: Sequence[tuple]) -> PolySegment:
+    """A line q0 + delta·s(t) from unit-path pieces (duration, s, ṡ, s̈, s⃛)."""
+    breaks = [0.0]
+    coeffs = []
+    for dur, s, sd, sdd, sddd in pieces:
+        if dur <= 0:
+            continue
+        breaks.append(breaks[-1] + dur)
+        c = np.zeros((DOF, 4))
+        c[:, 0] = q0 + delta * s
+        c[:, 1] = delta * sd
+        c[:, 2] = delta * sdd
+        c[:, 3] = delta * sddd
+        coeffs.append(c)
+    return PolySegment(np.array(breaks), np.array(coeffs))
+
+
+def trapezoid_line(q0: np.ndarray, q1: np.ndarray, limits: LimitSet) -> PolySegment:
+    """Joint-interpolated, time-synchronised trapezoid from rest at q0 to rest at q1.
+
+    The V+ ``MOVE`` with ``ACCEL`` profile 0: every joint on one straight joint-space line,
+    the slowest joint at its velocity or acceleration bound.
+    """
+    delta = np.asarray(q1, dtype=float) - np.asarray(q0, dtype=float)
+    v, a, _ = line_bounds(delta, limits, jerk=False)
+    t_acc, t_cruise, v_peak = trapezoid_profile(v, a)
+    s1 = 0.5 * a * t_acc * t_acc
+    s2 = s1 + v_peak * t_cruise
+    return _line_segment(
+        q0,
+        delta,
+        [
+            (t_acc, 0.0, 0.0, a, 0.0),
+            (t_cruise, s1, v_peak, 0.0, 0.0),
+            (t_acc, s2, v_peak, -a, 0.0),
+        ],
+    )
+
+
+def _ruckig_1dof(v: float, a: float, j: float) -> list[tuple]:
+    inp = ruckig.InputParameter(1)
+    inp.current_position = [0.0]
+    inp.target_position = [1.0]
+    inp.max_velocity = [v]
+    inp.max_acceleration = [a]
+    inp.max_jerk = [j]
+    traj = ruckig.Trajectory(1)
+    result = ruckig.Ruckig(1).calculate(inp, traj)
+    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+        raise InfeasibleError(f"ruckig found no S-curve for a unit line ({result})")
+    prof = traj.profiles[0][0]
+    return [
+        (prof.t[k], prof.p[k], prof.v[k], prof.a[k], prof.j[k]) for k in range(7)
+    ]
+
+
+def scurve_line(q0: np.ndarray, q1: np.ndarray, limits: LimitSet) -> PolySegment:
+    """Joint-interpolated, time-synchronised jerk-limited S-curve from rest to rest.
+
+    The V+ ``MOVE`` with an S-curve ``ACCEL`` profile at the robot's jerk limits; the unit-path
+    profile is ruckig's time-optimal 7-phase profile.
+    """
+    delta = np.asarray(q1, dtype=float) - np.asarray(q0, dtype=float)
+    v, a, j = line_bounds(delta, limits, jerk=True)
+    return _line_segment(q0, delta, _ruckig_1dof(v, a, j))
+
+
+def poly_from_ruckig(traj: ruckig.Trajectory, q_hold: np.ndarray, dofs: Sequence[int]) -> PolySegment:
+    """Convert a ruckig trajectory to a :class:`PolySegment`.
+
+    Args:
+        traj: A computed ruckig trajectory over ``len(dofs)`` degrees of freedom.
+        q_hold: Joint values of the joints not in ``dofs`` (held still).
+        dofs: Which joints (0..3) the ruckig degrees of freedom drive.
+    """
+    duration = traj.duration
+    # Phase boundaries of every dof (brake pre-phase included), merged.
+    edges = {0.0, duration}
+    per_dof = []
+    for prof in traj.profiles[0]:
+        pieces = []
+        t0 = 0.0
+        brake = prof.brake
+        if brake.duration > 0:
+            for k in range(2):
+                if brake.t[k] > 0:
+                    pieces.append((t0, brake.p[k], brake.v[k], brake.a[k], brake.j[k]))
+                    t0 += brake.t[k]
+        for k in range(7):
+            if prof.t[k] > 0:
+                pieces.append((t0, prof.p[k], prof.v[k], prof.a[k], prof.j[k]))
+                t0 += prof.t[k]
+        pieces.append((t0, prof.p[7], prof.v[7], prof.a[7], 0.0))
+        per_dof.append(pieces)
+        edges.update(p[0] for p in pieces if p[0] < duration)
+    breaks = np.array(sorted(e for e in edges if e <= duration))
+    breaks = breaks[np.concatenate([[True], np.diff(breaks) > 1e-12])]
+    breaks[-1] = duration
+    coeffs = np.zeros((len(breaks) - 1, DOF, 4))
+    coeffs[:, :, 0] = q_hold
+    for d, pieces in zip(dofs, per_dof, strict=True):
+        starts = np.array([p[0] for p in pieces])
+        for i, tb in enumerate(breaks[:-1]):
+            k = max(int(np.searchsorted(starts, tb + 1e-12, side="right")) - 1, 0)
+            t_k, p, v, a, j = pieces[k]
+            tau = tb - t_k
+            coeffs[i, d] = (
+                p + tau * (v + tau * (a / 2 + tau * j / 6)),
+                v + tau * (a + tau * j / 2),
+                a + tau * j,
+                j,
+            )
+    return PolySegment(breaks, coeffs)
+
+
+def leg_trajectory(
+    leg: Leg, segments: Sequence[Segment], labels: Sequence[str], method: str, jerk: bool
+) -> Trajectory:
+    """A leg alone as a trajectory, the magnet on throughout when carrying.
+
+    The events check that the leg starts and ends at rest on its places.
+    """
+    duration = sum(s.duration_s for s in segments)
+    events: tuple[Event, ...] = ()
+    if leg.carrying:
+        events = (
+            Event(0.0, "magnet_on", leg.src.name, 0.0),
+            Event(duration, "magnet_off", leg.dst.name, 0.0),
+        )
+    places = {leg.src.name: (leg.src.x_m, leg.src.y_m), leg.dst.name: (leg.dst.x_m, leg.dst.y_m)}
+    return Trajectory(
+        tuple(segments), tuple(labels), events, method, jerk,
+        places=tuple((k, x, y) for k, (x, y) in places.items()),
+    )
+
+
+def slow_down_factor(
+    work: Workcell, limits: LimitSet, samples: Samples, jerk: bool
+) -> float:
+    """Largest time-scaling factor λ ≤ 1 that brings ``samples`` inside every rate limit.
+
+    Under a uniform slow-down t → t/λ, velocities scale by λ, accelerations and the
+    payload-retention acceleration by λ², jerks by λ³, and torques as λ² (τ − τ_g) + τ_g with
+    τ_g the gravity torque, which does not scale.
+
+    Raises:
+        InfeasibleError: when gravity alone exceeds a torque limit (too heavy a payload).
+    """
+    lim = limits.joints
+    bounds = [1.0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bounds.append(float(np.min(lim.velocity / np.max(np.abs(samples.qd), axis=0))))
+        bounds.append(math.sqrt(float(np.min(lim.acceleration / np.max(np.abs(samples.qdd), axis=0)))))
+        if jerk:
+            bounds.append(float(np.min(lim.jerk / np.max(np.abs(samples.qddd), axis=0))) ** (1 / 3))
+        tau = joint_torques(work, samples, limits.payload_kg)
+        still = Samples(samples.t, samples.q, 0 * samples.qd, 0 * samples.qdd, samples.qddd,
+                        samples.magnet)
+        tau_g = joint_torques(work, still, limits.payload_kg)
+        if np.any(np.abs(tau_g) > lim.effort):
+            j = int(np.argmax(np.max(np.abs(tau_g) / lim.effort, axis=0)))
+            raise InfeasibleError(
+                f"gravity alone needs {np.max(np.abs(tau_g[:, j])):.3g} on J{j + 1}, over its "
+                f"limit {lim.effort[j]:.3g}: lower the payload ({limits.payload_kg:g} kg)"
+            )
+        dyn = tau - tau_g
+        same = np.sign(dyn) == np.sign(tau_g)
+        room = np.where(same, lim.effort - np.abs(tau_g), lim.effort + np.abs(tau_g))
+        lam2 = np.where(np.abs(dyn) > 0, room / np.abs(dyn), np.inf)
+        bounds.append(math.sqrt(float(np.min(lam2))))
+        if np.any(samples.magnet):
+            from scara_traj.kinematics import tool_xy_acceleration
+
+            m = samples.magnet
+            ax, ay = tool_xy_acceleration(work.robot.geometry, samples.q[m], samples.qd[m],
+                                          samples.qdd[m])
+            peak = float(np.max(np.hypot(ax, ay)))
+            if peak > 0:
+                bounds.append(math.sqrt(limits.retention_accel_m_s2 / peak))
+    lam = min(bounds)
+    return 1.0 if lam >= 1.0 else lam * SCALE_MARGIN
+
+
+_RATE_POWERS = {"velocity": 1.0, "acceleration": 2.0, "jerk": 3.0, "torque": 2.0, "retention": 2.0}
+
+
+def _factor_from_violations(report: ValidationReport) -> float | None:
+    """Slow-down that cures rate violations a validation found between fit samples."""
+    factors = []
+    for v in report.violations:
+        if v.rule not in _RATE_POWERS:
+            return None
+        factors.append((abs(v.bound) / abs(v.value)) ** (1.0 / _RATE_POWERS[v.rule]))
+    return min(factors) * SCALE_MARGIN if factors else None
+
+
+def fit_and_validate(
+    leg: Leg,
+    segments: Sequence[Segment],
+    labels: Sequence[str],
+    work: Workcell,
+    limits: LimitSet,
+    method: str,
+    jerk: bool,
+) -> tuple[Trajectory, ValidationReport]:
+    """Slow the whole leg down uniformly as far as needed, then validate it densely.
+
+    Raises:
+        InfeasibleError: when the slowed-down leg is still invalid (with the broken rule).
+    """
+    traj = leg_trajectory(leg, segments, labels, method, jerk)
+    lam = slow_down_factor(work, limits, traj.dense_samples(FIT_RATE_HZ), jerk)
+    for _ in range(4):
+        if lam < 1.0:
+            traj = leg_trajectory(
+                leg, [s.time_scaled(lam) for s in traj.segments], labels, method, jerk
+            )
+        report = validate(traj, work, limits)
+        if report.ok:
+            return traj, report
+        lam = _factor_from_violations(report)
+        if lam is None:
+            break
+    raise InfeasibleError(
+        f"{method}: {leg.label} stays invalid after slowing down: {report.violations[0]}"
+    )
+
+
+def segment_samples(seg: Segment, carrying: bool, rate_hz: float = FIT_RATE_HZ) -> Samples:
+    """Dense samples of one segment (local time), the magnet on when ``carrying``."""
+    n = max(2, int(np.ceil(seg.duration_s * rate_hz)) + 1)
+    t = np.linspace(0.0, seg.duration_s, n)
+    q, qd, qdd, qddd = seg.sample(t)
+    return Samples(t, q, qd, qdd, qddd, np.full(n, carrying))

@@ -1,0 +1,129 @@
+"""The blended geometric path of a leg: vertical below clearance, lifted transit above.
+
+A leg ``rise → transit → descent`` becomes one C¹ path q(s) in joint space:
+
+* rise and descent are straight J3-only lines (exactly vertical below clearance height);
+* the transit leaves clearance height vertically and returns to it vertically: J1, J2 follow
+  the straight joint-space line from above the source to above the target with the smoothstep
+  ``h(σ) = 3σ² − 2σ³`` (zero slope at both ends), while J3 rises by ``lift_m`` and comes back,
+  ``J3(σ) = J3_clear − 4·lift·σ(1 − σ)``; J4 stays still.
+
+The lines' parameter lengths are chosen so that dq/ds is continuous at the junctions, so a
+time parametrisation with continuous ṡ has continuous joint velocities. The corner is thereby
+rounded only above the clearance height, as SPEC §2 requires.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from scara_traj.planner import Leg
+
+TRANSIT_LENGTH = 1.0
+"""Parameter length of the transit piece."""
+
+
+@dataclass(frozen=True)
+class _Piece:
+    s0: float
+    s1: float
+    kind: str  # "line" or "transit"
+    a: np.ndarray  # start joint vector
+    b: np.ndarray  # end joint vector
+    lift: float  # J3 lift of a transit [m] (J3 decreases by it)
+
+
+@dataclass(frozen=True)
+class LegPath:
+    """A leg's blended path q(s), s ∈ [0, length]; call it as ``path(s, order)``.
+
+    Attributes:
+        pieces: The pieces in order.
+        length: End of the parameter interval.
+        junctions: Parameter values where pieces meet (grid points must include them).
+    """
+
+    pieces: tuple[_Piece, ...]
+    length: float
+    junctions: tuple[float, ...]
+
+    def __call__(self, s: np.ndarray, order: int = 0) -> np.ndarray:
+        """Derivative ``order`` (0..3) of q with respect to s at ``s``, shape (n, 4)."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        out = np.zeros((len(s), 4))
+        for idx, p in enumerate(self.pieces):
+            last = idx == len(self.pieces) - 1
+            m = (s >= p.s0) & ((s < p.s1) if not last else (s <= p.s1 + 1e-12))
+            if idx == 0:
+                m |= s < p.s0
+            if not np.any(m):
+                continue
+            L = p.s1 - p.s0
+            sig = np.clip((s[m] - p.s0) / L, 0.0, 1.0)
+            d = p.b - p.a
+            if p.kind == "line":
+                if order == 0:
+                    out[m] = p.a + np.outer(sig, d)
+                elif order == 1:
+                    out[m] = d / L
+                continue
+            c = 4.0 * p.lift
+            if order == 0:
+                h = sig * sig * (3 - 2 * sig)
+                v = np.outer(h, d)
+                v[:, 2] = -c * sig * (1 - sig)
+                out[m] = p.a + v
+            else:
+                hs = {1: 6 * sig * (1 - sig), 2: 6 - 12 * sig, 3: np.full_like(sig, -12.0)}[order]
+                v = np.outer(hs, d)
+                v[:, 2] = {1: -c * (1 - 2 * sig), 2: np.full_like(sig, 2 * c), 3: 0 * sig}[order]
+                out[m] = v / L**order
+        return out
+
+
+def leg_path(leg: Leg, lift_m: float) -> LegPath:
+    """The blended path of ``leg`` with a transit lift of ``lift_m`` [m].
+
+    Args:
+        leg: The leg (its kinds and via-points).
+        lift_m: How far J3 rises above clearance height mid-transit [m]; clipped to what
+            the J3 range leaves.
+    """
+    wp = leg.waypoints
+    kinds = leg.kinds
+    has_transit = "transit" in kinds
+    if has_transit:
+        i = kinds.index("transit")
+        j3_clear = wp[i, 2]
+        lift = float(max(min(lift_m, j3_clear), 1e-4))
+        c = 4.0 * lift
+    pieces: list[_Piece] = []
+    s = 0.0
+    for i, kind in enumerate(kinds):
+        a, b = wp[i], wp[i + 1]
+        if kind == "transit":
+            length = TRANSIT_LENGTH
+            pieces.append(_Piece(s, s + length, "transit", a, b, lift))
+        else:
+            dist = abs(float(b[2] - a[2]))
+            # dq3/ds matches the transit's ±c/L at the junction (any length if no transit).
+            length = dist * TRANSIT_LENGTH / c if has_transit else 1.0
+            pieces.append(_Piece(s, s + length, "line", a, b, 0.0))
+        s += length
+    return LegPath(tuple(pieces), s, tuple(p.s0 for p in pieces[1:]))
+
+
+def leg_grid(path: LegPath, n_transit: int, n_line: int) -> np.ndarray:
+    """Grid points, every junction included: uniform on lines, and on a transit clustered
+    towards its ends (Chebyshev spacing), where the joint motion changes fastest."""
+    parts = []
+    for p in path.pieces:
+        if p.kind == "transit":
+            u = 0.5 * (1.0 - np.cos(np.pi * np.arange(n_transit) / n_transit))
+        else:
+            u = np.arange(n_line) / n_line
+        parts.append(p.s0 + (p.s1 - p.s0) * u)
+    parts.append(np.array([path.length]))
+    return np.concatenate(parts)

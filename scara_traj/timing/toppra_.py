@@ -1,0 +1,155 @@
+"""Time-optimal timing of a leg with toppra (TOPP-RA, reachability analysis).
+
+The leg's blended path (:mod:`scara_traj.timing.paths`) is parametrised time-optimally under
+joint velocity and acceleration limits, joint torque limits through Pinocchio's inverse
+dynamics (payload included while carrying), and, while carrying, the payload-retention limit:
+the horizontal tool acceleration ``J q̈ + J̇ q̇`` — a second-order constraint — kept inside a
+polygon inscribed in the circle of radius ``retention_accel_m_s2``.
+
+toppra enforces constraints at grid points only, and its piecewise-constant path acceleration
+can overshoot between them; limits are tightened by a small margin and the result is checked
+densely, slowed down uniformly where it still overshoots, and checked again. toppra returns
+None for an infeasible problem: that becomes :class:`~scara_traj.errors.InfeasibleError`.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import toppra
+import toppra.algorithm
+import toppra.constraint
+from toppra.interpolator import AbstractGeometricPath
+
+from scara_traj.cell import Workcell
+from scara_traj.dynamics import Dynamics
+from scara_traj.errors import InfeasibleError
+from scara_traj.kinematics import tool_xy_acceleration
+from scara_traj.planner import Leg
+from scara_traj.timing.common import fit_and_validate
+from scara_traj.timing.paths import LegPath, leg_grid, leg_path
+from scara_traj.trajectory import PathSegment, Trajectory
+from scara_traj.validate import LimitSet
+
+logging.getLogger("toppra").setLevel(logging.ERROR)
+
+MARGIN = 0.995
+"""Limits given to toppra are tightened by this factor (overshoot between grid points)."""
+LIFT_M = 0.06
+"""Default transit lift above clearance height [m]."""
+N_TRANSIT = 60
+N_LINE = 8
+POLYGON_SIDES = 16
+"""Sides of the polygon approximating the retention circle."""
+
+
+class _Path(AbstractGeometricPath):
+    """Adapter of a LegPath to toppra's AbstractGeometricPath interface."""
+
+    def __init__(self, path: LegPath) -> None:
+        self._path = path
+
+    def __call__(self, s, order: int = 0):
+        out = self._path(np.atleast_1d(s), order)
+        return out[0] if np.isscalar(s) else out
+
+    @property
+    def dof(self) -> int:
+        return 4
+
+    @property
+    def path_interval(self) -> np.ndarray:
+        return np.array([0.0, self._path.length])
+
+    @property
+    def waypoints(self):
+        return None
+
+    @property
+    def duration(self) -> float:
+        return self._path.length
+
+
+_DYNAMICS: dict[tuple[int, float], Dynamics] = {}
+
+
+def _dynamics(work: Workcell, payload_kg: float) -> Dynamics:
+    key = (id(work.robot), payload_kg)
+    dyn = _DYNAMICS.get(key)
+    if dyn is None or dyn.robot is not work.robot:
+        dyn = Dynamics(work.robot, payload_kg)
+        _DYNAMICS[key] = dyn
+    return dyn
+
+
+def _constraints(leg: Leg, work: Workcell, limits: LimitSet, margin: float) -> list:
+    c = toppra.constraint
+    lim = limits.joints
+    vlim = np.stack([-lim.velocity, lim.velocity], axis=1) * margin
+    alim = np.stack([-lim.acceleration, lim.acceleration], axis=1) * margin
+    interp = c.DiscretizationType.Interpolation
+    out = [
+        c.JointVelocityConstraint(vlim),
+        c.JointAccelerationConstraint(alim, discretization_scheme=interp),
+    ]
+    dyn = _dynamics(work, limits.payload_kg if leg.carrying else 0.0)
+    out.append(
+        c.JointTorqueConstraint(
+            dyn.inverse_dynamics, np.stack([-lim.effort, lim.effort], axis=1) * margin, np.zeros(4),
+            discretization_scheme=interp,
+        )
+    )
+    if leg.carrying:
+        geo = work.robot.geometry
+        angles = np.linspace(0.0, 2 * np.pi, POLYGON_SIDES, endpoint=False)
+        F = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        g = np.full(POLYGON_SIDES, limits.retention_accel_m_s2 * np.cos(np.pi / POLYGON_SIDES))
+        g = g * margin
+
+        def tool_acc(q, qd, qdd):
+            return np.array(tool_xy_acceleration(geo, q, qd, qdd))
+
+        out.append(
+            c.SecondOrderConstraint(tool_acc, lambda _q: F, lambda _q: g, 4,
+                                    discretization_scheme=interp)
+        )
+    return out
+
+
+def parametrize(
+    leg: Leg, work: Workcell, limits: LimitSet, lift_m: float = LIFT_M,
+    n_transit: int = N_TRANSIT, margin: float = MARGIN,
+) -> PathSegment:
+    """toppra's time-optimal parametrisation of the leg's blended path (not yet checked).
+
+    Raises:
+        InfeasibleError: when toppra finds no parametrisation.
+    """
+    path = leg_path(leg, lift_m)
+    grid = leg_grid(path, n_transit, N_LINE)
+    instance = toppra.algorithm.TOPPRA(
+        _constraints(leg, work, limits, margin), _Path(path), gridpoints=grid,
+        solver_wrapper="seidel",
+    )
+    try:
+        _, sd_vec, _ = instance.compute_parameterization(0.0, 0.0)
+    except Exception as err:  # toppra raises bare exceptions from its solvers
+        raise InfeasibleError(f"toppra failed on {leg.label}: {err}") from err
+    if sd_vec is None or not np.all(np.isfinite(sd_vec)):
+        raise InfeasibleError(
+            f"toppra found no feasible parametrisation of {leg.label} under these limits"
+        )
+    sd = np.maximum(np.asarray(sd_vec, dtype=float), 0.0)
+    return PathSegment.from_velocities(path, grid, sd)
+
+
+def time_leg_toppra(leg: Leg, work: Workcell, limits: LimitSet) -> Trajectory:
+    """Time-optimal timing of ``leg``, densely validated.
+
+    Raises:
+        InfeasibleError: when toppra finds nothing or no slowed-down result is valid.
+    """
+    seg = parametrize(leg, work, limits)
+    traj, _ = fit_and_validate(leg, [seg], [leg.label], work, limits, "toppra", False)
+    return traj

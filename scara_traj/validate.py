@@ -1,0 +1,302 @@
+"""Dense validation of a trajectory against every limit and rule of SPEC §4.
+
+A trajectory is valid when, sampled at 1 kHz or finer (both sides of every segment junction
+included), no joint leaves its range and no velocity, acceleration, jerk (for jerk-limited
+methods), torque or payload-retention value exceeds its bound by more than 1e-6 relative; the
+tool rests within 0.1 mm of the slot or circle whenever the magnet switches; below the
+clearance height the tool moves vertically only; a carried pawn stays ``pawn_gap_m`` above
+every other pawn.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+import numpy as np
+
+from scara_traj.cell import Workcell, cell_to_robot
+from scara_traj.config import JOINT_NAMES, JointLimits
+from scara_traj.dynamics import closed_form_torques
+from scara_traj.errors import ConfigError, LimitViolation
+from scara_traj.kinematics import forward, tool_xy_acceleration
+from scara_traj.trajectory import Samples, Trajectory
+
+REL_TOL = 1e-6
+"""Relative tolerance on every bound (SPEC §4)."""
+EVENT_POS_TOL_M = 1e-4
+"""The tool is within 0.1 mm of the location at every magnet event."""
+REST_TOL = 1e-9
+"""Joint speed below which the tool is at rest, per second."""
+RATE_HZ = 1000.0
+"""Default validation sampling rate in [Hz]."""
+
+UNITS = {
+    "velocity": ("rad/s", "m/s"),
+    "acceleration": ("rad/s^2", "m/s^2"),
+    "jerk": ("rad/s^3", "m/s^3"),
+    "torque": ("N*m", "N"),
+    "position": ("rad", "m"),
+}
+
+
+@dataclass(frozen=True)
+class LimitSet:
+    """Everything a trajectory is timed for and checked against.
+
+    Attributes:
+        joints: Joint limits, already scaled by the speed factor.
+        speed: The speed factor k that scaled them.
+        payload_kg: Mass carried while the magnet is on [kg].
+        retention_accel_m_s2: Bound on the horizontal tool acceleration while carrying
+            [m/s²]; never scaled.
+    """
+
+    joints: JointLimits
+    speed: float
+    payload_kg: float
+    retention_accel_m_s2: float
+
+
+def limit_set(work: Workcell, speed: float = 1.0, payload_kg: float | None = None) -> LimitSet:
+    """The limits of ``work`` at speed factor ``speed``, carrying ``payload_kg``.
+
+    Args:
+        work: Robot and cell.
+        speed: Speed factor in (0, 1].
+        payload_kg: Carried mass; defaults to the cell's pawn mass.
+
+    Raises:
+        ConfigError: for a speed outside (0, 1] or a payload outside [0, robot max].
+    """
+    pay = work.cell.pawn_mass_kg if payload_kg is None else payload_kg
+    if not (np.isfinite(pay) and 0 <= pay <= work.robot.payload_max_kg):
+        raise ConfigError(
+            "payload", "", f"must be in 0..{work.robot.payload_max_kg:g} kg (got {pay!r})"
+        )
+    return LimitSet(
+        work.robot.limits.scaled(speed), float(speed), float(pay), work.cell.retention_accel_m_s2
+    )
+
+
+@dataclass(frozen=True)
+class Ratio:
+    """Worst use of one bound: value / bound at its worst sample.
+
+    Attributes:
+        ratio: max |value| / bound (1.0 = exactly at the bound).
+        time_s: When the worst sample occurs [s].
+        value: The worst value (signed).
+        bound: The bound.
+    """
+
+    ratio: float
+    time_s: float
+    value: float
+    bound: float
+
+
+def joint_torques(
+    work: Workcell, samples: Samples, payload_kg: float
+) -> np.ndarray:
+    """Joint torques/forces at samples, payload added while the magnet is on, (n, 4)."""
+    tau = closed_form_torques(work.robot, samples.q, samples.qd, samples.qdd, 0.0)
+    if np.any(samples.magnet) and payload_kg > 0:
+        m = samples.magnet
+        tau[m] = closed_form_torques(
+            work.robot, samples.q[m], samples.qd[m], samples.qdd[m], payload_kg
+        )
+    return tau
+
+
+def dynamic_ratios(
+    work: Workcell, limits: LimitSet, samples: Samples, jerk: bool
+) -> dict[str, Ratio]:
+    """Worst ratio of every rate, torque and retention bound over ``samples``.
+
+    Keys are ``velocity J1`` … ``torque J4`` and ``retention``.
+    """
+    out: dict[str, Ratio] = {}
+    checks = [("velocity", samples.qd, limits.joints.velocity)]
+    checks.append(("acceleration", samples.qdd, limits.joints.acceleration))
+    if jerk:
+        checks.append(("jerk", samples.qddd, limits.joints.jerk))
+    checks.append(("torque", joint_torques(work, samples, limits.payload_kg), limits.joints.effort))
+    for rule, values, bound in checks:
+        r = np.abs(values) / bound
+        for j, name in enumerate(JOINT_NAMES):
+            i = int(np.argmax(r[:, j]))
+            out[f"{rule} {name}"] = Ratio(float(r[i, j]), float(samples.t[i]), float(values[i, j]),
+                                          float(bound[j]))
+    if np.any(samples.magnet):
+        m = samples.magnet
+        ax, ay = tool_xy_acceleration(
+            work.robot.geometry, samples.q[m], samples.qd[m], samples.qdd[m]
+        )
+        a = np.hypot(ax, ay)
+        i = int(np.argmax(a))
+        out["retention"] = Ratio(
+            float(a[i] / limits.retention_accel_m_s2), float(samples.t[m][i]), float(a[i]),
+            limits.retention_accel_m_s2,
+        )
+    else:
+        out["retention"] = Ratio(0.0, 0.0, 0.0, limits.retention_accel_m_s2)
+    return out
+
+
+@dataclass(frozen=True)
+class ValidationReport:
+    """The outcome of :func:`validate`.
+
+    Attributes:
+        violations: Every broken rule (empty when valid), worst sample of each.
+        ratios: Worst value/bound of every rate, torque and retention bound.
+        samples: How many samples were checked.
+    """
+
+    violations: tuple[LimitViolation, ...]
+    ratios: Mapping[str, Ratio] = field(default_factory=lambda: MappingProxyType({}))
+    samples: int = 0
+
+    @property
+    def ok(self) -> bool:
+        """True when no rule is broken."""
+        return not self.violations
+
+    def raise_if_invalid(self) -> None:
+        """Raise the first violation."""
+        if self.violations:
+            raise self.violations[0]
+
+    def active(self, threshold: float = 0.98) -> tuple[str, ...]:
+        """Kinds of bound used at ``threshold`` or more (``velocity``, ``torque`` ...)."""
+        kinds = {k.split()[0] for k, r in self.ratios.items() if r.ratio >= threshold}
+        order = ("velocity", "acceleration", "jerk", "torque", "retention")
+        return tuple(k for k in order if k in kinds)
+
+
+def _unit(rule: str, j: int) -> str:
+    return UNITS[rule][1 if j == 2 else 0]
+
+
+def _place_xy(traj: Trajectory, work: Workcell, name: str) -> tuple[float, float]:
+    xy = traj.place_xy(name)
+    return xy if xy is not None else work.robot_xy(name)
+
+
+def _places(traj: Trajectory, work: Workcell) -> np.ndarray:
+    if traj.places:
+        return np.array([(x, y) for _, x, y in traj.places])
+    return np.array([work.robot_xy(name) for name in work.locations])
+
+
+def validate(
+    traj: Trajectory, work: Workcell, limits: LimitSet, rate_hz: float = RATE_HZ
+) -> ValidationReport:
+    """Check ``traj`` densely against every limit and rule (SPEC §4).
+
+    Args:
+        traj: The trajectory.
+        work: Robot and cell.
+        limits: The limits it was timed for (speed, payload).
+        rate_hz: Sampling rate, at least 1 kHz.
+
+    Returns:
+        A report; ``report.ok`` tells whether the trajectory is valid.
+    """
+    rate_hz = max(rate_hz, RATE_HZ)
+    s = traj.dense_samples(rate_hz)
+    cell = work.cell
+    geo = work.robot.geometry
+    violations: list[LimitViolation] = []
+
+    span = limits.joints.position_max - limits.joints.position_min
+    for j, name in enumerate(JOINT_NAMES):
+        below = limits.joints.position_min[j] - s.q[:, j]
+        above = s.q[:, j] - limits.joints.position_max[j]
+        worst = np.maximum(below, above)
+        i = int(np.argmax(worst))
+        if worst[i] > REL_TOL * span[j]:
+            bound = limits.joints.position_min[j] if below[i] > above[i] else limits.joints.position_max[j]
+            violations.append(
+                LimitViolation("position", name, float(s.t[i]), float(s.q[i, j]), float(bound),
+                               _unit("position", j))
+            )
+
+    ratios = dynamic_ratios(work, limits, s, traj.jerk_limited)
+    for key, r in ratios.items():
+        if r.ratio > 1 + REL_TOL:
+            rule, _, joint = key.partition(" ")
+            unit = "m/s^2" if rule == "retention" else _unit(rule, JOINT_NAMES.index(joint))
+            violations.append(LimitViolation(rule, joint or None, r.time_s, r.value, r.bound, unit))
+
+    pose = forward(geo, s.q)
+    # Magnet events: at rest, on the location, at pick height, through the dwell.
+    for ev in traj.events:
+        xr, yr = _place_xy(traj, work, ev.location)
+        at = traj.sample([ev.time_s, ev.time_s + ev.dwell_s])
+        p = forward(geo, at.q)
+        off = np.hypot(p[:, 0] - xr, p[:, 1] - yr)
+        dz = np.abs(p[:, 2] - cell.pick_z_m)
+        err = np.maximum(off, dz)
+        if np.max(err) > EVENT_POS_TOL_M:
+            violations.append(LimitViolation("magnet-position", None, ev.time_s,
+                                             float(np.max(err)), EVENT_POS_TOL_M, "m"))
+        speed = float(np.max(np.abs(at.qd)))
+        if speed > REST_TOL:
+            violations.append(LimitViolation("magnet-rest", None, ev.time_s, speed, REST_TOL,
+                                             "(joint speed)"))
+
+    # Vertical rule: below clearance, within the drift radius of some location.
+    locs = _places(traj, work)
+    low = pose[:, 2] < cell.clear_z_m - 1e-9
+    if np.any(low):
+        d = np.hypot(pose[low, 0, None] - locs[None, :, 0], pose[low, 1, None] - locs[None, :, 1])
+        drift = d.min(axis=1)
+        i = int(np.argmax(drift))
+        if drift[i] > cell.vertical_drift_m * (1 + REL_TOL):
+            violations.append(LimitViolation("vertical", None, float(s.t[low][i]), float(drift[i]),
+                                             cell.vertical_drift_m, "m"))
+
+    # Pawn clearance: a carried pawn low enough to touch another pawn must be over its own
+    # source or target (where it is picked from or set down on).
+    ons = [ev for ev in traj.events if ev.kind == "magnet_on"]
+    offs = [ev for ev in traj.events if ev.kind == "magnet_off"]
+    min_bottom = cell.pawn_height_m + cell.pawn_gap_m
+    for on in ons:
+        off_ev = next((e for e in offs if e.time_s > on.time_s), None)
+        t_end = off_ev.time_s if off_ev else traj.duration_s
+        m = (s.t >= on.time_s) & (s.t <= t_end) & (pose[:, 2] - cell.pawn_height_m < min_bottom - 1e-9)
+        if not np.any(m):
+            continue
+        ends = [_place_xy(traj, work, on.location)]
+        if off_ev:
+            ends.append(_place_xy(traj, work, off_ev.location))
+        e = np.array(ends)
+        d = np.hypot(pose[m, 0, None] - e[None, :, 0], pose[m, 1, None] - e[None, :, 1]).min(axis=1)
+        i = int(np.argmax(d))
+        if d[i] > cell.vertical_drift_m * (1 + REL_TOL):
+            violations.append(LimitViolation(
+                "pawn-clearance", None, float(s.t[m][i]),
+                float(pose[m][i, 2] - 2 * cell.pawn_height_m), cell.pawn_gap_m, "m (gap)"))
+    return ValidationReport(tuple(violations), MappingProxyType(ratios), len(s.t))
+
+
+def check(traj: Trajectory, work: Workcell, limits: LimitSet) -> ValidationReport:
+    """Validate and raise :class:`LimitViolation` on the first broken rule."""
+    report = validate(traj, work, limits)
+    report.raise_if_invalid()
+    return report
+
+
+__all__ = [
+    "LimitSet",
+    "Ratio",
+    "ValidationReport",
+    "cell_to_robot",
+    "check",
+    "dynamic_ratios",
+    "limit_set",
+    "validate",
+]
