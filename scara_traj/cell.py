@@ -227,7 +227,11 @@ def location_table(work: Workcell) -> tuple[LocationRow, ...]:
         xr, yr = cell_to_robot(work.cell, loc.x_m, loc.y_m)
         rows.append(
             LocationRow(
-                name, loc.x_m, loc.y_m, math.hypot(xr, yr), work.q_pick[name],
+                name,
+                loc.x_m,
+                loc.y_m,
+                math.hypot(xr, yr),
+                work.q_pick[name],
                 np.minimum(*margins),
             )
         )

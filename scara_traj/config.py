@@ -311,7 +311,9 @@ class _Reader:
         if not isinstance(value, str) or not value.strip():
             raise ConfigError(self.source, name, f"must be a non-empty string (got {value!r})")
         if choices is not None and value not in choices:
-            raise ConfigError(self.source, name, f"must be one of {', '.join(choices)} (got {value!r})")
+            raise ConfigError(
+                self.source, name, f"must be one of {', '.join(choices)} (got {value!r})"
+            )
         return value
 
     def section(self, key: str) -> _Reader:
@@ -359,7 +361,8 @@ def robot_from_dict(data: Any, source: str = "robot") -> Robot:
     geo.finish()
     joints = top.section("joints")
     columns: dict[str, list[float]] = {
-        k: [] for k in ("position_min", "position_max", "velocity", "acceleration", "jerk", "effort")
+        k: []
+        for k in ("position_min", "position_max", "velocity", "acceleration", "jerk", "effort")
     }
     for jn in JOINT_NAMES:
         j = joints.section(jn)
@@ -369,7 +372,9 @@ def robot_from_dict(data: Any, source: str = "robot") -> Robot:
         lo = j.number("position_min", ge=-bound if jn != "J3" else 0.0, le=bound)
         hi = j.number("position_max", ge=-bound, le=bound)
         if hi <= lo:
-            raise ConfigError(source, f"joints.{jn}.position_max", f"must be > position_min ({lo:g})")
+            raise ConfigError(
+                source, f"joints.{jn}.position_max", f"must be > position_min ({lo:g})"
+            )
         columns["position_min"].append(lo)
         columns["position_max"].append(hi)
         for key in ("velocity", "acceleration", "jerk", "effort"):
@@ -395,7 +400,9 @@ def robot_from_dict(data: Any, source: str = "robot") -> Robot:
     bodies = []
     for key in ("quill", "tool"):
         s = inertia.section(key)
-        bodies.append(BodyInertia(s.number("mass_kg", gt=0, le=100), s.number("izz_kgm2", ge=0, le=10)))
+        bodies.append(
+            BodyInertia(s.number("mass_kg", gt=0, le=100), s.number("izz_kgm2", ge=0, le=10))
+        )
         s.finish()
     inertia.finish()
     pay = top.section("payload")

@@ -56,9 +56,7 @@ def forward_xy(geometry: Geometry, j1: Any, j2: Any) -> tuple[Any, Any]:
     )
 
 
-def tool_xy_acceleration(
-    geometry: Geometry, q: Any, qd: Any, qdd: Any
-) -> tuple[Any, Any]:
+def tool_xy_acceleration(geometry: Geometry, q: Any, qd: Any, qdd: Any) -> tuple[Any, Any]:
     """Horizontal tool acceleration (ẍ, ÿ) in [m/s²] (payload-retention quantity).
 
     Args:

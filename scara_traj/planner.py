@@ -179,9 +179,7 @@ class Plan:
         return tuple(s for s in self.steps if isinstance(s, Leg))
 
 
-def plan_moves(
-    places: Sequence[tuple[Place, Place]], start: Place, dwell_s: float
-) -> Plan:
+def plan_moves(places: Sequence[tuple[Place, Place]], start: Place, dwell_s: float) -> Plan:
     """Plan pick-and-place moves between places, from above ``start`` at clearance.
 
     Args:

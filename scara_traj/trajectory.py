@@ -307,8 +307,12 @@ class Trajectory:
             ev.shifted(-t0) for ev in self.events if t0 - 1e-12 <= ev.time_s < t1 - 1e-12
         )
         return Trajectory(
-            self.segments[start:stop], self.labels[start:stop], events, self.method,
-            self.jerk_limited, self.places,
+            self.segments[start:stop],
+            self.labels[start:stop],
+            events,
+            self.method,
+            self.jerk_limited,
+            self.places,
         )
 
 
@@ -335,6 +339,10 @@ def concatenate(parts: Sequence[Trajectory]) -> Trajectory:
         events.extend(ev.shifted(offset) for ev in p.events)
         offset += p.duration_s
     return Trajectory(
-        tuple(segments), tuple(labels), tuple(events), parts[0].method,
-        all(p.jerk_limited for p in parts), tuple(places.values()),
+        tuple(segments),
+        tuple(labels),
+        tuple(events),
+        parts[0].method,
+        all(p.jerk_limited for p in parts),
+        tuple(places.values()),
     )

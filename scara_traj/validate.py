@@ -97,9 +97,7 @@ class Ratio:
     bound: float
 
 
-def joint_torques(
-    work: Workcell, samples: Samples, payload_kg: float
-) -> np.ndarray:
+def joint_torques(work: Workcell, samples: Samples, payload_kg: float) -> np.ndarray:
     """Joint torques/forces at samples, payload added while the magnet is on, (n, 4)."""
     tau = closed_form_torques(work.robot, samples.q, samples.qd, samples.qdd, 0.0)
     if np.any(samples.magnet) and payload_kg > 0:
@@ -127,8 +125,9 @@ def dynamic_ratios(
         r = np.abs(values) / bound
         for j, name in enumerate(JOINT_NAMES):
             i = int(np.argmax(r[:, j]))
-            out[f"{rule} {name}"] = Ratio(float(r[i, j]), float(samples.t[i]), float(values[i, j]),
-                                          float(bound[j]))
+            out[f"{rule} {name}"] = Ratio(
+                float(r[i, j]), float(samples.t[i]), float(values[i, j]), float(bound[j])
+            )
     if np.any(samples.magnet):
         m = samples.magnet
         ax, ay = tool_xy_acceleration(
@@ -137,7 +136,9 @@ def dynamic_ratios(
         a = np.hypot(ax, ay)
         i = int(np.argmax(a))
         out["retention"] = Ratio(
-            float(a[i] / limits.retention_accel_m_s2), float(samples.t[m][i]), float(a[i]),
+            float(a[i] / limits.retention_accel_m_s2),
+            float(samples.t[m][i]),
+            float(a[i]),
             limits.retention_accel_m_s2,
         )
     else:
@@ -218,10 +219,20 @@ def validate(
         worst = np.maximum(below, above)
         i = int(np.argmax(worst))
         if worst[i] > REL_TOL * span[j]:
-            bound = limits.joints.position_min[j] if below[i] > above[i] else limits.joints.position_max[j]
+            bound = (
+                limits.joints.position_min[j]
+                if below[i] > above[i]
+                else limits.joints.position_max[j]
+            )
             violations.append(
-                LimitViolation("position", name, float(s.t[i]), float(s.q[i, j]), float(bound),
-                               _unit("position", j))
+                LimitViolation(
+                    "position",
+                    name,
+                    float(s.t[i]),
+                    float(s.q[i, j]),
+                    float(bound),
+                    _unit("position", j),
+                )
             )
 
     ratios = dynamic_ratios(work, limits, s, traj.jerk_limited)
@@ -241,12 +252,16 @@ def validate(
         dz = np.abs(p[:, 2] - cell.pick_z_m)
         err = np.maximum(off, dz)
         if np.max(err) > EVENT_POS_TOL_M:
-            violations.append(LimitViolation("magnet-position", None, ev.time_s,
-                                             float(np.max(err)), EVENT_POS_TOL_M, "m"))
+            violations.append(
+                LimitViolation(
+                    "magnet-position", None, ev.time_s, float(np.max(err)), EVENT_POS_TOL_M, "m"
+                )
+            )
         speed = float(np.max(np.abs(at.qd)))
         if speed > REST_TOL:
-            violations.append(LimitViolation("magnet-rest", None, ev.time_s, speed, REST_TOL,
-                                             "(joint speed)"))
+            violations.append(
+                LimitViolation("magnet-rest", None, ev.time_s, speed, REST_TOL, "(joint speed)")
+            )
 
     # Vertical rule: below clearance, within the drift radius of some location.
     locs = _places(traj, work)
@@ -256,8 +271,16 @@ def validate(
         drift = d.min(axis=1)
         i = int(np.argmax(drift))
         if drift[i] > cell.vertical_drift_m * (1 + REL_TOL):
-            violations.append(LimitViolation("vertical", None, float(s.t[low][i]), float(drift[i]),
-                                             cell.vertical_drift_m, "m"))
+            violations.append(
+                LimitViolation(
+                    "vertical",
+                    None,
+                    float(s.t[low][i]),
+                    float(drift[i]),
+                    cell.vertical_drift_m,
+                    "m",
+                )
+            )
 
     # Pawn clearance: a carried pawn low enough to touch another pawn must be over its own
     # source or target (where it is picked from or set down on).
@@ -267,7 +290,11 @@ def validate(
     for on in ons:
         off_ev = next((e for e in offs if e.time_s > on.time_s), None)
         t_end = off_ev.time_s if off_ev else traj.duration_s
-        m = (s.t >= on.time_s) & (s.t <= t_end) & (pose[:, 2] - cell.pawn_height_m < min_bottom - 1e-9)
+        m = (
+            (s.t >= on.time_s)
+            & (s.t <= t_end)
+            & (pose[:, 2] - cell.pawn_height_m < min_bottom - 1e-9)
+        )
         if not np.any(m):
             continue
         ends = [_place_xy(traj, work, on.location)]
@@ -277,9 +304,16 @@ def validate(
         d = np.hypot(pose[m, 0, None] - e[None, :, 0], pose[m, 1, None] - e[None, :, 1]).min(axis=1)
         i = int(np.argmax(d))
         if d[i] > cell.vertical_drift_m * (1 + REL_TOL):
-            violations.append(LimitViolation(
-                "pawn-clearance", None, float(s.t[m][i]),
-                float(pose[m][i, 2] - 2 * cell.pawn_height_m), cell.pawn_gap_m, "m (gap)"))
+            violations.append(
+                LimitViolation(
+                    "pawn-clearance",
+                    None,
+                    float(s.t[m][i]),
+                    float(pose[m][i, 2] - 2 * cell.pawn_height_m),
+                    cell.pawn_gap_m,
+                    "m (gap)",
+                )
+            )
     return ValidationReport(tuple(violations), MappingProxyType(ratios), len(s.t))
 
 

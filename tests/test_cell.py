@@ -28,8 +28,9 @@ ORDER = [f"c{n}" for n in range(1, 10)] + [f"s{p},{k}" for p in (1, 2) for k in 
 
 
 def all_q(work: Workcell) -> np.ndarray:
-    return np.array([work.q_pick[n] for n in work.locations] +
-                    [work.q_clear[n] for n in work.locations])
+    return np.array(
+        [work.q_pick[n] for n in work.locations] + [work.q_clear[n] for n in work.locations]
+    )
 
 
 # --------------------------------------------------------------------------- numbering
@@ -121,8 +122,7 @@ def test_joint_values_put_the_tool_on_the_location(work, cell):
     for name in work.locations:
         xr, yr = work.robot_xy(name)
         for q, z in ((work.q_pick[name], cell.pick_z_m), (work.q_clear[name], cell.clear_z_m)):
-            np.testing.assert_allclose(forward(work.robot.geometry, q)[:3], [xr, yr, z],
-                                       atol=1e-12)
+            np.testing.assert_allclose(forward(work.robot.geometry, q)[:3], [xr, yr, z], atol=1e-12)
             assert q[3] == TOOL_J4_RAD
             assert np.all(q >= work.robot.limits.position_min)
             assert np.all(q <= work.robot.limits.position_max)
@@ -145,8 +145,9 @@ def test_righty_reaches_every_location(robot, cell, work):
     # mirror image of lefty: J2 negated, same tool positions
     np.testing.assert_allclose(q[:, 1], -all_q(work)[:, 1], atol=1e-12)
     for name in ORDER:
-        np.testing.assert_allclose(forward(robot.geometry, righty.q_pick[name])[:2],
-                                   righty.robot_xy(name), atol=1e-12)
+        np.testing.assert_allclose(
+            forward(robot.geometry, righty.q_pick[name])[:2], righty.robot_xy(name), atol=1e-12
+        )
 
 
 def test_clearance_pose_is_above_pick_pose(work, cell):
@@ -175,8 +176,11 @@ def test_joint_tables_read_only(work):
 
 def test_base_far_away_names_first_location(robot, cell):
     far = replace(cell, base_x_m=-1.165)
-    with pytest.raises(UnreachableError, match=r"^location c1 is unreachable: .*out of the arm's "
-                                               r"reach by") as info:
+    with pytest.raises(
+        UnreachableError,
+        match=r"^location c1 is unreachable: .*out of the arm's "
+        r"reach by",
+    ) as info:
         Workcell.build(robot, far)
     assert info.value.location == "c1"
 
@@ -189,16 +193,22 @@ def test_joint_range_failure_names_first_location_in_build_order(robot, cell, wo
     pmax = robot.limits.position_max.copy()
     pmax[0] = bound
     narrow = replace(robot, limits=replace(robot.limits, position_max=pmax))
-    with pytest.raises(UnreachableError, match=r"^location c9 is unreachable: J1 = -0\.6\d+ is "
-                                               r"above its range") as e:
+    with pytest.raises(
+        UnreachableError,
+        match=r"^location c9 is unreachable: J1 = -0\.6\d+ is "
+        r"above its range",
+    ) as e:
         Workcell.build(narrow, cell)
     assert e.value.location == expected
     # a J3 stroke too short for the pick height fails at the very first location
     pmax = robot.limits.position_max.copy()
     pmax[2] = 0.15  # pick needs J3 = h2 − 0.008 = 0.172
     short = replace(robot, limits=replace(robot.limits, position_max=pmax))
-    with pytest.raises(UnreachableError, match=r"^location c1 is unreachable: J3 = 0\.1720 is "
-                                               r"above its range by 0\.0220"):
+    with pytest.raises(
+        UnreachableError,
+        match=r"^location c1 is unreachable: J3 = 0\.1720 is "
+        r"above its range by 0\.0220",
+    ):
         Workcell.build(short, cell)
 
 
@@ -213,16 +223,22 @@ def test_cobra_s600_in_this_cell(robot600, cell, arm):
         return
     assert list(w.locations) == ORDER
     for name in ORDER:
-        np.testing.assert_allclose(forward(robot600.geometry, w.q_pick[name])[:3],
-                                   [*w.robot_xy(name), cell.pick_z_m], atol=1e-12)
+        np.testing.assert_allclose(
+            forward(robot600.geometry, w.q_pick[name])[:3],
+            [*w.robot_xy(name), cell.pick_z_m],
+            atol=1e-12,
+        )
         assert np.all(w.q_pick[name] >= robot600.limits.position_min)
         assert np.all(w.q_pick[name] <= robot600.limits.position_max)
 
 
 @pytest.mark.parametrize("start", ["c10", "c0", "s3,1", "s1,6", "C5", "home"])
 def test_unknown_start(robot, cell, start):
-    with pytest.raises(ConfigError, match=rf"^tictactoe\.yaml: start must name a circle or slot "
-                                          rf"\(got '{start}'\)") as info:
+    with pytest.raises(
+        ConfigError,
+        match=rf"^tictactoe\.yaml: start must name a circle or slot "
+        rf"\(got '{start}'\)",
+    ) as info:
         Workcell.build(robot, replace(cell, start=start))
     assert info.value.key == "start"
 
@@ -265,8 +281,13 @@ def test_cell_to_robot_hand_computed_yaw(cell):
 
 
 @settings(max_examples=200, deadline=None)
-@given(x=st.floats(-1, 1), y=st.floats(-1, 1), yaw=st.floats(-2 * math.pi, 2 * math.pi),
-       bx=st.floats(-1, 1), by=st.floats(-1, 1))
+@given(
+    x=st.floats(-1, 1),
+    y=st.floats(-1, 1),
+    yaw=st.floats(-2 * math.pi, 2 * math.pi),
+    bx=st.floats(-1, 1),
+    by=st.floats(-1, 1),
+)
 def test_frame_round_trip(cell, x, y, yaw, bx, by):
     c = replace(cell, base_x_m=bx, base_y_m=by, base_yaw_rad=yaw)
     xr, yr = cell_to_robot(c, x, y)
@@ -293,7 +314,8 @@ def test_yawed_base_keeps_radii_and_rotates_j1(robot, cell, work):
     yaw = 0.3
     w = Workcell.build(robot, replace(cell, base_yaw_rad=yaw))
     for name in ORDER:
-        assert math.hypot(*w.robot_xy(name)) == pytest.approx(math.hypot(*work.robot_xy(name)),
-                                                              abs=1e-12)
+        assert math.hypot(*w.robot_xy(name)) == pytest.approx(
+            math.hypot(*work.robot_xy(name)), abs=1e-12
+        )
         assert w.q_pick[name][0] == pytest.approx(work.q_pick[name][0] - yaw, abs=1e-12)
         assert w.q_pick[name][1] == pytest.approx(work.q_pick[name][1], abs=1e-12)

@@ -47,11 +47,16 @@ def test_default_robot_loads(robot):
     g = robot.geometry
     assert (g.l1_m, g.l2_m, g.h2_m) == (0.125, 0.225, 0.180)
     lim = robot.limits
-    for arr in (lim.position_min, lim.position_max, lim.velocity, lim.acceleration, lim.jerk,
-                lim.effort):
+    for arr in (
+        lim.position_min,
+        lim.position_max,
+        lim.velocity,
+        lim.acceleration,
+        lim.jerk,
+        lim.effort,
+    ):
         assert arr.shape == (4,)
-    np.testing.assert_allclose(np.degrees(lim.position_max[[0, 1, 3]]), [155, 145, 360],
-                               atol=1e-4)
+    np.testing.assert_allclose(np.degrees(lim.position_max[[0, 1, 3]]), [155, 145, 360], atol=1e-4)
     np.testing.assert_allclose(lim.position_min, -lim.position_max * [1, 1, 0, 1])
     assert lim.position_max[2] == 0.200
     np.testing.assert_allclose(np.degrees(lim.velocity[[0, 1, 3]]), [386, 720, 1200], rtol=1e-4)
@@ -69,8 +74,9 @@ def test_default_robot_loads(robot):
 def test_default_robot600_loads(robot600):
     assert robot600.name == "cobra_s600"
     assert (robot600.geometry.l1_m, robot600.geometry.l2_m) == (0.325, 0.275)
-    np.testing.assert_allclose(np.degrees(robot600.limits.position_max[[0, 1]]), [105, 150],
-                               atol=1e-4)
+    np.testing.assert_allclose(
+        np.degrees(robot600.limits.position_max[[0, 1]]), [105, 150], atol=1e-4
+    )
     assert robot600.limits.position_max[2] == 0.210
 
 
@@ -82,7 +88,11 @@ def test_default_cell_loads(cell):
     assert cell.slots_per_player == 5 and cell.storage_pitch_m == 0.035
     assert cell.storage_rows == ((0.0, 0.0), (0.0, 0.247))
     assert (cell.grid_size, cell.grid_pitch_m, cell.grid_x0_m, cell.grid_y0_m) == (
-        3, 0.050, 0.020, 0.0735)
+        3,
+        0.050,
+        0.020,
+        0.0735,
+    )
     assert cell.pawn_height_m == 0.008
     assert cell.pick_z_m == 0.008
     assert cell.clear_z_m == pytest.approx(0.028)
@@ -128,9 +138,23 @@ def _set(d: dict, path: str, value) -> None:
 
 @pytest.mark.parametrize(
     "path",
-    ["name", "description", "geometry", "joints", "inertia", "payload", "gravity_m_s2",
-     "geometry.h2_m", "joints.J4", "joints.J2.jerk", "joints.J3.position_min",
-     "inertia.link2.com_m", "inertia.tool", "inertia.quill.izz_kgm2", "payload.max_kg"],
+    [
+        "name",
+        "description",
+        "geometry",
+        "joints",
+        "inertia",
+        "payload",
+        "gravity_m_s2",
+        "geometry.h2_m",
+        "joints.J4",
+        "joints.J2.jerk",
+        "joints.J3.position_min",
+        "inertia.link2.com_m",
+        "inertia.tool",
+        "inertia.quill.izz_kgm2",
+        "payload.max_kg",
+    ],
 )
 def test_robot_missing_key(path):
     d = robot_dict()
@@ -141,8 +165,16 @@ def test_robot_missing_key(path):
 
 @pytest.mark.parametrize(
     "path",
-    ["gravity", "limits", "geometry.l3_m", "joints.J5", "joints.J2.velocty",
-     "inertia.link3", "inertia.link1.izz", "payload.min_kg"],
+    [
+        "gravity",
+        "limits",
+        "geometry.l3_m",
+        "joints.J5",
+        "joints.J2.velocty",
+        "inertia.link3",
+        "inertia.link1.izz",
+        "payload.min_kg",
+    ],
 )
 def test_robot_unknown_key(path):
     d = robot_dict()
@@ -191,8 +223,7 @@ def test_robot_bad_string(path, value):
         robot_from_dict(d, ROBOT)
 
 
-@pytest.mark.parametrize("section", ["geometry", "joints", "joints.J3", "inertia.link1",
-                                     "payload"])
+@pytest.mark.parametrize("section", ["geometry", "joints", "joints.J3", "inertia.link1", "payload"])
 @pytest.mark.parametrize("value", [[1, 2], 5, "x", None])
 def test_robot_section_not_a_mapping(section, value):
     d = robot_dict()
@@ -230,10 +261,16 @@ def test_robot_nonpositive_limit(joint, key, value, shown):
         robot_from_dict(d, ROBOT)
 
 
-@pytest.mark.parametrize(("path", "value"), [("geometry.l1_m", 0), ("geometry.l2_m", -0.2),
-                                             ("geometry.h2_m", 0.0),
-                                             ("inertia.link1.mass_kg", 0),
-                                             ("inertia.tool.mass_kg", -0.1)])
+@pytest.mark.parametrize(
+    ("path", "value"),
+    [
+        ("geometry.l1_m", 0),
+        ("geometry.l2_m", -0.2),
+        ("geometry.h2_m", 0.0),
+        ("inertia.link1.mass_kg", 0),
+        ("inertia.tool.mass_kg", -0.1),
+    ],
+)
 def test_robot_nonpositive_geometry_and_mass(path, value):
     d = robot_dict()
     _set(d, path, value)
@@ -241,9 +278,15 @@ def test_robot_nonpositive_geometry_and_mass(path, value):
         robot_from_dict(d, ROBOT)
 
 
-@pytest.mark.parametrize(("path", "value"), [("inertia.quill.izz_kgm2", -1e-6),
-                                             ("payload.rated_kg", -1), ("gravity_m_s2", -9.81),
-                                             ("inertia.link1.com_m", -0.01)])
+@pytest.mark.parametrize(
+    ("path", "value"),
+    [
+        ("inertia.quill.izz_kgm2", -1e-6),
+        ("payload.rated_kg", -1),
+        ("gravity_m_s2", -9.81),
+        ("inertia.link1.com_m", -0.01),
+    ],
+)
 def test_robot_negative_value(path, value):
     d = robot_dict()
     _set(d, path, value)
@@ -286,16 +329,18 @@ def test_robot_full_turn_range_is_allowed():
 def test_robot_j3_range_in_mm_fails():
     d = robot_dict()
     d["joints"]["J3"]["position_max"] = 200
-    with pytest.raises(ConfigError,
-                       match=expect(ROBOT, "joints.J3.position_max", "must be <= 2 (got 200)")):
+    with pytest.raises(
+        ConfigError, match=expect(ROBOT, "joints.J3.position_max", "must be <= 2 (got 200)")
+    ):
         robot_from_dict(d, ROBOT)
 
 
 def test_robot_j3_negative_min_fails():
     d = robot_dict()
     d["joints"]["J3"]["position_min"] = -0.01
-    with pytest.raises(ConfigError,
-                       match=expect(ROBOT, "joints.J3.position_min", "must be >= 0 (got -0.01)")):
+    with pytest.raises(
+        ConfigError, match=expect(ROBOT, "joints.J3.position_min", "must be >= 0 (got -0.01)")
+    ):
         robot_from_dict(d, ROBOT)
 
 
@@ -320,8 +365,7 @@ def test_robot_com_checked_against_its_own_link_length():
 def test_robot_payload_max_below_rated_fails():
     d = robot_dict()
     d["payload"]["max_kg"] = 1.0
-    with pytest.raises(ConfigError,
-                       match=expect(ROBOT, "payload.max_kg", "must be >= 2 (got 1)")):
+    with pytest.raises(ConfigError, match=expect(ROBOT, "payload.max_kg", "must be >= 2 (got 1)")):
         robot_from_dict(d, ROBOT)
     d["payload"]["max_kg"] = 2.0  # equal is fine
     assert robot_from_dict(d, ROBOT).payload_max_kg == 2.0
@@ -336,8 +380,9 @@ def test_robot_default_source_label():
 
 @pytest.mark.parametrize("data", [[1, 2], "cobra", 3, None])
 def test_robot_top_level_not_a_mapping(data):
-    with pytest.raises(ConfigError,
-                       match=expect(ROBOT, "(top level)", "must be a mapping of keys")):
+    with pytest.raises(
+        ConfigError, match=expect(ROBOT, "(top level)", "must be a mapping of keys")
+    ):
         robot_from_dict(data, ROBOT)
 
 
@@ -346,10 +391,27 @@ def test_robot_top_level_not_a_mapping(data):
 
 @pytest.mark.parametrize(
     "path",
-    ["name", "base", "arm", "storage", "grid", "pawn", "clearance_m", "pawn_gap_m",
-     "vertical_drift_m", "magnet", "retention_accel_m_s2", "settle_s", "start",
-     "base.yaw_rad", "storage.slots", "storage.rows", "grid.pitch_m", "pawn.height_m",
-     "magnet.dwell_s"],
+    [
+        "name",
+        "base",
+        "arm",
+        "storage",
+        "grid",
+        "pawn",
+        "clearance_m",
+        "pawn_gap_m",
+        "vertical_drift_m",
+        "magnet",
+        "retention_accel_m_s2",
+        "settle_s",
+        "start",
+        "base.yaw_rad",
+        "storage.slots",
+        "storage.rows",
+        "grid.pitch_m",
+        "pawn.height_m",
+        "magnet.dwell_s",
+    ],
 )
 def test_cell_missing_key(path):
     d = cell_dict()
@@ -382,8 +444,17 @@ def test_cell_storage_rows_accept_integer_keys(cell):
 
 @pytest.mark.parametrize(
     "path",
-    ["clearence_m", "robot", "base.z_m", "storage.pitch", "storage.rows.3", "grid.x1_m",
-     "pawn.colour", "magnet.ouput", "storage.rows.1.z_m"],
+    [
+        "clearence_m",
+        "robot",
+        "base.z_m",
+        "storage.pitch",
+        "storage.rows.3",
+        "grid.x1_m",
+        "pawn.colour",
+        "magnet.ouput",
+        "storage.rows.1.z_m",
+    ],
 )
 def test_cell_unknown_key(path):
     d = cell_dict()
@@ -459,8 +530,9 @@ def test_cell_bad_value(path, value, message):
 def test_cell_unknown_arm(arm):
     d = cell_dict()
     d["arm"] = arm
-    with pytest.raises(ConfigError,
-                       match=expect(CELL, "arm", f"must be one of lefty, righty (got {arm!r})")):
+    with pytest.raises(
+        ConfigError, match=expect(CELL, "arm", f"must be one of lefty, righty (got {arm!r})")
+    ):
         cell_from_dict(d, CELL)
 
 
@@ -473,13 +545,15 @@ def test_cell_righty_accepted():
 def test_cell_too_few_storage_slots():
     d = cell_dict()
     d["storage"]["slots"] = 4
-    with pytest.raises(ConfigError,
-                       match=expect(CELL, "storage.slots", "must be >= 5 for a 3x3 grid (got 4)")):
+    with pytest.raises(
+        ConfigError, match=expect(CELL, "storage.slots", "must be >= 5 for a 3x3 grid (got 4)")
+    ):
         cell_from_dict(d, CELL)
     d["grid"]["size"] = 4  # 16 circles: 8 pawns each
     d["storage"]["slots"] = 7
-    with pytest.raises(ConfigError,
-                       match=expect(CELL, "storage.slots", "must be >= 8 for a 4x4 grid (got 7)")):
+    with pytest.raises(
+        ConfigError, match=expect(CELL, "storage.slots", "must be >= 8 for a 4x4 grid (got 7)")
+    ):
         cell_from_dict(d, CELL)
     d["storage"]["slots"] = 8
     assert cell_from_dict(d, CELL).pawns_per_player == (8, 8)
@@ -488,8 +562,12 @@ def test_cell_too_few_storage_slots():
 def test_cell_clearance_too_small_for_gap_and_pawn():
     d = cell_dict()
     d["clearance_m"] = 0.010  # gap 0.005 + pawn 0.008 = 0.013 needed
-    with pytest.raises(ConfigError, match=expect(
-            CELL, "clearance_m", "must leave a carried pawn 0.005 m above the others (>= 0.013)")):
+    with pytest.raises(
+        ConfigError,
+        match=expect(
+            CELL, "clearance_m", "must leave a carried pawn 0.005 m above the others (>= 0.013)"
+        ),
+    ):
         cell_from_dict(d, CELL)
     d["clearance_m"] = 0.020
     d["pawn"]["height_m"] = 0.016  # 0.005 + 0.016 = 0.021 > 0.020
@@ -505,8 +583,9 @@ def test_cell_top_level_not_a_mapping(data):
         cell_from_dict(data, CELL)
 
 
-@pytest.mark.parametrize("section", ["base", "storage", "storage.rows", "storage.rows.1", "grid",
-                                     "pawn", "magnet"])
+@pytest.mark.parametrize(
+    "section", ["base", "storage", "storage.rows", "storage.rows.1", "grid", "pawn", "magnet"]
+)
 def test_cell_section_not_a_mapping(section):
     d = cell_dict()
     _set(d, section, [0.0, 0.0])
@@ -534,8 +613,9 @@ def test_file_error_names_the_file(tmp_path):
     d = robot_dict()
     d["joints"]["J2"]["velocity"] = -1
     path = _write(tmp_path, "my_robot.yaml", d)
-    with pytest.raises(ConfigError,
-                       match=expect("my_robot.yaml", "joints.J2.velocity", "must be > 0 (got -1)")):
+    with pytest.raises(
+        ConfigError, match=expect("my_robot.yaml", "joints.J2.velocity", "must be > 0 (got -1)")
+    ):
         load_robot(path)
 
 
@@ -543,12 +623,14 @@ def test_file_nan_and_inf_literals(tmp_path):
     text = (CONFIGS / ROBOT).read_text(encoding="utf-8")
     bad = tmp_path / "nan.yaml"
     bad.write_text(text.replace("velocity: 12.566", "velocity: .nan"), encoding="utf-8")
-    with pytest.raises(ConfigError,
-                       match=expect("nan.yaml", "joints.J2.velocity", "must be finite (got nan)")):
+    with pytest.raises(
+        ConfigError, match=expect("nan.yaml", "joints.J2.velocity", "must be finite (got nan)")
+    ):
         load_robot(bad)
     bad.write_text(text.replace("acceleration: 20.0", "acceleration: .inf"), encoding="utf-8")
-    with pytest.raises(ConfigError, match=expect("nan.yaml", "joints.J3.acceleration",
-                                                 "must be finite (got inf)")):
+    with pytest.raises(
+        ConfigError, match=expect("nan.yaml", "joints.J3.acceleration", "must be finite (got inf)")
+    ):
         load_robot(bad)
 
 
@@ -562,12 +644,14 @@ def test_file_unknown_key_from_text(tmp_path):
 
 @pytest.mark.parametrize("loader", [load_robot, load_cell])
 @pytest.mark.parametrize(
-    "text", ["- a\n- b\n", "just a string\n", "42\n", "", "# only a comment\n"])
+    "text", ["- a\n- b\n", "just a string\n", "42\n", "", "# only a comment\n"]
+)
 def test_file_top_level_not_a_mapping(tmp_path, loader, text):
     path = tmp_path / "list.yaml"
     path.write_text(text, encoding="utf-8")
-    with pytest.raises(ConfigError,
-                       match=expect("list.yaml", "(top level)", "must be a mapping of keys")):
+    with pytest.raises(
+        ConfigError, match=expect("list.yaml", "(top level)", "must be a mapping of keys")
+    ):
         loader(path)
 
 
@@ -624,15 +708,17 @@ def test_scaled_composes(robot):
     np.testing.assert_allclose(s.jerk, robot.limits.jerk * 0.25)
 
 
-@pytest.mark.parametrize("k", [0, 0.0, -0.5, 1.0000001, 2, math.nan, math.inf, -math.inf, "0.5",
-                               None])
+@pytest.mark.parametrize(
+    "k", [0, 0.0, -0.5, 1.0000001, 2, math.nan, math.inf, -math.inf, "0.5", None]
+)
 def test_scaled_out_of_range(robot, k):
     with pytest.raises(ConfigError, match=re.escape("speed factor must be in (0, 1]")):
         robot.limits.scaled(k)
 
 
 @pytest.mark.parametrize(
-    "name", ["position_min", "position_max", "velocity", "acceleration", "jerk", "effort"])
+    "name", ["position_min", "position_max", "velocity", "acceleration", "jerk", "effort"]
+)
 def test_limits_arrays_read_only(robot, name):
     arr = getattr(robot.limits, name)
     with pytest.raises(ValueError):

@@ -54,8 +54,15 @@ def assert_same_joints(q_got, q_want, tol=TOL):
         ((math.pi, 0, 0.05, 0), (-(L1 + L2), 0, H2 - 0.05, math.pi)),
         ((0, math.pi, 0, 0), (L1 - L2, 0, H2, math.pi)),
         ((-HALF_PI, 0, 0, 0), (0, -(L1 + L2), H2, -HALF_PI)),
-        ((0.3, -0.5, 0.0, 1.1), (L1 * math.cos(0.3) + L2 * math.cos(-0.2),
-                                 L1 * math.sin(0.3) + L2 * math.sin(-0.2), H2, 0.9)),
+        (
+            (0.3, -0.5, 0.0, 1.1),
+            (
+                L1 * math.cos(0.3) + L2 * math.cos(-0.2),
+                L1 * math.sin(0.3) + L2 * math.sin(-0.2),
+                H2,
+                0.9,
+            ),
+        ),
     ],
 )
 def test_forward_hand_computed(q, pose):
@@ -71,8 +78,9 @@ def test_forward_j4_changes_only_theta():
 
 def test_forward_uses_the_geometry():
     geo = Geometry(l1_m=0.325, l2_m=0.275, h2_m=0.190)
-    np.testing.assert_allclose(forward(geo, [0, HALF_PI, 0.01, 0]), [0.325, 0.275, 0.18, HALF_PI],
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        forward(geo, [0, HALF_PI, 0.01, 0]), [0.325, 0.275, 0.18, HALF_PI], atol=1e-15
+    )
 
 
 def test_forward_xy_matches_forward():
@@ -139,8 +147,13 @@ def test_ik_of_fk_is_identity(j1, j2, j3, j4, arm):
 
 
 @settings(max_examples=300, deadline=None)
-@given(r=RADIUS, phi=ANGLE, z=ZS, theta=st.floats(-math.pi, math.pi),
-       arm=st.sampled_from(["lefty", "righty"]))
+@given(
+    r=RADIUS,
+    phi=ANGLE,
+    z=ZS,
+    theta=st.floats(-math.pi, math.pi),
+    arm=st.sampled_from(["lefty", "righty"]),
+)
 def test_fk_of_ik_is_identity(r, phi, z, theta, arm):
     pose = np.array([r * math.cos(phi), r * math.sin(phi), z, theta])
     q = inverse(GEO, pose, arm)
@@ -168,8 +181,15 @@ def test_vectorised_equals_per_row(arm):
     rng = np.random.default_rng(3)
     n = 64
     sign = 1 if arm == "lefty" else -1
-    q = np.stack([rng.uniform(-3, 3, n), sign * rng.uniform(0.05, 3.0, n), rng.uniform(0, 0.2, n),
-                  rng.uniform(-6, 6, n)], -1)
+    q = np.stack(
+        [
+            rng.uniform(-3, 3, n),
+            sign * rng.uniform(0.05, 3.0, n),
+            rng.uniform(0, 0.2, n),
+            rng.uniform(-6, 6, n),
+        ],
+        -1,
+    )
     poses = forward(GEO, q)
     assert poses.shape == (n, 4)
     for i in range(n):
@@ -182,8 +202,9 @@ def test_vectorised_equals_per_row(arm):
     # higher-rank batches broadcast too
     cube = q.reshape(4, 16, 4)
     np.testing.assert_array_equal(forward(GEO, cube), poses.reshape(4, 16, 4))
-    np.testing.assert_array_equal(inverse(GEO, poses.reshape(4, 16, 4), arm),
-                                  back.reshape(4, 16, 4))
+    np.testing.assert_array_equal(
+        inverse(GEO, poses.reshape(4, 16, 4), arm), back.reshape(4, 16, 4)
+    )
 
 
 def test_single_pose_shapes():
@@ -209,8 +230,14 @@ def _reach_by(err: UnreachableError) -> float:
 @pytest.mark.parametrize("arm", ["lefty", "righty"])
 @pytest.mark.parametrize(
     ("r", "by"),
-    [(L1 + L2 + 0.05, 0.05), (L1 + L2 + 0.001, 0.001), (1.0, 1.0 - (L1 + L2)),
-     (abs(L1 - L2) - 0.03, 0.03), (0.0, abs(L1 - L2)), (0.05, abs(L1 - L2) - 0.05)],
+    [
+        (L1 + L2 + 0.05, 0.05),
+        (L1 + L2 + 0.001, 0.001),
+        (1.0, 1.0 - (L1 + L2)),
+        (abs(L1 - L2) - 0.03, 0.03),
+        (0.0, abs(L1 - L2)),
+        (0.05, abs(L1 - L2) - 0.05),
+    ],
 )
 def test_unreachable_pose(arm, r, by):
     phi = 0.7
@@ -283,8 +310,9 @@ def test_tool_xy_acceleration_hand_computed():
     ax, ay = tool_xy_acceleration(GEO, np.zeros(4), np.zeros(4), np.array([3.0, 0, 0, 0]))
     assert (ax, ay) == (pytest.approx(0.0, abs=1e-12), pytest.approx((L1 + L2) * 3.0))
     # J3 and J4 never move the tool horizontally
-    ax, ay = tool_xy_acceleration(GEO, np.zeros(4), np.array([0, 0, 1.0, 5.0]),
-                                  np.array([0, 0, 9.0, 7.0]))
+    ax, ay = tool_xy_acceleration(
+        GEO, np.zeros(4), np.array([0, 0, 1.0, 5.0]), np.array([0, 0, 9.0, 7.0])
+    )
     assert (ax, ay) == (0.0, 0.0)
 
 
@@ -306,11 +334,14 @@ def test_check_joint_ranges_inside(limits):
 @pytest.mark.parametrize("side", ["below", "above"])
 def test_check_joint_ranges_names_the_joint(limits, index, name, side):
     q = np.array([0.0, 1.0, 0.1, 0.0])
-    q[index] = (limits.position_min[index] - 0.01 if side == "below"
-                else limits.position_max[index] + 0.01)
-    with pytest.raises(UnreachableError,
-                       match=rf"^location s1,3 is unreachable: {name} = -?\d+\.\d{{4}} is {side} "
-                             rf"its range by 0\.0100") as info:
+    q[index] = (
+        limits.position_min[index] - 0.01 if side == "below" else limits.position_max[index] + 0.01
+    )
+    with pytest.raises(
+        UnreachableError,
+        match=rf"^location s1,3 is unreachable: {name} = -?\d+\.\d{{4}} is {side} "
+        rf"its range by 0\.0100",
+    ) as info:
         check_joint_ranges(limits, q, "s1,3")
     assert info.value.location == "s1,3"
     assert info.value.detail.startswith(name)

@@ -56,8 +56,14 @@ def time_leg(leg: Leg, work: Workcell, method: str, limits: LimitSet) -> Traject
 
 
 def _leg_key(leg: Leg) -> tuple:
-    return (leg.src.name, leg.dst.name, leg.src_down, leg.dst_down, leg.carrying,
-            leg.waypoints.tobytes())
+    return (
+        leg.src.name,
+        leg.dst.name,
+        leg.src_down,
+        leg.dst_down,
+        leg.carrying,
+        leg.waypoints.tobytes(),
+    )
 
 
 @dataclass
@@ -137,8 +143,7 @@ def time_plan(
         else:
             parts.append(_dwell(step, step.place.q_pick, method, jerk))
     if not parts:
-        return Trajectory((PolySegment.hold(plan.start.q_clear, 0.0),), ("rest",), (), method,
-                          jerk)
+        return Trajectory((PolySegment.hold(plan.start.q_clear, 0.0),), ("rest",), (), method, jerk)
     traj = concatenate(parts)
     if validate:
         check(traj, work, limits)

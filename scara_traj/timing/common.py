@@ -43,9 +43,7 @@ def trapezoid_profile(v_max: float, a_max: float) -> tuple[float, float, float]:
     return v_max / a_max, 1.0 / v_max - v_max / a_max, v_max
 
 
-def line_bounds(
-    delta: np.ndarray, limits: LimitSet, jerk: bool
-) -> tuple[float, float, float]:
+def line_bounds(delta: np.ndarray, limits: LimitSet, jerk: bool) -> tuple[float, float, float]:
     """Bounds on the unit path s ∈ [0, 1] of the line q0 + delta·s (time synchronisation).
 
     Returns:
@@ -111,9 +109,7 @@ def _ruckig_1dof(v: float, a: float, j: float) -> list[tuple]:
     if result not in (ruckig.Result.Working, ruckig.Result.Finished):
         raise InfeasibleError(f"ruckig found no S-curve for a unit line ({result})")
     prof = traj.profiles[0][0]
-    return [
-        (prof.t[k], prof.p[k], prof.v[k], prof.a[k], prof.j[k]) for k in range(7)
-    ]
+    return [(prof.t[k], prof.p[k], prof.v[k], prof.a[k], prof.j[k]) for k in range(7)]
 
 
 def scurve_line(q0: np.ndarray, q1: np.ndarray, limits: LimitSet) -> PolySegment:
@@ -127,7 +123,9 @@ def scurve_line(q0: np.ndarray, q1: np.ndarray, limits: LimitSet) -> PolySegment
     return _line_segment(q0, delta, _ruckig_1dof(v, a, j))
 
 
-def poly_from_ruckig(traj: ruckig.Trajectory, q_hold: np.ndarray, dofs: Sequence[int]) -> PolySegment:
+def poly_from_ruckig(
+    traj: ruckig.Trajectory, q_hold: np.ndarray, dofs: Sequence[int]
+) -> PolySegment:
     """Convert a ruckig trajectory to a :class:`PolySegment`.
 
     Args:
@@ -191,14 +189,16 @@ def leg_trajectory(
         )
     places = {leg.src.name: (leg.src.x_m, leg.src.y_m), leg.dst.name: (leg.dst.x_m, leg.dst.y_m)}
     return Trajectory(
-        tuple(segments), tuple(labels), events, method, jerk,
+        tuple(segments),
+        tuple(labels),
+        events,
+        method,
+        jerk,
         places=tuple((k, x, y) for k, (x, y) in places.items()),
     )
 
 
-def slow_down_factor(
-    work: Workcell, limits: LimitSet, samples: Samples, jerk: bool
-) -> float:
+def slow_down_factor(work: Workcell, limits: LimitSet, samples: Samples, jerk: bool) -> float:
     """Largest time-scaling factor λ ≤ 1 that brings ``samples`` inside every rate limit.
 
     Under a uniform slow-down t → t/λ, velocities scale by λ, accelerations and the
@@ -212,12 +212,15 @@ def slow_down_factor(
     bounds = [1.0]
     with np.errstate(divide="ignore", invalid="ignore"):
         bounds.append(float(np.min(lim.velocity / np.max(np.abs(samples.qd), axis=0))))
-        bounds.append(math.sqrt(float(np.min(lim.acceleration / np.max(np.abs(samples.qdd), axis=0)))))
+        bounds.append(
+            math.sqrt(float(np.min(lim.acceleration / np.max(np.abs(samples.qdd), axis=0))))
+        )
         if jerk:
             bounds.append(float(np.min(lim.jerk / np.max(np.abs(samples.qddd), axis=0))) ** (1 / 3))
         tau = joint_torques(work, samples, limits.payload_kg)
-        still = Samples(samples.t, samples.q, 0 * samples.qd, 0 * samples.qdd, samples.qddd,
-                        samples.magnet)
+        still = Samples(
+            samples.t, samples.q, 0 * samples.qd, 0 * samples.qdd, samples.qddd, samples.magnet
+        )
         tau_g = joint_torques(work, still, limits.payload_kg)
         if np.any(np.abs(tau_g) > lim.effort):
             j = int(np.argmax(np.max(np.abs(tau_g) / lim.effort, axis=0)))
@@ -234,8 +237,9 @@ def slow_down_factor(
             from scara_traj.kinematics import tool_xy_acceleration
 
             m = samples.magnet
-            ax, ay = tool_xy_acceleration(work.robot.geometry, samples.q[m], samples.qd[m],
-                                          samples.qdd[m])
+            ax, ay = tool_xy_acceleration(
+                work.robot.geometry, samples.q[m], samples.qd[m], samples.qdd[m]
+            )
             peak = float(np.max(np.hypot(ax, ay)))
             if peak > 0:
                 bounds.append(math.sqrt(limits.retention_accel_m_s2 / peak))

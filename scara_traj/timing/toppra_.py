@@ -96,7 +96,9 @@ def _constraints(leg: Leg, work: Workcell, limits: LimitSet, margin: float) -> l
     dyn = _dynamics(work, limits.payload_kg if leg.carrying else 0.0)
     out.append(
         c.JointTorqueConstraint(
-            dyn.inverse_dynamics, np.stack([-lim.effort, lim.effort], axis=1) * margin, np.zeros(4),
+            dyn.inverse_dynamics,
+            np.stack([-lim.effort, lim.effort], axis=1) * margin,
+            np.zeros(4),
             discretization_scheme=interp,
         )
     )
@@ -111,15 +113,20 @@ def _constraints(leg: Leg, work: Workcell, limits: LimitSet, margin: float) -> l
             return np.array(tool_xy_acceleration(geo, q, qd, qdd))
 
         out.append(
-            c.SecondOrderConstraint(tool_acc, lambda _q: F, lambda _q: g, 4,
-                                    discretization_scheme=interp)
+            c.SecondOrderConstraint(
+                tool_acc, lambda _q: F, lambda _q: g, 4, discretization_scheme=interp
+            )
         )
     return out
 
 
 def parametrize(
-    leg: Leg, work: Workcell, limits: LimitSet, lift_m: float = LIFT_M,
-    n_transit: int = N_TRANSIT, margin: float = MARGIN,
+    leg: Leg,
+    work: Workcell,
+    limits: LimitSet,
+    lift_m: float = LIFT_M,
+    n_transit: int = N_TRANSIT,
+    margin: float = MARGIN,
 ) -> PathSegment:
     """toppra's time-optimal parametrisation of the leg's blended path (not yet checked).
 
@@ -129,7 +136,9 @@ def parametrize(
     path = leg_path(leg, lift_m)
     grid = leg_grid(path, n_transit, N_LINE)
     instance = toppra.algorithm.TOPPRA(
-        _constraints(leg, work, limits, margin), _Path(path), gridpoints=grid,
+        _constraints(leg, work, limits, margin),
+        _Path(path),
+        gridpoints=grid,
         solver_wrapper="seidel",
     )
     try:
