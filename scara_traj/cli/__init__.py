@@ -1,0 +1,81 @@
+"""Command-line interface: ``scara-traj SUBCOMMAND ...``.
+
+The CLI is the only place that reads files or prints. Every subcommand lives in its own
+module of this package with ``add_parser(subparsers)`` and ``run(args) -> int``. Any
+:class:`~scara_traj.errors.ScaraTrajError` (and any bad argument) becomes one line on stderr
+and exit code 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+from collections.abc import Sequence
+
+from scara_traj.errors import ScaraTrajError
+
+SUBCOMMANDS: tuple[str, ...] = (
+    "info",
+    "urdf",
+    "play",
+    "export",
+    "sort",
+    "bench",
+    "plot",
+    "animate",
+)
+
+
+class UsageError(ScaraTrajError):
+    """A bad command-line argument."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line and exit code 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _available() -> list[tuple[str, object]]:
+    mods = []
+    for name in SUBCOMMANDS:
+        try:
+            mods.append((name, importlib.import_module(f"scara_traj.cli.{name}")))
+        except ModuleNotFoundError as err:
+            if err.name != f"scara_traj.cli.{name}":
+                raise
+    return mods
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every available subcommand."""
+    parser = _Parser(prog="scara-traj", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for _, mod in _available():
+        mod.add_parser(sub)  # type: ignore[attr-defined]
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (0 success, 2 bad input)."""
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    try:
+        args = build_parser().parse_args(argv)
+        return int(args.run(args))
+    except ScaraTrajError as err:
+        msg = str(err).replace("\n", " ")
+        print(f"scara-traj: error: {msg}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("scara-traj: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
