@@ -123,18 +123,18 @@ def scurve_line(q0: np.ndarray, q1: np.ndarray, limits: LimitSet) -> PolySegment
     return _line_segment(q0, delta, _ruckig_1dof(v, a, j))
 
 
-def poly_from_ruckig(
-    traj: ruckig.Trajectory, q_hold: np.ndarray, dofs: Sequence[int]
-) -> PolySegment:
-    """Convert a ruckig trajectory to a :class:`PolySegment`.
+def poly_from_ruckig(traj: ruckig.Trajectory, offset: np.ndarray, basis: np.ndarray) -> PolySegment:
+    """Convert a ruckig trajectory over n degrees of freedom x to a :class:`PolySegment`.
+
+    Joint values are ``q = offset + basis @ x``: a unit column drives one joint directly, a
+    column (Δ1, Δ2, 0, 0) moves J1 and J2 along a straight joint-space line.
 
     Args:
-        traj: A computed ruckig trajectory over ``len(dofs)`` degrees of freedom.
-        q_hold: Joint values of the joints not in ``dofs`` (held still).
-        dofs: Which joints (0..3) the ruckig degrees of freedom drive.
+        traj: A computed ruckig trajectory.
+        offset: Joint values at x = 0, shape (4,).
+        basis: Shape (4, n).
     """
     duration = traj.duration
-    # Phase boundaries of every dof (brake pre-phase included), merged.
     edges = {0.0, duration}
     per_dof = []
     for prof in traj.profiles[0]:
@@ -156,20 +156,21 @@ def poly_from_ruckig(
     breaks = np.array(sorted(e for e in edges if e <= duration))
     breaks = breaks[np.concatenate([[True], np.diff(breaks) > 1e-12])]
     breaks[-1] = duration
-    coeffs = np.zeros((len(breaks) - 1, DOF, 4))
-    coeffs[:, :, 0] = q_hold
-    for d, pieces in zip(dofs, per_dof, strict=True):
+    x = np.zeros((len(breaks) - 1, len(per_dof), 4))
+    for d, pieces in enumerate(per_dof):
         starts = np.array([p[0] for p in pieces])
         for i, tb in enumerate(breaks[:-1]):
             k = max(int(np.searchsorted(starts, tb + 1e-12, side="right")) - 1, 0)
             t_k, p, v, a, j = pieces[k]
             tau = tb - t_k
-            coeffs[i, d] = (
+            x[i, d] = (
                 p + tau * (v + tau * (a / 2 + tau * j / 6)),
                 v + tau * (a + tau * j / 2),
                 a + tau * j,
                 j,
             )
+    coeffs = np.einsum("jd,idc->ijc", np.asarray(basis, dtype=float), x)
+    coeffs[:, :, 0] += np.asarray(offset, dtype=float)
     return PolySegment(breaks, coeffs)
 
 
