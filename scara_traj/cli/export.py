@@ -1,0 +1,82 @@
+"""``scara-traj export``: a timed game and/or sort as CSV, JSON, ROS YAML or a V+ program."""
+
+from __future__ import annotations
+
+import argparse
+
+from scara_traj.cli.common import add_motion_args, add_setup_args, load_work, write_atomic
+from scara_traj.cycle import ORDERS, PARTS, time_cycle
+from scara_traj.export import metadata, to_csv, to_json, to_ros, to_vplus
+from scara_traj.game import parse_transcript
+from scara_traj.timing import METHODS
+from scara_traj.trajectory import concatenate
+from scara_traj.validate import limit_set
+
+FORMATS = ("csv", "json", "ros", "vplus")
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("export", help="export the timed trajectory of a game and its sort")
+    p.add_argument("--method", choices=METHODS, default="toppra", help="timing method")
+    p.add_argument("--moves", required=True, help='transcript, e.g. "5 1 9 3 7"')
+    p.add_argument("--part", choices=PARTS, default="both", help="game, sort or both")
+    p.add_argument(
+        "--format",
+        choices=FORMATS,
+        default=None,
+        help="output format (default: from the file extension, else csv)",
+    )
+    p.add_argument("--rate", type=float, default=1000.0, help="sampling rate [Hz]")
+    p.add_argument("--policy", choices=ORDERS, default="seed", help="game slot policy")
+    p.add_argument("--order", choices=ORDERS, default="seed", help="sort order")
+    p.add_argument("-o", "--output", required=True, help="file to write")
+    add_setup_args(p)
+    add_motion_args(p)
+    p.set_defaults(run=run)
+
+
+def _format(args: argparse.Namespace) -> str:
+    if args.format:
+        return args.format
+    ext = args.output.rsplit(".", 1)[-1].lower() if "." in args.output else ""
+    return {"json": "json", "yaml": "ros", "yml": "ros", "v2": "vplus", "pg": "vplus"}.get(
+        ext, "csv"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    work = load_work(args)
+    limits = limit_set(work, args.speed, args.payload)
+    moves = parse_transcript(args.moves, work.cell.grid_size)
+    timed = time_cycle(work, moves, args.method, limits, args.policy, args.order)
+    traj = timed.part(args.part)
+    meta = metadata(traj, work, limits)
+    meta.update(moves=list(moves), part=args.part, board=timed.plan.board)
+    fmt = _format(args)
+    if fmt == "csv":
+        text = to_csv(traj, args.rate, meta)
+    elif fmt == "json":
+        text = to_json(traj, meta, args.rate)
+    elif fmt == "ros":
+        text = to_ros(traj, args.rate)
+    else:
+        plans = (
+            [timed.plan.game]
+            if args.part == "game"
+            else ([timed.plan.sort] if args.part == "sort" else [timed.plan.game, timed.plan.sort])
+        )
+        text = "\n".join(
+            to_vplus(p, work, limits, program=f"{name}")
+            for p, name in zip(
+                plans, ("game", "sort") if args.part != "sort" else ("sort",), strict=False
+            )
+        )
+    write_atomic(args.output, lambda f: f.write(text))
+    print(
+        f"wrote {args.output} ({fmt}): {args.method} {args.part}, {traj.duration_s:.4f} s, "
+        f"{len(traj.events)} magnet events"
+    )
+    return 0
+
+
+__all__ = ["FORMATS", "add_parser", "concatenate", "run"]

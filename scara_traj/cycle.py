@@ -1,0 +1,162 @@
+"""A game and its sort, planned and timed end to end (what the CLI exports, plots, benches).
+
+Game cycle: from the start pose to the final depart after the last placement. Sort cycle:
+from there to the final depart after the last pawn is stored (SPEC §4). The slot policy of
+the game (``seed`` or ``optimal``) and the order of the sort (``seed`` or ``optimal``) are
+parameters; ``optimal`` uses :mod:`scara_traj.sequencing`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from scara_traj.cell import Workcell
+from scara_traj.errors import InvalidMoveError
+from scara_traj.planner import Plan, plan_jobs
+from scara_traj.tasks import Job, plan_game, sort_jobs_seed
+from scara_traj.timing import LegCache, time_plan
+from scara_traj.trajectory import Trajectory, concatenate
+from scara_traj.validate import LimitSet
+
+PARTS: tuple[str, ...] = ("game", "sort", "both")
+ORDERS: tuple[str, ...] = ("seed", "optimal")
+
+
+@dataclass(frozen=True)
+class CyclePlan:
+    """The jobs and plans of a game and its sort.
+
+    Attributes:
+        game_jobs: One job per placement.
+        sort_jobs: The sort's jobs (empty when the board is empty).
+        game: The game's plan (from above the cell's start location).
+        sort: The sort's plan (from above the last circle played), or None for an empty
+            board.
+        board: The final board as its 9-character string.
+    """
+
+    game_jobs: tuple[Job, ...]
+    sort_jobs: tuple[Job, ...]
+    game: Plan
+    sort: Plan | None
+    board: str
+
+
+def plan_cycle(
+    work: Workcell,
+    moves: Sequence[int],
+    cache: LegCache,
+    policy: str = "seed",
+    order: str = "seed",
+) -> CyclePlan:
+    """Plan a game from ``moves`` and the sort that clears its board.
+
+    The sort clears whatever the transcript leaves on the board, over or not (the ``sort``
+    subcommand has ``--require-terminal`` for a strict check).
+
+    Args:
+        work: Robot and cell.
+        moves: Circle numbers in play order.
+        cache: Leg timings of the method and limits the cycle will be timed with (the
+            ``optimal`` choices are optimised for them).
+        policy: Slot policy of the game: ``seed`` or ``optimal``.
+        order: Sort order: ``seed`` (the report's) or ``optimal``.
+
+    Raises:
+        InvalidMoveError: for an illegal transcript, policy or order.
+    """
+    if order not in ORDERS:
+        raise InvalidMoveError(f"sort order must be one of {', '.join(ORDERS)} (got {order!r})")
+    if policy == "optimal":
+        from scara_traj.sequencing import optimise_game_slots
+
+        seed_plan = plan_game(work, moves, "seed")
+        slots = optimise_game_slots(work, seed_plan.game.moves, cache)[0]
+        jobs = tuple(
+            Job(slot, job.place, job.player)
+            for slot, job in zip(slots, seed_plan.jobs, strict=True)
+        )
+        state = seed_plan.state.__class__.start(work)
+        for job in jobs:
+            state = state.apply(job)
+        game = seed_plan.game
+    else:
+        gp = plan_game(work, moves, policy)
+        jobs, state, game = gp.jobs, gp.state, gp.game
+    game_plan = plan_jobs(work, jobs)
+    board = game.final
+    if not any(board.cells):
+        return CyclePlan(jobs, (), game_plan, None, str(board))
+    empty = [s for p in (1, 2) for s in state.empty_slots(p)]
+    start = game_plan.end.name
+    if order == "optimal":
+        from scara_traj.sequencing import optimise_sort
+
+        sort_jobs = optimise_sort(work, board, cache, start=start, empty_slots=empty).jobs
+    else:
+        sort_jobs = sort_jobs_seed(work, board, empty)
+    return CyclePlan(
+        jobs, tuple(sort_jobs), game_plan, plan_jobs(work, sort_jobs, start), str(board)
+    )
+
+
+@dataclass(frozen=True)
+class CycleTiming:
+    """A timed game and sort.
+
+    Attributes:
+        plan: What was timed.
+        game: The game cycle's trajectory.
+        sort: The sort cycle's trajectory, or None when the board is empty.
+    """
+
+    plan: CyclePlan
+    game: Trajectory
+    sort: Trajectory | None
+
+    @property
+    def game_s(self) -> float:
+        """Game cycle time [s]."""
+        return self.game.duration_s
+
+    @property
+    def sort_s(self) -> float:
+        """Sort cycle time [s] (0 without a sort)."""
+        return self.sort.duration_s if self.sort is not None else 0.0
+
+    def part(self, part: str) -> Trajectory:
+        """The trajectory of ``game``, ``sort`` or ``both``.
+
+        Raises:
+            InvalidMoveError: for the sort of an empty board, or an unknown part.
+        """
+        if part not in PARTS:
+            raise InvalidMoveError(f"part must be one of {', '.join(PARTS)} (got {part!r})")
+        if part == "game":
+            return self.game
+        if self.sort is None:
+            raise InvalidMoveError(f"the board {self.plan.board} is empty: there is no sort")
+        return self.sort if part == "sort" else concatenate([self.game, self.sort])
+
+
+def time_cycle(
+    work: Workcell,
+    moves: Sequence[int],
+    method: str,
+    limits: LimitSet,
+    policy: str = "seed",
+    order: str = "seed",
+    cache: LegCache | None = None,
+) -> CycleTiming:
+    """Plan and time a game and its sort; every trajectory is densely validated.
+
+    Raises:
+        InvalidMoveError: for an illegal transcript.
+        InfeasibleError: when a leg has no valid timing under these limits.
+    """
+    cache = cache or LegCache(work, method, limits)
+    plan = plan_cycle(work, moves, cache, policy, order)
+    game = time_plan(plan.game, work, method, limits, cache)
+    sort = time_plan(plan.sort, work, method, limits, cache) if plan.sort else None
+    return CycleTiming(plan, game, sort)
