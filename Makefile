@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/scara-traj info
+	$(BIN)/scara-traj bench
 
 test: $(STAMP)
 	$(BIN)/ruff check scara_traj tests benchmarks

@@ -72,7 +72,7 @@ def plan_cycle(
         from scara_traj.sequencing import optimise_game_slots
 
         seed_plan = plan_game(work, moves, "seed")
-        slots = optimise_game_slots(work, seed_plan.game.moves, cache)[0]
+        slots = optimise_game_slots(work, seed_plan.game.moves, cache).slots
         jobs = tuple(
             Job(slot, job.place, job.player)
             for slot, job in zip(slots, seed_plan.jobs, strict=True)

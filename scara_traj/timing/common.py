@@ -22,6 +22,8 @@ from scara_traj.validate import LimitSet, ValidationReport, joint_torques, valid
 
 SCALE_MARGIN = 0.999
 """Safety factor on a computed slow-down, for what lies between dense samples."""
+ROUNDING = 1e-9
+"""Relative excess below which a bound counts as met (floating-point rounding)."""
 FIT_RATE_HZ = 4000.0
 """Sampling rate used to compute slow-downs [Hz]; finer than validation."""
 
@@ -245,7 +247,8 @@ def slow_down_factor(work: Workcell, limits: LimitSet, samples: Samples, jerk: b
             if peak > 0:
                 bounds.append(math.sqrt(limits.retention_accel_m_s2 / peak))
     lam = min(bounds)
-    return 1.0 if lam >= 1.0 else lam * SCALE_MARGIN
+    # A bound met to rounding (a trapezoid exactly at its limits) needs no slow-down.
+    return 1.0 if lam >= 1.0 - ROUNDING else lam * SCALE_MARGIN
 
 
 _RATE_POWERS = {"velocity": 1.0, "acceleration": 2.0, "jerk": 3.0, "torque": 2.0, "retention": 2.0}

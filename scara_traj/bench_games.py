@@ -1,0 +1,97 @@
+"""Game-cycle distribution over every possible tic-tac-toe game (``bench --all-games``).
+
+Walks the game tree depth-first so that the cost of every prefix is computed once: 549,945
+positions for the 255,168 games. Each game's cycle is the sum of its legs' timed durations
+(from a :class:`~scara_traj.timing.LegCache`) and dwells, with the ``seed`` slot policy
+(player p's k-th pawn comes from slot s_p,k); every distinct leg is timed, and validated,
+once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import TextIO
+
+from scara_traj.cell import Workcell, circle_name, slot_name
+from scara_traj.game import win_lines
+from scara_traj.planner import make_leg, place_of
+from scara_traj.timing import LegCache
+from scara_traj.validate import LimitSet
+
+
+def game_distribution(
+    work: Workcell,
+    limits: LimitSet,
+    caches: Mapping[str, LegCache],
+    progress: TextIO | None = None,
+) -> dict[str, dict]:
+    """Mean, min and max game cycle over all 3×3 games for each cache's method [s]."""
+    if work.cell.grid_size != 3:
+        raise ValueError("the all-games distribution is for the 3x3 game")
+    return {
+        method: _distribution(work, cache, method, progress) for method, cache in caches.items()
+    }
+
+
+def _distribution(
+    work: Workcell, cache: LegCache, method: str, progress: TextIO | None
+) -> dict[str, float | int | str]:
+    lines = [ln for ln in win_lines(3)]
+    dwell2 = 2 * work.cell.dwell_s
+    places = {n: place_of(work, n) for n in work.locations}
+    start = place_of(work, work.cell.start)
+
+    def leg(a: str | None, b: str, a_down: bool, b_down: bool, carrying: bool) -> float:
+        src = places[a] if a else start
+        return cache.leg_duration(
+            make_leg(src, places[b], src_down=a_down, dst_down=b_down, carrying=carrying)
+        )
+
+    depart = {c: leg(circle_name(c), circle_name(c), True, False, False) for c in range(1, 10)}
+    job_cost: dict[tuple[int, str, int], float] = {}
+
+    def job(prev: int, slot: str, circle: int) -> float:
+        key = (prev, slot, circle)
+        v = job_cost.get(key)
+        if v is None:
+            a = circle_name(prev) if prev else None
+            v = leg(a, slot, prev != 0, True, False)
+            v += leg(slot, circle_name(circle), True, True, True) + dwell2
+            job_cost[key] = v
+        return v
+
+    stats = [0, 0.0, float("inf"), 0.0]  # count, sum, min, max
+    cells = [0] * 10
+
+    def walk(depth: int, prev: int, cost: float) -> None:
+        player = 1 if depth % 2 == 0 else 2
+        slot = slot_name(player, depth // 2 + 1)
+        for c in range(1, 10):
+            if cells[c]:
+                continue
+            total = cost + job(prev, slot, c)
+            cells[c] = player
+            won = any(c in ln and all(cells[x] == player for x in ln) for ln in lines)
+            if won or depth == 8:
+                cyc = total + depart[c]
+                stats[0] += 1
+                stats[1] += cyc
+                stats[2] = min(stats[2], cyc)
+                stats[3] = max(stats[3], cyc)
+                if progress is not None and stats[0] % 25000 == 0:
+                    progress.write(f"\r{method}: {stats[0]:7d}/255168 games")
+                    progress.flush()
+            else:
+                walk(depth + 1, c, total)
+            cells[c] = 0
+
+    walk(0, 0, 0.0)
+    if progress is not None:
+        progress.write(f"\r{method}: {stats[0]:7d}/255168 games\n")
+    return {
+        "games": stats[0],
+        "mean_s": stats[1] / stats[0],
+        "min_s": stats[2],
+        "max_s": stats[3],
+        "slot_policy": "seed",
+    }

@@ -1,0 +1,180 @@
+"""Tests of ``scara-traj play``: interactive games on a piped stdin, transcripts, errors."""
+
+from __future__ import annotations
+
+import io
+
+import pytest
+
+from scara_traj.cli import main
+
+WIN_X_SORT = [
+    "robot: c1 → s2,1 (player 2)",
+    "robot: c3 → s2,2 (player 2)",
+    "robot: c4 → s2,3 (player 2)",
+    "robot: c5 → s1,1 (player 1)",
+    "robot: c7 → s1,2 (player 1)",
+    "robot: c8 → s1,3 (player 1)",
+    "robot: c9 → s1,4 (player 1)",
+]
+
+
+@pytest.fixture
+def play(monkeypatch, capsys):
+    """Runs ``scara-traj play ARGS`` with ``stdin`` as input; returns (code, stdout, stderr)."""
+
+    def run(*args: str, stdin: str = ""):
+        monkeypatch.setattr("sys.stdin", io.StringIO(stdin))
+        code = main(["play", *args])
+        out, err = capsys.readouterr()
+        return code, out, err
+
+    return run
+
+
+def one_line(err: str) -> str:
+    assert err.endswith("\n") and err.count("\n") == 1, err
+    assert "Traceback" not in err
+    return err
+
+
+def test_piped_game_re_asks_on_bad_input(play):
+    lines = ["x", "0", "10", "5", "5", "", "1", "9", "3", "7", "4", "8"]
+    code, out, err = play(stdin="\n".join(lines) + "\n")
+    assert code == 0 and err == ""
+    assert out.count("invalid move:") == 5
+    assert "invalid move: 'x' is not a circle number 1-9" in out
+    assert "invalid move: circle 0 is outside 1-9" in out
+    assert "invalid move: circle 10 is outside 1-9" in out
+    assert "invalid move: circle 5 is already taken by player 1 (X)" in out
+    assert "invalid move: an empty line is not a circle number" in out
+    # X: x 0 10 re-asked, then 5 9 7 8; O: 5 (taken) and "" re-asked, then 1 3 4
+    assert out.count("player 1 (X), circle? ") == 3 + 4
+    assert out.count("player 2 (O), circle? ") == 2 + 3
+    assert "robot: s1,1 → c5 (player 1)" in out
+    assert "robot: s2,1 → c1 (player 2)" in out
+    assert "robot: s1,4 → c8 (player 1)" in out
+    assert "result: player 1 (X) wins" in out
+    tail = out.splitlines()[-len(WIN_X_SORT) :]
+    assert tail == WIN_X_SORT
+    assert " 1 | 2 | 3" in out  # the empty board shows the free circle numbers
+    assert "Traceback" not in out
+
+
+def test_piped_draw(play):
+    moves = "1 2 3 5 4 6 8 7 9".split()
+    code, out, _ = play(stdin="\n".join(moves) + "\n")
+    assert code == 0
+    assert "result: draw" in out
+    assert "sort (seed order, 9 pawns):" in out
+    assert out.splitlines()[-1] == "robot: c9 → s1,5 (player 1)"
+
+
+@pytest.mark.parametrize("computer", [1, 2])
+def test_the_computer_never_loses(play, computer):
+    human = 2 if computer == 1 else 1
+    # the human tries every circle in order: taken ones are re-asked
+    code, out, err = play("--vs-computer", str(computer), stdin="\n".join("123456789") + "\n")
+    assert code == 0 and err == ""
+    assert f"computer, player {computer} ({'XO'[computer - 1]}), plays circle" in out
+    assert f"result: player {human} " not in out
+    assert "result: " in out and "sort (seed order" in out
+
+
+def test_the_computer_wins_against_a_careless_human(play):
+    code, out, _ = play("--vs-computer", "2", stdin="1\n2\n4\n6\n8\n9\n3\n7\n")
+    assert code == 0
+    assert "result: player 2 (O) wins" in out
+
+
+def test_q_quits(play):
+    code, out, err = play(stdin="5\nq\n1\n")
+    assert code == 0 and err == ""
+    assert out.splitlines()[-1].endswith("quit")
+    assert "robot: s1,1 → c5 (player 1)" in out
+    assert "result" not in out and "sort" not in out
+
+
+def test_end_of_input_ends_cleanly(play):
+    code, out, err = play(stdin="5\n1")
+    assert code == 0 and err == ""
+    assert out.splitlines()[-1] == "input ended"
+    assert "robot: s2,1 → c1 (player 2)" in out
+    assert "result" not in out
+
+
+def test_moves_occupied_circle_is_one_line(play):
+    code, out, err = play("--moves", "5 5")
+    assert code == 2 and out == ""
+    assert "circle 5" in one_line(err)
+    assert err.startswith("scara-traj: error: move 2: circle 5 is already taken")
+
+
+def test_moves_winner_and_sort(play):
+    code, out, err = play("--moves", "5 1 9 3 7 4 8")
+    assert code == 0 and err == ""
+    lines = out.splitlines()
+    assert lines[:4] == [
+        "move 1: player 1 (X) plays circle 5",
+        "robot: s1,1 → c5 (player 1)",
+        "move 2: player 2 (O) plays circle 1",
+        "robot: s2,1 → c1 (player 2)",
+    ]
+    assert "robot: s1,4 → c8 (player 1)" in lines
+    assert "result: player 1 (X) wins" in lines
+    assert lines[-len(WIN_X_SORT) :] == WIN_X_SORT
+
+
+def test_unfinished_transcript(play):
+    code, out, _ = play("--moves", "5 1 9 3 7")
+    assert code == 0
+    assert "robot: s1,3 → c7 (player 1)" in out
+    assert " X | 8 | X" in out  # the board, free circles numbered
+    assert "game not over: player 2 (O) to play" in out
+    assert "result" not in out and "robot: c" not in out
+
+
+def test_moves_file_with_comments(play, tmp_path):
+    path = tmp_path / "game.txt"
+    path.write_text("# a won game\n5, 1, 9  # opening\n3 7\n4\n8\n", encoding="utf-8")
+    code, out, _ = play("--moves-file", str(path))
+    assert code == 0
+    assert out.splitlines()[-len(WIN_X_SORT) :] == WIN_X_SORT
+
+
+def test_missing_moves_file(play, tmp_path):
+    missing = tmp_path / "nope.txt"
+    code, out, err = play("--moves-file", str(missing))
+    assert code == 2 and out == ""
+    assert f"cannot read moves file {missing}" in one_line(err)
+
+
+def test_moves_file_not_text(play, tmp_path):
+    path = tmp_path / "bin.txt"
+    path.write_bytes(b"\xff\xfe5")
+    code, _, err = play("--moves-file", str(path))
+    assert code == 2 and "not UTF-8" in one_line(err)
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (("--vs-computer", "3"), "invalid choice: 3"),
+        (("--vs-computer", "x"), "--vs-computer"),
+        (("--moves", "5 x"), "move 2: 'x' is not a circle number 1-9"),
+        (("--moves", "5 1 9 3 7 4 8 2"), "move 8: the game was already won"),
+        (("--moves", "5", "--moves-file", "f"), "not allowed with argument"),
+        (("--moves", "5", "--vs-computer", "2"), "--vs-computer needs an interactive game"),
+        (("--policy", "nope", "--moves", "5"), "invalid choice: 'nope'"),
+        (("--cell", "/no/such/cell.yaml"), "cell.yaml"),
+    ],
+)
+def test_bad_arguments_are_one_line(play, args, match):
+    code, _, err = play(*args)
+    assert code == 2
+    assert match in one_line(err)
+
+
+def test_policy_option(play):
+    code, out, _ = play("--policy", "seed", "--moves", "5")
+    assert code == 0 and "robot: s1,1 → c5 (player 1)" in out
