@@ -37,7 +37,7 @@ import numpy as np
 from scara_traj.cell import Workcell, circle_name, slot_name
 from scara_traj.errors import InfeasibleError, InvalidMoveError
 from scara_traj.game import EMPTY, PLAYER_1, PLAYER_2, Board, replay
-from scara_traj.planner import make_leg, place_of, plan_jobs
+from scara_traj.planner import Dwell, make_leg, place_of, plan_jobs
 from scara_traj.tasks import Job
 from scara_traj.timing import LegCache, time_plan
 from scara_traj.validate import limit_set, validate
@@ -46,7 +46,6 @@ SOLVERS: tuple[str, ...] = ("highs", "cbc")
 """MILP solvers (CasADi conic plugins) :func:`optimise_sort` accepts."""
 START = "start"
 """How the start pose is written in :meth:`MoveTimes.moves`."""
-_INT_TOL = 1e-6
 
 
 def _frozen(d: Mapping) -> Mapping:
@@ -432,7 +431,7 @@ def dp_sort(board: Board, times: MoveTimes, empty_slots: Iterable[str] | None = 
     ]
     depart = [times.depart[s] for s in slots]
     options = [[j for j in range(m) if carry[i][j] is not None] for i in range(n)]
-    full_c, full_s = (1 << n) - 1, (1 << m) - 1
+    full_c = (1 << n) - 1
     two_dwell = 2.0 * times.dwell_s
 
     @cache
@@ -462,7 +461,6 @@ def dp_sort(board: Board, times: MoveTimes, empty_slots: Iterable[str] | None = 
         jobs.append(Job(circle_name(circles[i]), slots[j], owner[i]))
         cmask, smask, last = cmask | 1 << i, smask | 1 << j, j
     best.cache_clear()
-    del full_s
     return _result(jobs, times, "dp", time.perf_counter() - t0, total, 0.0)
 
 
@@ -472,10 +470,11 @@ def dp_sort(board: Board, times: MoveTimes, empty_slots: Iterable[str] | None = 
 
 @dataclass(frozen=True)
 class _Model:
-    """The positional assignment model in matrix form: min c·z s.t. A z = 1/0, z ≥ 0."""
+    """The positional assignment model in matrix form: min cost·z + const, A z = rhs,
+    0 ≤ z ≤ 1, the first ``len(xs)`` entries of z binary."""
 
     xs: tuple[tuple[int, int, int], ...]  # (pawn, slot, position) of every binary
-    ny: int
+    ys: tuple[tuple[int, int, int, int], ...]  # (pawn, slot, next pawn, position) of every link
     cost: np.ndarray  # per variable (x then y)
     rows: np.ndarray
     cols: np.ndarray
@@ -483,39 +482,54 @@ class _Model:
     rhs: np.ndarray
     const: float
 
+    def point(self, jobs: Sequence[tuple[int, int]]) -> np.ndarray:
+        """The model's z of a sequence of (pawn, slot) pairs."""
+        at = {(i, j, k) for k, (i, j) in enumerate(jobs)}
+        nxt = {(i, j, jobs[k + 1][0], k) for k, (i, j) in enumerate(jobs) if k + 1 < len(jobs)}
+        return np.array(
+            [1.0 if t in at else 0.0 for t in self.xs] + [1.0 if t in nxt else 0.0 for t in self.ys]
+        )
+
 
 def _build_model(
     circles: Sequence[int], owner: Sequence[int], slots: Sequence[str], times: MoveTimes
 ) -> _Model:
-    """Binary x[i, j, k]: pawn i to slot j (its owner's) at position k; continuous
-    y[j, i', k] ≥ 0: the empty leg from slot j (position k) to pawn i' (position k + 1).
+    """The MILP of a sort, as matrices.
 
-    Rows: each pawn once, each slot once, each position once; and the transport coupling
-    Σ_i' y[j, i', k] = Σ_i x[i, j, k], Σ_j y[j, i', k] = Σ_j' x[i', j', k + 1], which forces y
-    to the product of consecutive positions for binary x and keeps the relaxation tight.
+    Binary x[i, j, k] = 1 when pawn i goes to slot j (of its owner) at position k; continuous
+    y[i, j, i', k] ≥ 0 links position k to k + 1: pawn i went to slot j, then pawn i' ≠ i
+    is fetched (the empty leg j → circle of i'). Rows:
+
+    * each pawn once, each slot once, each position once (Σ x = 1);
+    * Σ_i' y[i, j, i', k] = x[i, j, k]  and  Σ_(i, j), i ≠ i' y[i, j, i', k] = Σ_j' x[i', j', k + 1],
+
+    which for binary x forces y to the product of consecutive positions. Keeping the pawn of
+    position k in y (not only its slot) forbids, already in the LP relaxation, the same pawn at
+    two consecutive positions; the relaxation is then within a fraction of a percent of the
+    optimum. Cost: carrying legs, the start leg at position 0, the depart at position n − 1,
+    the empty legs on y, and the 2n dwells as a constant.
     """
-    n, m = len(circles), len(slots)
-    xs = tuple(
-        (i, j, k)
-        for k in range(n)
-        for i in range(n)
-        for j in range(m)
-        if _slot_player(slots[j]) == owner[i]
-    )
+    n = len(circles)
+    nodes = [
+        (i, j) for i in range(n) for j in range(len(slots)) if _slot_player(slots[j]) == owner[i]
+    ]
+    xs = tuple((i, j, k) for k in range(n) for i, j in nodes)
+    ys = tuple((i, j, i2, k) for k in range(n - 1) for i, j in nodes for i2 in range(n) if i2 != i)
     nx = len(xs)
-    yidx = {}
-    for k in range(n - 1):
-        for j in range(m):
-            for i in range(n):
-                yidx[j, i, k] = nx + len(yidx)
-    ny = len(yidx)
-    cost = np.zeros(nx + ny)
+    node_row = {node: r for r, node in enumerate(nodes)}
+    r_pawn, r_slot, r_pos = 0, n, 2 * n
+    r_out = 3 * n  # + k * len(nodes) + node
+    r_in = r_out + (n - 1) * len(nodes)  # + k * n + pawn
+    cost = np.zeros(nx + len(ys))
     rows: list[int] = []
     cols: list[int] = []
     vals: list[float] = []
-    r_pawn, r_slot, r_pos = 0, n, 2 * n
-    r_out = 3 * n  # + k * m + j
-    r_in = 3 * n + (n - 1) * m  # + k * n + i
+
+    def put(r: int, v: int, a: float) -> None:
+        rows.append(r)
+        cols.append(v)
+        vals.append(a)
+
     for v, (i, j, k) in enumerate(xs):
         c = times.carry(circles[i], slots[j])
         if k == 0:
@@ -524,28 +538,21 @@ def _build_model(
             c += times.depart[slots[j]]
         cost[v] = c
         for r in (r_pawn + i, r_slot + j, r_pos + k):
-            rows.append(r)
-            cols.append(v)
-            vals.append(1.0)
+            put(r, v, 1.0)
         if k < n - 1:
-            rows.append(r_out + k * m + j)
-            cols.append(v)
-            vals.append(-1.0)
+            put(r_out + k * len(nodes) + node_row[i, j], v, -1.0)
         if k > 0:
-            rows.append(r_in + (k - 1) * n + i)
-            cols.append(v)
-            vals.append(-1.0)
-    for (j, i, k), v in yidx.items():
-        cost[v] = times.empty(slots[j], circles[i])
-        rows += [r_out + k * m + j, r_in + k * n + i]
-        cols += [v, v]
-        vals += [1.0, 1.0]
-    nrow = 3 * n + (n - 1) * (m + n)
-    rhs = np.zeros(nrow)
+            put(r_in + (k - 1) * n + i, v, -1.0)
+    for q, (i, j, i2, k) in enumerate(ys):
+        v = nx + q
+        cost[v] = times.empty(slots[j], circles[i2])
+        put(r_out + k * len(nodes) + node_row[i, j], v, 1.0)
+        put(r_in + k * n + i2, v, 1.0)
+    rhs = np.zeros(r_in + (n - 1) * n)
     rhs[: 3 * n] = 1.0
     return _Model(
         xs,
-        ny,
+        ys,
         cost,
         np.array(rows),
         np.array(cols),
@@ -563,7 +570,6 @@ def _solver_options(solver: str, nx: int, ny: int) -> dict:
             "log_to_console": False,
             "mip_rel_gap": 1e-9,
             "mip_abs_gap": 1e-9,
-            "threads": 1,
         }
         return {"discrete": discrete, "print_time": False, "highs": inner}
     inner = {"AllowableGap": 1e-9, "AllowableFractionGap": 1e-10, "logLevel": 0}
@@ -615,33 +621,22 @@ def optimise_sort(
     circles = [c for c, _ in pawns]
     owner = [p for _, p in pawns]
     model = _build_model(circles, owner, slots, times)
-    nx, ny = len(model.xs), model.ny
+    nx, ny = len(model.xs), len(model.ys)
     a = ca.DM.triplet(
-        [int(r) for r in model.rows],
-        [int(c) for c in model.cols],
-        ca.DM(model.vals),
-        len(model.rhs),
-        nx + ny,
+        model.rows.tolist(), model.cols.tolist(), ca.DM(model.vals), len(model.rhs), nx + ny
     )
-
     opti = ca.Opti("conic")
     x = opti.variable(nx)
-    y = opti.variable(ny) if ny else None
-    z = ca.vertcat(x, y) if ny else x
+    z = ca.vertcat(x, opti.variable(ny)) if ny else x
     opti.minimize(ca.dot(ca.DM(model.cost), z) + model.const)
     opti.subject_to(ca.mtimes(a, z) == ca.DM(model.rhs))
-    opti.subject_to(opti.bounded(0, x, 1))
-    if ny:
-        opti.subject_to(y >= 0)
-    # Start from the report's order (a feasible point).
+    opti.subject_to(opti.bounded(0, z, 1))
+    # Start from the report's order, a feasible point (CBC uses it as a first incumbent).
     seed = seed_sort_jobs(board, slots)
-    pos = {
-        (circles.index(_circle_number(jb.pick)), slots.index(jb.place), k): 1.0
-        for k, jb in enumerate(seed)
-    }
-    # the report's order clears circles in number order: position k holds pawn k
-    x0 = np.array([pos.get(key, 0.0) for key in model.xs])
-    opti.set_initial(x, x0)
+    opti.set_initial(
+        z,
+        model.point([(circles.index(_circle_number(j.pick)), slots.index(j.place)) for j in seed]),
+    )
     opti.solver(solver, _solver_options(solver, nx, ny))
     t0 = time.perf_counter()
     try:
@@ -653,10 +648,9 @@ def optimise_sort(
     xv = np.asarray(sol.value(x), dtype=float).reshape(-1)
     objective = float(sol.value(opti.f))
     status = str(stats.get("return_status", ""))
-    chosen = [model.xs[v] for v in np.flatnonzero(xv > 0.5)]
-    if len(chosen) != len(pawns) or np.any(np.minimum(xv, 1 - xv) > _INT_TOL * 1e3):
+    chosen = sorted((model.xs[v] for v in np.flatnonzero(xv > 0.5)), key=lambda t: t[2])
+    if len(chosen) != len(pawns) or np.max(np.minimum(xv, 1.0 - xv)) > 1e-4:
         raise InfeasibleError(f"the sort MILP ({solver}) returned no integral solution ({status})")
-    chosen.sort(key=lambda t: t[2])
     jobs = [Job(circle_name(circles[i]), slots[j], owner[i]) for i, j, _ in chosen]
     return _result(jobs, times, status, solve_s, objective, _gap(stats, objective))
 
@@ -813,7 +807,7 @@ def game_cycle_time(
 ) -> float:
     """Game cycle of ``moves`` with pawns taken from ``slots``, from the leg timings [s]."""
     plan = plan_jobs(work, game_slot_jobs(moves, slots), start)
-    dwell = sum(s.duration_s for s in plan.steps if not hasattr(s, "waypoints"))
+    dwell = sum(s.duration_s for s in plan.steps if isinstance(s, Dwell))
     return sum(cache.leg_duration(leg) for leg in plan.legs) + dwell
 
 

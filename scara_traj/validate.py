@@ -246,7 +246,8 @@ def validate(
     # Magnet events: at rest, on the location, at pick height, through the dwell.
     for ev in traj.events:
         xr, yr = _place_xy(traj, work, ev.location)
-        at = traj.sample([ev.time_s, ev.time_s + ev.dwell_s])
+        inside = (s.t >= ev.time_s - 1e-12) & (s.t <= ev.time_s + ev.dwell_s + 1e-12)
+        at = traj.sample(np.concatenate([[ev.time_s, ev.time_s + ev.dwell_s], s.t[inside]]))
         p = forward(geo, at.q)
         off = np.hypot(p[:, 0] - xr, p[:, 1] - yr)
         dz = np.abs(p[:, 2] - cell.pick_z_m)
@@ -302,14 +303,16 @@ def validate(
             ends.append(_place_xy(traj, work, off_ev.location))
         e = np.array(ends)
         d = np.hypot(pose[m, 0, None] - e[None, :, 0], pose[m, 1, None] - e[None, :, 1]).min(axis=1)
-        i = int(np.argmax(d))
-        if d[i] > cell.vertical_drift_m * (1 + REL_TOL):
+        away = d > cell.vertical_drift_m * (1 + REL_TOL)
+        if np.any(away):
+            gaps = pose[m][:, 2] - 2 * cell.pawn_height_m
+            i = int(np.argmin(np.where(away, gaps, np.inf)))
             violations.append(
                 LimitViolation(
                     "pawn-clearance",
                     None,
                     float(s.t[m][i]),
-                    float(pose[m][i, 2] - 2 * cell.pawn_height_m),
+                    float(gaps[i]),
                     cell.pawn_gap_m,
                     "m (gap)",
                 )

@@ -70,6 +70,18 @@ def test_rise_only_is_a_triangle(work):
 
 
 SPEEDS = [1.0, 0.5, 0.3]
+
+
+@pytest.mark.parametrize("k", range(1, 21))
+def test_rise_time_exact_at_every_speed(work, k):
+    # A trapezoid built exactly at its limits must not be slowed down by rounding.
+    speed = k / 20
+    rise = leg(work, "s1,1", "s1,1", True, False)
+    traj = time_leg(rise, work, "seed", limit_set(work, speed))
+    expected = trapezoid_time(0.020, 1.1 * speed, 20.0 * speed)
+    assert traj.duration_s == pytest.approx(expected, rel=1e-9)
+
+
 LEGS = [
     ("s1,1", "s1,1", True, False),  # rise
     ("c5", "c5", False, True),  # descend
@@ -162,7 +174,7 @@ def test_carrying_piece_slowed_for_retention(work):
     t_empty = time_leg(empty, work, "seed", lim)
     # The empty transit at full speed breaks retention if it were carrying.
     transit_empty = t_empty.segments[1]
-    s = t_empty.segment_slice(1, 2).dense_samples()
+    s = t_empty.segment_slice(1, 2).dense_samples(4000.0)
     s = replace(s, magnet=np.ones_like(s.magnet))
     peak = dynamic_ratios(work, lim, s, False)["retention"].ratio
     assert peak > 1.2
@@ -183,10 +195,14 @@ def test_carrying_piece_slowed_for_retention(work):
 def test_heavy_payload_slowed_for_torque(work):
     heavy = limit_set(work, payload_kg=5.0)
     light = limit_set(work)
-    rise_c = leg(work, "s1,1", "s1,1", True, False, carrying=True)
-    t_heavy = time_leg(rise_c, work, "seed", heavy)
-    t_light = time_leg(rise_c, work, "seed", light)
+    carry = leg(work, "s1,1", "c5", True, True, carrying=True)
+    t_heavy = time_leg(carry, work, "seed", heavy)
+    t_light = time_leg(carry, work, "seed", light)
     assert t_heavy.duration_s > t_light.duration_s
+    # The rise needs 5.25 kg · (g + a) ≤ 80 N upwards: a ≤ 80/5.25 − g.
+    a_ok = 80.0 / (work.robot.quill.mass_kg + work.robot.tool.mass_kg + 5.0) - 9.81
+    assert a_ok < 20.0
+    assert t_heavy.segments[0].duration_s >= 2 * math.sqrt(0.02 / a_ok) * (1 - 1e-6)
     rep = validate(t_heavy, work, heavy)
     assert rep.ok
     assert rep.ratios["torque J3"].ratio == pytest.approx(1.0, abs=0.01)
@@ -230,4 +246,3 @@ def test_settle_adds_exactly_settle_per_piece(robot, cell, work, game_plan, meth
             _, qd, _, _ = seg.sample(np.linspace(0, settle, 5))
             np.testing.assert_allclose(qd, 0.0)
     assert validate(settled, slow_cell, limit_set(slow_cell)).ok
-

@@ -248,7 +248,10 @@ def test_path_segment_from_velocities_constant_speed():
 @pytest.fixture(scope="module")
 def plan_traj(work) -> Trajectory:
     plan = plan_moves(
-        [(place_of(work, "s1,1"), place_of(work, "c1")), (place_of(work, "s2,1"), place_of(work, "c9"))],
+        [
+            (place_of(work, "s1,1"), place_of(work, "c1")),
+            (place_of(work, "s2,1"), place_of(work, "c9")),
+        ],
         place_of(work, "c5"),
         work.cell.dwell_s,
     )
@@ -327,19 +330,36 @@ def test_dense_samples_rate_and_segment_ends(plan_traj):
     rate = 1000.0
     s = plan_traj.dense_samples(rate)
     starts = plan_traj.segment_times()
+    assert np.all(np.diff(s.t) >= -1e-12)
+    assert s.t[0] == 0.0
+    assert s.t[-1] == pytest.approx(plan_traj.duration_s, abs=1e-12)
+    jumps = 0
     for i, seg in enumerate(plan_traj.segments):
         t0, t1 = starts[i], starts[i + 1]
-        inside = s.t[(s.t >= t0 - 1e-12) & (s.t <= t1 + 1e-12)]
-        assert np.any(np.isclose(inside, t0, atol=1e-12, rtol=0)), f"segment {i} start missing"
-        assert np.any(np.isclose(inside, t1, atol=1e-12, rtol=0)), f"segment {i} end missing"
-        steps = np.diff(np.unique(inside))
-        assert np.max(steps) <= 1.0 / rate + 1e-12, f"segment {i} sampled too coarsely"
+        first, last = (seg.sample(np.array([x])) for x in (0.0, seg.duration_s))
+        # Both ends of this segment are sampled from this segment itself (the acceleration
+        # tells the two sides of a junction apart).
+        for t_end, state in ((t0, first), (t1, last)):
+            idx = np.flatnonzero(np.abs(s.t - t_end) < 1e-12)
+            assert len(idx), f"segment {i}: no sample at t={t_end}"
+            assert any(
+                np.allclose(s.q[k], state[0][0], atol=1e-12)
+                and np.allclose(s.qdd[k], state[2][0], atol=1e-9)
+                for k in idx
+            ), f"segment {i}: its own end state at t={t_end} is not sampled"
+        if i and not np.allclose(
+            first[2],
+            plan_traj.segments[i - 1].sample(np.array([plan_traj.segments[i - 1].duration_s]))[2],
+        ):
+            jumps += 1
+        inside = np.unique(s.t[(s.t >= t0 - 1e-12) & (s.t <= t1 + 1e-12)])
+        assert np.max(np.diff(inside)) <= 1.0 / rate + 1e-12, f"segment {i} too coarse"
+    assert jumps > 0  # the seed trajectory has acceleration jumps at junctions
     assert s.q.shape == (len(s.t), 4)
     assert s.magnet.shape == s.t.shape
+    np.testing.assert_array_equal(s.magnet, plan_traj.magnet_on(s.t))
     # A finer rate gives more samples.
     assert len(plan_traj.dense_samples(4000.0).t) > len(s.t)
-    # Junctions appear twice: once from each side.
-    assert len(s.t) >= len(np.unique(s.t)) + len(plan_traj.segments) - 1
 
 
 def test_sample_uniform_covers_both_ends(plan_traj):

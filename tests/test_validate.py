@@ -75,7 +75,10 @@ def lim(work) -> LimitSet:
 @pytest.fixture(scope="module")
 def seed_plan_traj(work, lim) -> Trajectory:
     plan = plan_moves(
-        [(place_of(work, "s1,1"), place_of(work, "c1")), (place_of(work, "s2,1"), place_of(work, "c5"))],
+        [
+            (place_of(work, "s1,1"), place_of(work, "c1")),
+            (place_of(work, "s2,1"), place_of(work, "c5")),
+        ],
         place_of(work, "c5"),
         work.cell.dwell_s,
     )
@@ -292,6 +295,19 @@ def test_magnet_rest_rule(work, lim):
     # At rest at the same place it passes.
     hold = PolySegment.hold(work.q_pick["s1,1"], 0.2)
     assert validate(traj_of([hold], [Event(0.1, "magnet_on", "s1,1", 0.0)]), work, lim).ok
+
+
+def test_magnet_rest_through_the_dwell(work, lim):
+    # The magnet switches at rest on c5, but during its 0.2 s dwell the tool goes up 20 mm
+    # and back down, at rest again when the dwell ends (SPEC §2: at rest while it switches).
+    q = work.q_pick["c5"]
+    up = trapezoid_line(q, work.q_clear["c5"], lim)
+    down = trapezoid_line(work.q_clear["c5"], q, lim)
+    rest = PolySegment.hold(q, 0.2 - up.duration_s - down.duration_s)
+    traj = traj_of([up, down, rest], [Event(0.0, "magnet_off", "c5", 0.2)])
+    assert traj.duration_s == pytest.approx(0.2)
+    report = validate(traj, work, lim)
+    assert rules(report) & {"magnet-rest", "magnet-position"}
 
 
 def test_vertical_rule(work, lim):

@@ -1,0 +1,258 @@
+"""Exports: CSV round trip, JSON, ROS JointTrajectory YAML and the V+ program."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+import yaml
+
+from scara_traj.config import JOINT_NAMES
+from scara_traj.cycle import time_cycle
+from scara_traj.errors import InvalidMoveError
+from scara_traj.export import (
+    CSV_COLUMNS,
+    metadata,
+    read_csv,
+    to_csv,
+    to_json,
+    to_ros,
+    to_vplus,
+)
+from scara_traj.planner import Dwell
+from scara_traj.validate import limit_set
+
+MOVES = (5, 1, 9, 3, 7)
+
+
+@pytest.fixture(scope="module")
+def limits(work):
+    return limit_set(work)
+
+
+@pytest.fixture(scope="module")
+def timed(work, limits):
+    """One seed-timed game and sort of :data:`MOVES`, timed once for the module."""
+    return time_cycle(work, MOVES, "seed", limits)
+
+
+@pytest.fixture(scope="module")
+def traj(timed):
+    return timed.part("both")
+
+
+@pytest.fixture(scope="module")
+def meta(traj, work, limits):
+    return metadata(traj, work, limits)
+
+
+# --------------------------------------------------------------------------- CSV
+
+
+def test_csv_round_trip_equals_uniform_samples(traj, meta):
+    text = to_csv(traj, 1000, meta)
+    back = read_csv(text)
+    ref = traj.sample_uniform(1000)
+    assert back.t.shape == ref.t.shape
+    for field in ("t", "q", "qd", "qdd"):
+        np.testing.assert_allclose(getattr(back, field), getattr(ref, field), rtol=1e-12, atol=0)
+    np.testing.assert_array_equal(back.magnet, ref.magnet)
+    # The magnet is on for part of the cycle and off for part of it.
+    assert back.magnet.any() and not back.magnet.all()
+
+
+def test_csv_header_metadata_and_last_time(traj, meta):
+    text = to_csv(traj, 1000, meta)
+    lines = text.splitlines()
+    comments = [ln for ln in lines if ln.startswith("#")]
+    body = [ln for ln in lines if not ln.startswith("#")]
+    # Comment lines come first, then the header row, exactly the columns.
+    assert lines[: len(comments)] == comments
+    assert body[0].split(",") == list(CSV_COLUMNS)
+    assert len(body) - 1 == len(traj.sample_uniform(1000).t)
+    parsed = {}
+    for ln in comments:
+        m = re.fullmatch(r"# ([A-Za-z_]+): (.*)", ln)
+        assert m, ln
+        parsed[m.group(1)] = json.loads(m.group(2))
+    assert parsed["robot"] == meta["robot"]
+    assert parsed["cell"] == meta["cell"]
+    assert parsed["method"] == "seed"
+    assert parsed["duration_s"] == traj.duration_s
+    assert parsed["limits"]["velocity"] == meta["limits"]["velocity"]
+    last_t = float(body[-1].split(",")[0])
+    assert last_t == traj.duration_s
+    assert float(body[1].split(",")[0]) == 0.0
+
+
+def test_csv_without_metadata_starts_with_header(traj):
+    text = to_csv(traj, 200)
+    assert text.splitlines()[0] == ",".join(CSV_COLUMNS)
+    s = read_csv(text)
+    assert s.t[-1] == traj.duration_s
+    assert np.all(np.diff(s.t) > 0)
+    assert np.max(np.diff(s.t)) <= 1 / 200 + 1e-12
+
+
+def test_read_csv_rejects_other_headers():
+    with pytest.raises(InvalidMoveError):
+        read_csv("a,b,c\n1,2,3\n")
+    with pytest.raises(InvalidMoveError):
+        read_csv("")
+
+
+@pytest.mark.parametrize("rate", [0.0, math.nan, -5.0, math.inf])
+def test_bad_rate_raises(traj, meta, rate):
+    with pytest.raises(InvalidMoveError):
+        to_csv(traj, rate)
+    with pytest.raises(InvalidMoveError):
+        to_json(traj, meta, rate)
+    with pytest.raises(InvalidMoveError):
+        to_ros(traj, rate)
+
+
+# --------------------------------------------------------------------------- JSON
+
+
+def test_json_export(traj, meta, work, limits):
+    doc = json.loads(to_json(traj, meta, 500))
+    for key in ("robot", "cell", "method", "speed", "payload_kg", "limits", "events", "duration_s"):
+        assert key in doc, key
+    assert doc["robot"] == work.robot.name
+    assert doc["cell"] == work.cell.name
+    assert doc["method"] == "seed"
+    assert doc["speed"] == limits.speed
+    assert doc["payload_kg"] == limits.payload_kg
+    assert doc["duration_s"] == traj.duration_s
+    assert doc["joint_names"] == list(JOINT_NAMES)
+    for key in ("position_min", "position_max", "velocity", "acceleration", "jerk", "effort"):
+        assert len(doc["limits"][key]) == 4, key
+    assert len(doc["events"]) == len(traj.events)
+    assert [e["kind"] for e in doc["events"]] == [e.kind for e in traj.events]
+    assert [e["time_s"] for e in doc["events"]] == [e.time_s for e in traj.events]
+    s = doc["samples"]
+    n = len(s["t"])
+    assert n == len(traj.sample_uniform(500).t)
+    assert len(s["q"]) == len(s["qd"]) == len(s["qdd"]) == len(s["magnet"]) == n
+    assert all(len(row) == 4 for key in ("q", "qd", "qdd") for row in s[key])
+    assert s["t"][0] == 0.0 and s["t"][-1] == traj.duration_s
+    ref = traj.sample_uniform(500)
+    np.testing.assert_allclose(np.array(s["q"]), ref.q, rtol=1e-12, atol=0)
+    assert s["magnet"] == ref.magnet.tolist()
+
+
+# --------------------------------------------------------------------------- ROS
+
+
+@pytest.mark.parametrize("rate", [100.0, 1000.0, 37.0])
+def test_ros_yaml(traj, rate):
+    doc = yaml.safe_load(to_ros(traj, rate))
+    assert doc["joint_names"] == ["J1", "J2", "J3", "J4"]
+    pts = doc["points"]
+    assert len(pts) == len(traj.sample_uniform(rate).t)
+    times = []
+    for p in pts:
+        tfs = p["time_from_start"]
+        assert isinstance(tfs["sec"], int) and isinstance(tfs["nanosec"], int)
+        assert 0 <= tfs["nanosec"] < 1_000_000_000
+        assert len(p["positions"]) == len(p["velocities"]) == len(p["accelerations"]) == 4
+        times.append(tfs["sec"] + tfs["nanosec"] * 1e-9)
+    assert times[0] == 0.0
+    assert all(b > a for a, b in zip(times, times[1:], strict=False))
+    assert abs(times[-1] - traj.duration_s) <= 1e-9
+    ref = traj.sample_uniform(rate)
+    np.testing.assert_allclose(np.array([p["positions"] for p in pts]), ref.q, rtol=1e-12)
+
+
+# --------------------------------------------------------------------------- V+
+
+_MOTION = re.compile(r"^(APPRO|MOVE|DEPART|APPROS|MOVES|DEPARTS)\b")
+
+
+def _code(text: str) -> list[str]:
+    """Program lines without indentation and without full-line comments."""
+    return [ln.strip() for ln in text.splitlines() if ln.strip() and not ln.strip().startswith(";")]
+
+
+def _check_vplus(text: str, plan, work, limits) -> None:
+    lines = _code(text)
+    assert lines[0].startswith(".PROGRAM ")
+    assert lines[-1] == ".END"
+    assert sum(ln == ".END" for ln in lines) == 1
+    out = work.cell.magnet_output
+    dwells = [s for s in plan.steps if isinstance(s, Dwell)]
+    picks = [s.place.name for s in dwells if s.kind == "magnet_on"]
+    places = [s.place.name for s in dwells if s.kind == "magnet_off"]
+    on = [ln for ln in lines if re.match(rf"SIGNAL {out}\b", ln)]
+    off = [ln for ln in lines if re.match(rf"SIGNAL -{out}\b", ln)]
+    magnet_off = [ln for ln in off if "; magnet" in ln]
+    assert len(on) == len(picks) == len(plan.legs) // 2
+    assert len(magnet_off) == len(places) == len(picks)
+    # The only other SIGNAL is the initial reset, before any motion.
+    resets = [i for i, ln in enumerate(lines) if ln.startswith("SIGNAL") and "; magnet" not in ln]
+    assert len(resets) == 1
+    assert lines[resets[0]] == f"SIGNAL -{out}"
+    assert not any(_MOTION.match(ln) for ln in lines[: resets[0]])
+    # Magnet on at every pick, off at every place, in the plan's order.
+    vname = {n: n.replace(",", ".") for n in work.locations}
+    assert [re.search(r"magnet on at (\S+)", ln).group(1) for ln in on] == picks
+    assert [re.search(r"magnet off at (\S+)", ln).group(1) for ln in magnet_off] == places
+    # BREAK right before every magnet switch, and after every motion.
+    for i, ln in enumerate(lines):
+        if ln.startswith("SIGNAL") and "; magnet" in ln:
+            assert lines[i - 1] == "BREAK", (i, ln)
+        if _MOTION.match(ln):
+            assert lines[i + 1] == "BREAK", (i, ln)
+    # Every location used is SET exactly once, before the first motion, at the right offset.
+    sets = {}
+    first_motion = min(i for i, ln in enumerate(lines) if _MOTION.match(ln))
+    for i, ln in enumerate(lines):
+        m = re.match(r"SET (\S+) = SHIFT\(origin BY ([-\d.]+), ([-\d.]+), ([-\d.]+)\)", ln)
+        if m:
+            assert i < first_motion
+            assert m.group(1) not in sets, f"{m.group(1)} SET twice"
+            sets[m.group(1)] = tuple(float(g) for g in m.group(2, 3, 4))
+    used = set()
+    for ln in lines:
+        m = re.match(r"(?:APPRO|MOVE)S? ([^,\s]+)", ln)
+        if m:
+            used.add(m.group(1))
+    assert used, "no motion to a location"
+    assert used == set(sets)
+    assert {vname[n] for n in picks + places} <= used
+    inverse = {v: k for k, v in vname.items()}
+    for v, (x, y, z) in sets.items():
+        loc = work.location(inverse[v])
+        assert x == pytest.approx(loc.x_m * 1000, abs=0.006)
+        assert y == pytest.approx(loc.y_m * 1000, abs=0.006)
+        assert z == 0.0
+    assert f"SPEED {limits.speed * 100:.0f} ALWAYS" in lines
+    # Start pose and approaches at the clearance.
+    assert lines[resets[0] + 1].startswith(f"APPRO {vname[plan.start.name]}, ")
+    d = f"{work.cell.clearance_m * 1000:.2f}"
+    assert all(ln.split(",")[-1].strip() == d for ln in lines if ln.startswith("APPRO "))
+    assert all(ln == f"DEPART {d}" for ln in lines if ln.startswith("DEPART"))
+
+
+@pytest.mark.parametrize("which", ["game", "sort"])
+def test_vplus_program(timed, work, limits, which):
+    plan = getattr(timed.plan, which)
+    text = to_vplus(plan, work, limits, program=which)
+    assert text.startswith(f".PROGRAM {which}()")
+    jobs = timed.plan.game_jobs if which == "game" else timed.plan.sort_jobs
+    assert len(plan.legs) == 2 * len(jobs) + 1
+    _check_vplus(text, plan, work, limits)
+    on = [ln for ln in text.splitlines() if ln.strip().startswith(f"SIGNAL {work.cell.magnet_output}")]
+    assert len(on) == len(jobs)
+
+
+def test_vplus_speed_factor(work):
+    slow = limit_set(work, 0.5)
+    timed = time_cycle(work, (5, 1), "seed", slow)
+    text = to_vplus(timed.plan.game, work, slow)
+    assert "SPEED 50 ALWAYS" in text
+    assert "speed factor 0.5" in text
+    _check_vplus(text, timed.plan.game, work, slow)
