@@ -26,6 +26,7 @@ of matrix entries.
 
 from __future__ import annotations
 
+import re
 import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -46,18 +47,25 @@ SOLVERS: tuple[str, ...] = ("highs", "cbc")
 """MILP solvers (CasADi conic plugins) :func:`optimise_sort` accepts."""
 START = "start"
 """How the start pose is written in :meth:`MoveTimes.moves`."""
+_SLOT = re.compile(r"s(\d+),(\d+)")
 
 
 def _frozen(d: Mapping) -> Mapping:
     return MappingProxyType(dict(d))
 
 
+def _parse_slot(name: object) -> tuple[int, int]:
+    """(player, slot) of ``s<p>,<k>``, or (0, 0) for anything else."""
+    match = _SLOT.fullmatch(name) if isinstance(name, str) else None
+    return (int(match[1]), int(match[2])) if match else (0, 0)
+
+
 def _slot_player(name: str) -> int:
-    return int(name[1 : name.index(",")])
+    return _parse_slot(name)[0]
 
 
-def _slot_index(name: str) -> int:
-    return int(name[name.index(",") + 1 :])
+def _slot_key(name: str) -> tuple[int, int]:
+    return _parse_slot(name)
 
 
 # --------------------------------------------------------------------------------------------
@@ -106,7 +114,7 @@ class MoveTimes:
     @property
     def slots(self) -> tuple[str, ...]:
         """Slot names covered (player, then slot order)."""
-        return tuple(sorted(self.depart, key=lambda s: (_slot_player(s), _slot_index(s))))
+        return tuple(sorted(self.depart, key=_slot_key))
 
     def carry(self, circle: int, slot: str) -> float:
         """Carrying leg circle → slot [s].
@@ -250,19 +258,22 @@ def _pawns(board: Board) -> tuple[tuple[int, int], ...]:
 
 def _check_slots(board: Board, empty_slots: Iterable[str] | None) -> tuple[str, ...]:
     """The empty slots, checked: slot names, one per pawn of each player."""
+    if isinstance(empty_slots, str):
+        raise InvalidMoveError(f"empty slots must be a collection of names, not {empty_slots!r}")
     slots = default_empty_slots(board) if empty_slots is None else tuple(empty_slots)
+    for name in slots:
+        if _slot_player(name) not in (PLAYER_1, PLAYER_2) or _slot_key(name)[1] < 1:
+            raise InvalidMoveError(f"{name!r} is not a storage slot (s1,1, s2,3 …)")
     if len(set(slots)) != len(slots):
         raise InvalidMoveError(f"empty slots listed twice: {', '.join(slots)}")
     for p in (PLAYER_1, PLAYER_2):
-        mine = [s for s in slots if s.startswith("s") and "," in s and _slot_player(s) == p]
+        mine = [name for name in slots if _slot_player(name) == p]
         if len(mine) != board.count(p):
             raise InvalidMoveError(
-                f"player {p} has {board.count(p)} pawns on the board but {len(mine)} empty "
-                "slots: a sort fills every slot"
+                f"player {p} has {board.count(p)} pawn(s) on the board but {len(mine)} empty "
+                "slot(s): a sort puts each pawn on an empty slot of its owner and fills them all"
             )
-    if sum(board.count(p) for p in (PLAYER_1, PLAYER_2)) != len(slots):
-        raise InvalidMoveError(f"not every empty slot is a player's slot: {', '.join(slots)}")
-    return tuple(sorted(slots, key=lambda s: (_slot_player(s), _slot_index(s))))
+    return tuple(sorted(slots, key=_slot_key))
 
 
 def _check_work_slots(work: Workcell, slots: Sequence[str]) -> None:
@@ -306,37 +317,6 @@ def seed_sort_time(
 ) -> float:
     """Cycle time of the report's sort order (:func:`seed_sort_jobs`) from ``times`` [s]."""
     return times.cycle(seed_sort_jobs(board, empty_slots))
-
-
-def check_sort_jobs(
-    board: Board, jobs: Sequence[Job], empty_slots: Iterable[str] | None = None
-) -> None:
-    """Check that ``jobs`` clear the board: every pawn once, to an empty slot of its owner.
-
-    Raises:
-        InvalidMoveError: naming the first problem.
-    """
-    slots = set(_check_slots(board, empty_slots))
-    owner = dict(_pawns(board))
-    seen_c: set[int] = set()
-    seen_s: set[str] = set()
-    for job in jobs:
-        c = _circle_number(job.pick)
-        if c not in owner:
-            raise InvalidMoveError(f"no pawn on {job.pick}")
-        if c in seen_c:
-            raise InvalidMoveError(f"{job.pick} is cleared twice")
-        if job.place not in slots:
-            raise InvalidMoveError(f"{job.place} is not an empty slot")
-        if job.place in seen_s:
-            raise InvalidMoveError(f"{job.place} is filled twice")
-        if _slot_player(job.place) != owner[c] or job.player != owner[c]:
-            raise InvalidMoveError(f"the pawn on {job.pick} belongs to player {owner[c]}")
-        seen_c.add(c)
-        seen_s.add(job.place)
-    if seen_c != set(owner):
-        missing = sorted(set(owner) - seen_c)
-        raise InvalidMoveError(f"pawns left on {', '.join(circle_name(c) for c in missing)}")
 
 
 @dataclass(frozen=True)
@@ -501,7 +481,8 @@ def _build_model(
     is fetched (the empty leg j → circle of i'). Rows:
 
     * each pawn once, each slot once, each position once (Σ x = 1);
-    * Σ_i' y[i, j, i', k] = x[i, j, k]  and  Σ_(i, j), i ≠ i' y[i, j, i', k] = Σ_j' x[i', j', k + 1],
+    * out of position k: Σ_i' y[i, j, i', k] = x[i, j, k];
+    * into position k + 1: Σ_(i, j), i ≠ i' y[i, j, i', k] = Σ_j' x[i', j', k + 1],
 
     which for binary x forces y to the product of consecutive positions. Keeping the pawn of
     position k in y (not only its slot) forbids, already in the LP relaxation, the same pawn at
@@ -701,6 +682,41 @@ class GameSlots:
     def jobs(self) -> tuple[Job, ...]:
         """The placements as jobs (slot → circle)."""
         return game_slot_jobs(self.moves, self.slots)
+
+    def policy(self) -> PlannedSlots:
+        """These slots as a slot policy (``name``, ``choose``) for :mod:`scara_traj.tasks`."""
+        return PlannedSlots(
+            MappingProxyType(
+                {circle_name(c): s for c, s in zip(self.moves, self.slots, strict=True)}
+            )
+        )
+
+
+@dataclass(frozen=True)
+class PlannedSlots:
+    """A slot policy replaying slots chosen in advance for a transcript (``optimal``).
+
+    Attributes:
+        by_circle: Circle name → slot its pawn is taken from.
+        name: ``optimal``.
+    """
+
+    by_circle: Mapping[str, str]
+    name: str = "optimal"
+
+    def choose(self, full_slots: tuple[str, ...], circle: str, player: int, state: object) -> str:
+        """The planned slot of the pawn going to ``circle``.
+
+        Raises:
+            InvalidMoveError: for a circle not in the plan, or a planned slot already emptied.
+        """
+        try:
+            slot = self.by_circle[circle]
+        except KeyError:
+            raise InvalidMoveError(f"no slot was planned for a pawn on {circle}") from None
+        if slot not in full_slots:
+            raise InvalidMoveError(f"the planned slot {slot} for {circle} is not full")
+        return slot
 
 
 def game_slot_jobs(moves: Sequence[int], slots: Sequence[str]) -> tuple[Job, ...]:
@@ -902,9 +918,9 @@ __all__ = [
     "SOLVERS",
     "GameSlots",
     "MoveTimes",
+    "PlannedSlots",
     "SortResult",
     "SweepRow",
-    "check_sort_jobs",
     "default_empty_slots",
     "dp_sort",
     "game_cycle_time",

@@ -284,7 +284,10 @@ class Trajectory:
             local = np.linspace(0.0, d, n)
             q, qd, qdd, qddd = seg.sample(local)
             t = local + self.starts[i]
-            parts.append(Samples(t, q, qd, qdd, qddd, self.magnet_on(t)))
+            # Events fall on segment boundaries: a segment's magnet state is that of its
+            # inside, also at its end sample (a descent ends as the magnet switches on).
+            on = bool(self.magnet_on(np.array(self.starts[i] + 0.5 * d)))
+            parts.append(Samples(t, q, qd, qdd, qddd, np.full(len(t), on)))
         return Samples(
             *(np.concatenate([getattr(p, f) for p in parts]) for f in Samples.__dataclass_fields__)
         )

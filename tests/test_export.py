@@ -147,7 +147,8 @@ def test_json_export(traj, meta, work, limits):
 # --------------------------------------------------------------------------- ROS
 
 
-@pytest.mark.parametrize("rate", [100.0, 1000.0, 37.0])
+# (1 kHz works too but yaml.safe_dump takes ~10 s for this 8 s cycle: kept out of the suite.)
+@pytest.mark.parametrize("rate", [100.0, 37.0])
 def test_ros_yaml(traj, rate):
     doc = yaml.safe_load(to_ros(traj, rate))
     assert doc["joint_names"] == ["J1", "J2", "J3", "J4"]
@@ -233,7 +234,8 @@ def _check_vplus(text: str, plan, work, limits) -> None:
     # Start pose and approaches at the clearance.
     assert lines[resets[0] + 1].startswith(f"APPRO {vname[plan.start.name]}, ")
     d = f"{work.cell.clearance_m * 1000:.2f}"
-    assert all(ln.split(",")[-1].strip() == d for ln in lines if ln.startswith("APPRO "))
+    approaches = [ln.split(";")[0].strip() for ln in lines if ln.startswith("APPRO ")]
+    assert approaches and all(ln.split(",")[-1].strip() == d for ln in approaches)
     assert all(ln == f"DEPART {d}" for ln in lines if ln.startswith("DEPART"))
 
 
@@ -245,7 +247,9 @@ def test_vplus_program(timed, work, limits, which):
     jobs = timed.plan.game_jobs if which == "game" else timed.plan.sort_jobs
     assert len(plan.legs) == 2 * len(jobs) + 1
     _check_vplus(text, plan, work, limits)
-    on = [ln for ln in text.splitlines() if ln.strip().startswith(f"SIGNAL {work.cell.magnet_output}")]
+    on = [
+        ln for ln in text.splitlines() if ln.strip().startswith(f"SIGNAL {work.cell.magnet_output}")
+    ]
     assert len(on) == len(jobs)
 
 
@@ -256,3 +260,21 @@ def test_vplus_speed_factor(work):
     assert "SPEED 50 ALWAYS" in text
     assert "speed factor 0.5" in text
     _check_vplus(text, timed.plan.game, work, slow)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="export.to_ros on a zero-length trajectory (an empty game): sample_uniform gives "
+    "two samples at t=0, so two points share time_from_start 0",
+)
+def test_ros_empty_game_times_strictly_increasing(work, limits):
+    game = time_cycle(work, (), "seed", limits).part("game")
+    assert game.duration_s == 0.0
+    try:
+        doc = yaml.safe_load(to_ros(game))
+    except InvalidMoveError:
+        return  # refusing to export an empty trajectory is fine too
+    times = [
+        p["time_from_start"]["sec"] + p["time_from_start"]["nanosec"] * 1e-9 for p in doc["points"]
+    ]
+    assert all(b > a for a, b in zip(times, times[1:], strict=False))

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from scara_traj.cell import Workcell
-from scara_traj.errors import InfeasibleError, LimitViolation
+from scara_traj.errors import InfeasibleError
 from scara_traj.game import replay
 from scara_traj.kinematics import forward
 from scara_traj.planner import Leg, Plan, make_leg, place_of, plan_moves
@@ -186,9 +186,14 @@ def _assert_cycle(traj: Trajectory, plan: Plan, pairs, work: Workcell, limits: L
         assert np.max(np.abs(at.qd)) <= 1e-9
         np.testing.assert_allclose(at.q[0], work.q_pick[ev.location], atol=1e-7)
     # The magnet is on exactly between each pick and its place.
-    mid = [(a.time_s + b.time_s) / 2 for a, b in zip(traj.events[::2], traj.events[1::2])]
+    mid = [
+        (a.time_s + b.time_s) / 2 for a, b in zip(traj.events[::2], traj.events[1::2], strict=True)
+    ]
     assert np.all(traj.magnet_on(np.array(mid)))
-    gaps = [(b.time_s + a.time_s) / 2 for a, b in zip(traj.events[1:-1:2], traj.events[2::2])]
+    gaps = [
+        (b.time_s + a.time_s) / 2
+        for a, b in zip(traj.events[1:-1:2], traj.events[2::2], strict=True)
+    ]
     assert not np.any(traj.magnet_on(np.array(gaps)))
 
     # From rest above the start place to rest above the end place, at clearance height.
@@ -214,13 +219,18 @@ def test_cycle_is_valid(work, timings, plans, names, method, speed, cycle) -> No
 LIFT_BUG = (
     "library bug: toppra_.LIFT_M = 0.06 is a fixed transit lift (120 mm of extra J3 travel "
     "per leg); at low speed factors and on short legs it makes toppra slower than the seed "
-    "stop-and-go (game at k=0.25: 15.26 s vs 14.17 s); a ~20 mm lift beats seed everywhere"
+    "stop-and-go (game at k=0.25: 15.26 s vs 14.17 s); a ~20 mm lift beats seed on every leg tried"
 )
 
 
 @pytest.mark.parametrize("cycle", CYCLES)
 @pytest.mark.parametrize(
-    "speed", [pytest.param(0.25, marks=pytest.mark.xfail(strict=True, reason=LIFT_BUG)), 0.5, 1.0]
+    "speed",
+    [
+        0.25,
+        0.5,
+        1.0,
+    ],
 )
 def test_toppra_cycle_beats_seed(timings, cycle, speed) -> None:
     toppra = timings.cycle(cycle, "toppra", speed).duration_s
@@ -302,14 +312,7 @@ MAGNET_EDGE_BUG = (
 
 @pytest.mark.parametrize(
     "method",
-    [
-        pytest.param(
-            m, marks=pytest.mark.xfail(strict=True, raises=LimitViolation, reason=MAGNET_EDGE_BUG)
-        )
-        if m in ("seed", "toppra")
-        else m
-        for m in METHODS
-    ],
+    METHODS,
 )
 def test_heavy_payload_cycle_valid_and_slower(work, timings, plans, names, method) -> None:
     limits = timings.limits(1.0, HEAVY_KG)
@@ -352,7 +355,6 @@ def test_ruckig_beats_seed_scurve_on_empty_legs(work, timings) -> None:
     assert _slower(timings, legs, "ruckig", "seed-scurve") == []
 
 
-@pytest.mark.xfail(strict=True, reason=LIFT_BUG + " (k=1, move c4→s1,3: 0.2562 s vs 0.2219 s)")
 def test_toppra_beats_seed_on_empty_legs(work, timings) -> None:
     assert _slower(timings, _empty_legs(work), "toppra", "seed") == []
 
@@ -449,12 +451,6 @@ def test_j1_range_end_is_respected(work, timings, method) -> None:
     assert np.all((q >= pmin[0] - 1e-9) & (q <= pmax[0] + 1e-9))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="library bug: paths.leg_path clips the transit lift to J3_clear (assumes J3 "
-    "position_min = 0) and toppra_.parametrize never looks at the J3 range, so a J3 floor "
-    "above clearance − LIFT_M makes toppra raise InfeasibleError though valid timings exist",
-)
 def test_toppra_keeps_j3_inside_its_range(work, timings) -> None:
     tight = _j3_floor_limits(work, timings.limits())
     leg = _leg(work, "s1,1", "c5", True)

@@ -83,13 +83,14 @@ class LegPath:
         return out
 
 
-def leg_path(leg: Leg, lift_m: float) -> LegPath:
+def leg_path(leg: Leg, lift_m: float, j3_min: float = 0.0) -> LegPath:
     """The blended path of ``leg`` with a transit lift of ``lift_m`` [m].
 
     Args:
         leg: The leg (its kinds and via-points).
         lift_m: How far J3 rises above clearance height mid-transit [m]; clipped to what
             the J3 range leaves.
+        j3_min: Lower bound of J3 [m] (the top of the quill stroke).
     """
     wp = leg.waypoints
     kinds = leg.kinds
@@ -97,7 +98,7 @@ def leg_path(leg: Leg, lift_m: float) -> LegPath:
     if has_transit:
         i = kinds.index("transit")
         j3_clear = wp[i, 2]
-        lift = float(max(min(lift_m, j3_clear), 1e-4))
+        lift = float(max(min(lift_m, j3_clear - j3_min), 1e-4))
         c = 4.0 * lift
     pieces: list[_Piece] = []
     s = 0.0

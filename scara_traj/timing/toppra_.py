@@ -38,6 +38,8 @@ MARGIN = 0.995
 """Limits given to toppra are tightened by this factor (overshoot between grid points)."""
 LIFT_M = 0.06
 """Default transit lift above clearance height [m]."""
+LIFTS_M = (0.06, 0.02)
+"""Transit lifts tried for each leg; the fastest is kept (short transits prefer low lifts)."""
 N_TRANSIT = 60
 N_LINE = 8
 POLYGON_SIDES = 16
@@ -133,7 +135,7 @@ def parametrize(
     Raises:
         InfeasibleError: when toppra finds no parametrisation.
     """
-    path = leg_path(leg, lift_m)
+    path = leg_path(leg, lift_m, float(limits.joints.position_min[2]))
     grid = leg_grid(path, n_transit, N_LINE)
     instance = toppra.algorithm.TOPPRA(
         _constraints(leg, work, limits, margin),
@@ -156,9 +158,23 @@ def parametrize(
 def time_leg_toppra(leg: Leg, work: Workcell, limits: LimitSet) -> Trajectory:
     """Time-optimal timing of ``leg``, densely validated.
 
+    The blended path is parametrised for each lift of :data:`LIFTS_M`; the fastest one is
+    checked densely (and slowed down where toppra overshoots between grid points).
+
     Raises:
         InfeasibleError: when toppra finds nothing or no slowed-down result is valid.
     """
-    seg = parametrize(leg, work, limits)
-    traj, _ = fit_and_validate(leg, [seg], [leg.label], work, limits, "toppra", False)
+    best: PathSegment | None = None
+    error: InfeasibleError | None = None
+    for lift in LIFTS_M:
+        try:
+            seg = parametrize(leg, work, limits, lift_m=lift)
+        except InfeasibleError as err:
+            error = err
+            continue
+        if best is None or seg.duration_s < best.duration_s:
+            best = seg
+    if best is None:
+        raise error if error else InfeasibleError(f"toppra: nothing for {leg.label}")
+    traj, _ = fit_and_validate(leg, [best], [leg.label], work, limits, "toppra", False)
     return traj

@@ -1,0 +1,271 @@
+"""``scara-traj export`` and the atomic writer it uses."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import pytest
+import yaml
+
+from scara_traj.cli import main
+from scara_traj.cli.common import OutputError, write_atomic
+from scara_traj.export import CSV_COLUMNS, read_csv
+
+MOVES = "5 1 9 3 7"
+BASE = ["export", "--method", "seed", "--moves", MOVES]
+
+
+def _run(capsys, *args: str) -> tuple[int, str, str]:
+    code = main([*BASE, *args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def _duration(path) -> float:
+    return float(read_csv(path.read_text(encoding="utf-8")).t[-1])
+
+
+def _meta(path) -> dict:
+    meta = {}
+    for line in path.read_text(encoding="utf-8").splitlines():
+        if line.startswith("# "):
+            key, _, value = line[2:].partition(": ")
+            meta[key] = json.loads(value)
+    return meta
+
+
+@pytest.fixture(scope="module")
+def both_csv(tmp_path_factory):
+    """The default export (``--part both``, speed 1) of the module's game, made once."""
+    path = tmp_path_factory.mktemp("export") / "a.csv"
+    assert main([*BASE, "-o", str(path)]) == 0
+    return path
+
+
+def test_export_csv_rereads(both_csv):
+    s = read_csv(both_csv.read_text(encoding="utf-8"))
+    assert len(s.t) > 1000
+    assert s.t[0] == 0.0
+    assert s.magnet.any()
+    meta = _meta(both_csv)
+    assert meta["method"] == "seed"
+    assert meta["part"] == "both"
+    assert meta["moves"] == [5, 1, 9, 3, 7]
+    assert meta["duration_s"] == s.t[-1]
+    assert meta["speed"] == 1.0
+
+
+def test_export_prints_one_summary_line(tmp_path, capsys):
+    code, out, err = _run(capsys, "--part", "game", "-o", str(tmp_path / "g.csv"))
+    assert code == 0
+    assert err == ""
+    assert len(out.strip().splitlines()) == 1
+    assert "g.csv" in out and "seed" in out
+
+
+def _check_format(path, fmt: str) -> None:
+    text = path.read_text(encoding="utf-8")
+    if fmt == "csv":
+        assert [ln for ln in text.splitlines() if not ln.startswith("#")][0] == ",".join(
+            CSV_COLUMNS
+        )
+        assert len(read_csv(text).t) > 10
+    elif fmt == "json":
+        doc = json.loads(text)
+        assert doc["method"] == "seed"
+        assert len(doc["samples"]["t"]) == len(doc["samples"]["q"]) > 10
+    elif fmt == "ros":
+        doc = yaml.safe_load(text)
+        assert doc["joint_names"] == ["J1", "J2", "J3", "J4"]
+        assert len(doc["points"]) > 10
+    else:
+        assert text.startswith(".PROGRAM game()")
+        assert ".PROGRAM sort()" in text
+        assert text.count(".END") == 2
+        assert text.count("SIGNAL 97") == 2 * 5  # game picks 5 pawns, the sort 5 back
+
+
+# Formats are exported at 20 Hz: PyYAML takes seconds for a 1 kHz cycle.
+@pytest.mark.parametrize(
+    ("name", "fmt"),
+    [
+        ("a.csv", "csv"),
+        ("a.json", "json"),
+        ("a.yaml", "ros"),
+        ("a.yml", "ros"),
+        ("a.v2", "vplus"),
+        ("a.pg", "vplus"),
+        ("a.txt", "csv"),
+        ("noext", "csv"),
+    ],
+)
+def test_format_by_extension(tmp_path, capsys, name, fmt):
+    path = tmp_path / name
+    code, out, err = _run(capsys, "--rate", "20", "-o", str(path))
+    assert code == 0, err
+    assert f"({fmt})" in out
+    _check_format(path, fmt)
+
+
+@pytest.mark.parametrize("fmt", ["csv", "json", "ros", "vplus"])
+def test_format_option_overrides_extension(tmp_path, capsys, fmt):
+    path = tmp_path / "out.dat.json"  # the extension says json; --format wins
+    code, out, err = _run(capsys, "--rate", "20", "--format", fmt, "-o", str(path))
+    assert code == 0, err
+    _check_format(path, fmt)
+    assert [p.name for p in tmp_path.iterdir()] == ["out.dat.json"]
+
+
+def test_part_game_shorter_than_both(tmp_path, capsys, both_csv):
+    game, sort = tmp_path / "g.csv", tmp_path / "s.csv"
+    assert _run(capsys, "--part", "game", "-o", str(game))[0] == 0
+    assert _run(capsys, "--part", "sort", "-o", str(sort))[0] == 0
+    g, s, b = _duration(game), _duration(sort), _duration(both_csv)
+    assert 0 < g < b
+    assert 0 < s < b
+    assert g + s == pytest.approx(b, rel=1e-12)
+    assert _meta(game)["part"] == "game"
+
+
+def test_half_speed_longer(tmp_path, capsys, both_csv):
+    slow = tmp_path / "slow.csv"
+    assert _run(capsys, "--speed", "0.5", "-o", str(slow))[0] == 0
+    assert _meta(slow)["speed"] == 0.5
+    assert _duration(slow) > 1.2 * _duration(both_csv)
+
+
+def test_payload(tmp_path, capsys, both_csv):
+    heavy = tmp_path / "heavy.json"
+    code, _, err = _run(capsys, "--payload", "2", "-o", str(heavy))
+    assert code == 0, err
+    doc = json.loads(heavy.read_text(encoding="utf-8"))
+    assert doc["payload_kg"] == 2.0
+    assert doc["duration_s"] >= _duration(both_csv) - 1e-9
+
+
+def test_policy_and_order_options(tmp_path, capsys, both_csv):
+    path = tmp_path / "opt.csv"
+    assert _run(capsys, "--policy", "optimal", "--order", "optimal", "-o", str(path))[0] == 0
+    assert _duration(path) <= _duration(both_csv) + 1e-9
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--method", "foo"], "foo"),
+        (["--moves", "5 5"], "circle 5"),
+        (["--moves", "5 x"], "'x'"),
+        (["--speed", "0"], "speed"),
+        (["--speed", "2"], "speed"),
+        (["--speed", "fast"], "speed"),
+        (["--rate", "0"], "rate"),
+        (["--rate", "nan"], "rate"),
+        (["--payload", "-1"], "payload"),
+        (["--part", "all"], "part"),
+        (["--format", "xml"], "format"),
+        (["--moves", ""], "empty"),  # part both of an empty board: no sort
+    ],
+)
+def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys, monkeypatch, args, needle):
+    monkeypatch.chdir(tmp_path)
+    out_file = tmp_path / "a.csv"
+    code = main([*BASE, "-o", str(out_file), *args])
+    out, err = capsys.readouterr()
+    assert code == 2
+    assert "Traceback" not in err and "Traceback" not in out
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("scara-traj: error:")
+    assert needle in lines[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_missing_output_folder(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    target = tmp_path / "missing" / "a.csv"
+    code, out, err = _run(capsys, "-o", str(target))
+    assert code == 2
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1
+    assert "missing" in lines[0]
+    assert out == ""
+    assert list(tmp_path.iterdir()) == []  # no folder created, no temp file left
+    assert not target.parent.exists()
+
+
+def test_missing_moves_is_a_usage_error(tmp_path, capsys):
+    code = main(["export", "-o", str(tmp_path / "a.csv")])
+    _, err = capsys.readouterr()
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1
+    assert "--moves" in err
+
+
+# --------------------------------------------------------------------------- write_atomic
+
+
+def test_write_atomic_failure_keeps_old_file(tmp_path):
+    target = tmp_path / "out.csv"
+    target.write_text("old content\n", encoding="utf-8")
+
+    def boom(f):
+        f.write("new partial content" * 1000)
+        f.flush()
+        raise RuntimeError("disk on fire")
+
+    with pytest.raises(RuntimeError, match="disk on fire"):
+        write_atomic(target, boom)
+    assert target.read_text(encoding="utf-8") == "old content\n"
+    assert sorted(os.listdir(tmp_path)) == ["out.csv"]
+
+
+def test_write_atomic_failure_without_old_file(tmp_path):
+    target = tmp_path / "new.json"
+
+    def boom(f):
+        f.write("{")
+        raise ValueError("half way")
+
+    with pytest.raises(ValueError):
+        write_atomic(target, boom)
+    assert os.listdir(tmp_path) == []
+
+
+def test_write_atomic_keyboard_interrupt_cleans_up(tmp_path):
+    target = tmp_path / "out.txt"
+    target.write_text("keep", encoding="utf-8")
+
+    def interrupted(f):
+        f.write("x")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        write_atomic(target, interrupted)
+    assert target.read_text(encoding="utf-8") == "keep"
+    assert sorted(os.listdir(tmp_path)) == ["out.txt"]
+
+
+def test_write_atomic_success_replaces(tmp_path):
+    target = tmp_path / "out.csv"
+    target.write_text("old\n", encoding="utf-8")
+    result = write_atomic(target, lambda f: f.write("new\nlines\n"))
+    assert result == target
+    assert target.read_text(encoding="utf-8") == "new\nlines\n"
+    assert sorted(os.listdir(tmp_path)) == ["out.csv"]
+    write_atomic(str(target), lambda f: f.write(b"\x00\x01bin"), binary=True)
+    assert target.read_bytes() == b"\x00\x01bin"
+    assert sorted(os.listdir(tmp_path)) == ["out.csv"]
+
+
+def test_write_atomic_newlines_verbatim(tmp_path):
+    target = tmp_path / "crlf.txt"
+    write_atomic(target, lambda f: f.write("a\r\nb\n"))
+    assert target.read_bytes() == b"a\r\nb\n"
+
+
+def test_write_atomic_missing_folder(tmp_path):
+    with pytest.raises(OutputError):
+        write_atomic(tmp_path / "nope" / "x.csv", lambda f: f.write("x"))
+    assert os.listdir(tmp_path) == []
