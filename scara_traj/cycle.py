@@ -68,6 +68,8 @@ def plan_cycle(
     """
     if order not in ORDERS:
         raise InvalidMoveError(f"sort order must be one of {', '.join(ORDERS)} (got {order!r})")
+    if isinstance(policy, str) and policy not in ORDERS:
+        raise InvalidMoveError(f"slot policy must be one of {', '.join(ORDERS)} (got {policy!r})")
     if policy == "optimal":
         from scara_traj.sequencing import optimise_game_slots
 

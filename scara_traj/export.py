@@ -44,6 +44,8 @@ CSV_COLUMNS: tuple[str, ...] = (
 def _samples(traj: Trajectory, rate_hz: float) -> Samples:
     if not (math.isfinite(rate_hz) and 1.0 <= rate_hz <= 1e5):
         raise InvalidMoveError(f"rate must be in 1..100000 Hz (got {rate_hz!r})")
+    if traj.duration_s <= 0.0:
+        raise InvalidMoveError("nothing to export: the trajectory has zero duration")
     return traj.sample_uniform(rate_hz)
 
 
@@ -145,7 +147,8 @@ def to_ros(traj: Trajectory, rate_hz: float = 100.0) -> str:
             }
         )
     doc = {"header": {"frame_id": "base_link"}, "joint_names": list(JOINT_NAMES), "points": points}
-    return yaml.safe_dump(doc, sort_keys=False)
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+    return yaml.dump(doc, Dumper=dumper, sort_keys=False)
 
 
 def _vplus_name(name: str) -> str:

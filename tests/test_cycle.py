@@ -150,11 +150,6 @@ def test_unknown_policy_raises_scara_error(work, limits):
         time_cycle(work, SHORT, "seed", limits, policy="random")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="plan_cycle documents InvalidMoveError for an unknown policy, but "
-    "tasks.resolve_policy raises the bare ScaraTrajError",
-)
 def test_unknown_policy_raises_invalid_move(work, limits):
     with pytest.raises(InvalidMoveError):
         time_cycle(work, SHORT, "seed", limits, policy="random")

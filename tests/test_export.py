@@ -262,11 +262,6 @@ def test_vplus_speed_factor(work):
     _check_vplus(text, timed.plan.game, work, slow)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="export.to_ros on a zero-length trajectory (an empty game): sample_uniform gives "
-    "two samples at t=0, so two points share time_from_start 0",
-)
 def test_ros_empty_game_times_strictly_increasing(work, limits):
     game = time_cycle(work, (), "seed", limits).part("game")
     assert game.duration_s == 0.0

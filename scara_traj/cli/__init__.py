@@ -36,7 +36,8 @@ class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line and exit code 2."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        raise UsageError(f"{self.prog}: {message}")
+        sub = self.prog.removeprefix("scara-traj").strip()
+        raise UsageError(f"{sub}: {message}" if sub else message)
 
 
 def _available() -> list[tuple[str, object]]:

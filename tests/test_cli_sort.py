@@ -1,0 +1,141 @@
+"""``scara-traj sort``: output, JSON, speed sweeps and bad boards."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from scara_traj.cli import main
+from scara_traj.game import Board
+
+KEYS = {
+    "order",
+    "slots",
+    "cycle_s",
+    "seed_cycle_s",
+    "solve_s",
+    "status",
+    "move_times",
+    "method",
+    "speed",
+}
+
+
+def _run(argv, capsys):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_sort_writes_consistent_json(tmp_path, capsys):
+    path = tmp_path / "sort.json"
+    code, out, err = _run(
+        ["sort", "--board", "XOX.O.X..", "--method", "seed", "--json", str(path)], capsys
+    )
+    assert code == 0, err
+    assert "optimal" in out and "report" in out and "gain" in out
+    data = json.loads(path.read_text())
+    assert KEYS <= set(data)
+    assert data["method"] == "seed" and data["speed"] == 1.0 and "sweep" not in data
+    board = Board.parse("XOX.O.X..")
+    owner = {i + 1: v for i, v in enumerate(board.cells) if v}
+    assert sorted(data["order"]) == sorted(owner)
+    assert sorted(data["slots"]) == ["s1,1", "s1,2", "s1,3", "s2,1", "s2,2"]
+    for circle, slot in zip(data["order"], data["slots"], strict=True):
+        assert slot.startswith(f"s{owner[circle]},")
+    assert data["cycle_s"] <= data["seed_cycle_s"] + 1e-9
+    assert data["cycle_s"] == pytest.approx(data["predicted_cycle_s"], abs=1e-9)
+    assert data["seed_order"] == [1, 2, 3, 5, 7]
+    assert data["status"] == "Optimal"
+    moves = data["move_times"]
+    assert {"from", "to", "carrying", "time_s"} <= set(moves[0])
+    assert {m["from"] for m in moves if m["kind"] == "approach"} == {"start"}
+    carries = [m for m in moves if m["carrying"]]
+    assert len(carries) == 3 * 3 + 2 * 2
+    # every used move is in the list
+    pairs = {(m["from"], m["to"], m["carrying"]) for m in moves}
+    for circle, slot in zip(data["order"], data["slots"], strict=True):
+        assert (f"c{circle}", slot, True) in pairs
+
+
+def test_several_speeds_make_a_sweep(tmp_path, capsys):
+    path = tmp_path / "sweep.json"
+    code, out, err = _run(
+        [
+            "sort",
+            "--board",
+            "XXXOO....",
+            "--method",
+            "seed",
+            "--speed",
+            "0.5,1.0",
+            "--json",
+            str(path),
+        ],
+        capsys,
+    )
+    assert code == 0, err
+    assert "active limits" in out and "gain [%]" in out
+    data = json.loads(path.read_text())
+    assert [row["speed"] for row in data["sweep"]] == [0.5, 1.0]
+    assert data["speed"] == 1.0
+    slow, fast = data["sweep"]
+    assert slow["cycle_s"] > fast["cycle_s"]
+    for row in data["sweep"]:
+        assert row["cycle_s"] <= row["seed_cycle_s"] + 1e-9
+        assert isinstance(row["active"], list) and row["active"]
+        assert sorted(row["order"]) == [1, 2, 3, 4, 5]
+
+
+def test_seed_order_and_start(tmp_path, capsys):
+    path = tmp_path / "seed.json"
+    code, _, err = _run(
+        [
+            "sort",
+            "--board",
+            "XXXOO....",
+            "--method",
+            "seed",
+            "--order",
+            "seed",
+            "--start",
+            "s1,5",
+            "--json",
+            str(path),
+        ],
+        capsys,
+    )
+    assert code == 0, err
+    data = json.loads(path.read_text())
+    assert data["order"] == [1, 2, 3, 4, 5]
+    assert data["slots"] == ["s1,1", "s1,2", "s1,3", "s2,1", "s2,2"]
+    assert data["start"] == "s1,5" and data["status"] == "seed"
+    assert data["cycle_s"] == pytest.approx(data["seed_cycle_s"], abs=1e-9)
+
+
+def test_terminal_board_is_accepted_with_require_terminal(capsys):
+    code, out, err = _run(
+        ["sort", "--board", "XXXOO....", "--method", "seed", "--require-terminal"], capsys
+    )
+    assert code == 0, err
+    assert "has won" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["--board", "XOX.O.X."], "8 characters"),
+        (["--board", "XOX.O.X.Q"], "unknown character"),
+        (["--board", "OOO.X...."], "impossible"),
+        (["--board", "XOX.O.X..", "--require-terminal"], "not terminal"),
+        (["--board", "XXXOO....", "--start", "c10"], "unknown location"),
+        (["--board", "XXXOO....", "--speed", "2"], "speed"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(argv, match, capsys):
+    code, out, err = _run(["sort", "--method", "seed", *argv], capsys)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and match in lines[0]
+    assert lines[0].startswith("scara-traj")
