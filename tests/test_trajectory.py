@@ -357,7 +357,15 @@ def test_dense_samples_rate_and_segment_ends(plan_traj):
     assert jumps > 0  # the seed trajectory has acceleration jumps at junctions
     assert s.q.shape == (len(s.t), 4)
     assert s.magnet.shape == s.t.shape
-    np.testing.assert_array_equal(s.magnet, plan_traj.magnet_on(s.t))
+    # Inside a segment the magnet state is the trajectory's; at a junction each side keeps
+    # its own segment's state (a descent's last sample is still without the pawn).
+    at_junction = np.isin(np.round(s.t, 12), np.round(starts, 12))
+    np.testing.assert_array_equal(s.magnet[~at_junction], plan_traj.magnet_on(s.t[~at_junction]))
+    for i in range(len(plan_traj.segments)):
+        t0, t1 = starts[i], starts[i + 1]
+        mid = plan_traj.magnet_on(np.array([0.5 * (t0 + t1)]))[0]
+        k = np.flatnonzero((s.t >= t0 - 1e-12) & (s.t <= t1 + 1e-12))
+        assert mid in s.magnet[k]
     # A finer rate gives more samples.
     assert len(plan_traj.dense_samples(4000.0).t) > len(s.t)
 
