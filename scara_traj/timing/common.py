@@ -24,7 +24,7 @@ SCALE_MARGIN = 0.999
 """Safety factor on a computed slow-down, for what lies between dense samples."""
 ROUNDING = 1e-9
 """Relative excess below which a bound counts as met (floating-point rounding)."""
-FIT_RATE_HZ = 4000.0
+FIT_RATE_HZ = 2000.0
 """Sampling rate used to compute slow-downs [Hz]; finer than validation."""
 
 
@@ -221,10 +221,18 @@ def slow_down_factor(work: Workcell, limits: LimitSet, samples: Samples, jerk: b
         if jerk:
             bounds.append(float(np.min(lim.jerk / np.max(np.abs(samples.qddd), axis=0))) ** (1 / 3))
         tau = joint_torques(work, samples, limits.payload_kg)
-        still = Samples(
-            samples.t, samples.q, 0 * samples.qd, 0 * samples.qdd, samples.qddd, samples.magnet
+        # Gravity acts along the quill only: its torque depends on the carried mass alone,
+        # so two evaluations (magnet off and on) stand for every sample.
+        ends = Samples(
+            samples.t[:2] * 0,
+            samples.q[:2],
+            0 * samples.qd[:2],
+            0 * samples.qdd[:2],
+            samples.qddd[:2],
+            np.array([False, True]),
         )
-        tau_g = joint_torques(work, still, limits.payload_kg)
+        g_off, g_on = joint_torques(work, ends, limits.payload_kg)
+        tau_g = np.where(samples.magnet[:, None], g_on, g_off)
         if np.any(np.abs(tau_g) > lim.effort):
             j = int(np.argmax(np.max(np.abs(tau_g) / lim.effort, axis=0)))
             raise InfeasibleError(

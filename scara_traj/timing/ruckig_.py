@@ -37,9 +37,9 @@ from scara_traj.timing.common import (
 from scara_traj.trajectory import PolySegment, Trajectory
 from scara_traj.validate import LimitSet
 
-GRID = 9
+GRID = 7
 """Symmetric via speeds tried before refinement."""
-REFINE_STEPS = 8
+REFINE_STEPS = 6
 """Golden-section steps per via speed."""
 ARM_SCALE_STEPS = 4
 """Rounds of lowering the arm joints' bounds for torque and payload retention."""
