@@ -66,6 +66,10 @@ class Segment(Protocol):
         """The same motion slowed down: velocities × factor, accelerations × factor² ..."""
         ...
 
+    def knot_times(self) -> np.ndarray:
+        """Interior times in [s] where derivatives may jump (sampled from both sides)."""
+        ...
+
 
 @dataclass(frozen=True)
 class PolySegment:
@@ -110,6 +114,10 @@ class PolySegment:
         qd = v + tau * (a + tau * j / 2)
         qdd = a + tau * j
         return q, qd, qdd, j.copy()
+
+    def knot_times(self) -> np.ndarray:
+        """Interior piece boundaries in [s] (where acceleration or jerk may jump)."""
+        return self.breaks[1:-1]
 
     def end_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q, qd, qdd) at the end."""
@@ -164,6 +172,10 @@ class PathSegment:
     @property
     def duration_s(self) -> float:
         return float(self.times[-1])
+
+    def knot_times(self) -> np.ndarray:
+        """Interior grid-point times in [s] (where the path acceleration may jump)."""
+        return self.times[1:-1]
 
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration_s)
@@ -280,8 +292,7 @@ class Trajectory:
         parts: list[Samples] = []
         for i, seg in enumerate(self.segments):
             d = seg.duration_s
-            n = max(2, int(np.ceil(d * rate_hz)) + 1)
-            local = np.linspace(0.0, d, n)
+            local = local_sample_times(seg, rate_hz)
             q, qd, qdd, qddd = seg.sample(local)
             t = local + self.starts[i]
             # Events fall on segment boundaries: a segment's magnet state is that of its
@@ -317,6 +328,16 @@ class Trajectory:
             self.jerk_limited,
             self.places,
         )
+
+
+def local_sample_times(seg: Segment, rate_hz: float) -> np.ndarray:
+    """Sample times of one segment: uniform at ``rate_hz`` or finer, both ends, and both
+    sides of every interior knot (a peak at an acceleration jump is not missed)."""
+    d = seg.duration_s
+    n = max(2, int(np.ceil(d * rate_hz)) + 1)
+    knots = seg.knot_times()
+    left = np.clip(knots - 1e-12, 0.0, d)
+    return np.unique(np.concatenate([np.linspace(0.0, d, n), knots, left]))
 
 
 def concatenate(parts: Sequence[Trajectory]) -> Trajectory:

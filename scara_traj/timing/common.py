@@ -17,7 +17,15 @@ import ruckig
 from scara_traj.cell import Workcell
 from scara_traj.errors import InfeasibleError
 from scara_traj.planner import Leg
-from scara_traj.trajectory import DOF, Event, PolySegment, Samples, Segment, Trajectory
+from scara_traj.trajectory import (
+    DOF,
+    Event,
+    PolySegment,
+    Samples,
+    Segment,
+    Trajectory,
+    local_sample_times,
+)
 from scara_traj.validate import LimitSet, ValidationReport, joint_torques, validate
 
 SCALE_MARGIN = 0.999
@@ -281,12 +289,16 @@ def fit_and_validate(
     method: str,
     jerk: bool,
 ) -> tuple[Trajectory, ValidationReport]:
-    """Slow the whole leg down uniformly as far as needed, then validate it densely.
+    """Validate the leg densely; if it breaks a rate, torque or retention bound, slow it
+    down uniformly as far as needed and validate again.
 
     Raises:
         InfeasibleError: when the slowed-down leg is still invalid (with the broken rule).
     """
     traj = leg_trajectory(leg, segments, labels, method, jerk)
+    report = validate(traj, work, limits)
+    if report.ok:
+        return traj, report
     lam = slow_down_factor(work, limits, traj.dense_samples(FIT_RATE_HZ), jerk)
     for _ in range(4):
         if lam < 1.0:
@@ -306,7 +318,6 @@ def fit_and_validate(
 
 def segment_samples(seg: Segment, carrying: bool, rate_hz: float = FIT_RATE_HZ) -> Samples:
     """Dense samples of one segment (local time), the magnet on when ``carrying``."""
-    n = max(2, int(np.ceil(seg.duration_s * rate_hz)) + 1)
-    t = np.linspace(0.0, seg.duration_s, n)
+    t = local_sample_times(seg, rate_hz)
     q, qd, qdd, qddd = seg.sample(t)
-    return Samples(t, q, qd, qdd, qddd, np.full(n, carrying))
+    return Samples(t, q, qd, qdd, qddd, np.full(len(t), carrying))

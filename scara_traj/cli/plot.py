@@ -1,0 +1,190 @@
+"""``scara-traj plot``: figures of a timed game and its sort (PNG or SVG).
+
+Kinds: ``joints`` (joint quantities against time, as ratios of their limits), ``top`` (top
+view of the cell with the tool path coloured by speed), ``compare`` (one move timed by every
+method) and ``speed`` (the sort's cycle time against the speed factor).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from scara_traj.cli.common import (
+    OutputError,
+    add_motion_args,
+    add_setup_args,
+    load_work,
+    speed_list,
+    write_atomic,
+)
+from scara_traj.cycle import ORDERS, PARTS, CycleTiming, plan_cycle, time_cycle
+from scara_traj.errors import ScaraTrajError
+from scara_traj.game import Board, parse_transcript
+from scara_traj.timing import METHODS, LegCache, time_leg
+from scara_traj.validate import limit_set
+
+KINDS = ("joints", "top", "compare", "speed")
+PLOT_PARTS = ("move", *PARTS)
+IMAGE_FORMATS = ("png", "svg")
+DEFAULT_SPEEDS = tuple(round(0.1 * i, 1) for i in range(1, 11))
+
+
+class PlotArgError(ScaraTrajError):
+    """A plot argument that argparse cannot check (output extension, job number)."""
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("plot", help="plot a timed game and its sort (PNG or SVG)")
+    p.add_argument("--method", choices=METHODS, default="toppra", help="timing method")
+    p.add_argument("--moves", required=True, help='transcript, e.g. "5 1 9 3 7"')
+    p.add_argument(
+        "--kind",
+        choices=KINDS,
+        default="joints",
+        help="joints: joint quantities vs time; top: top view and tool path; compare: one "
+        "move by every method; speed: sort cycle time vs speed factor",
+    )
+    p.add_argument(
+        "--part",
+        choices=PLOT_PARTS,
+        default="both",
+        help="what joints/top show: one job's carrying move (--job), the game, the sort or both",
+    )
+    p.add_argument(
+        "--job",
+        type=_positive_int,
+        default=1,
+        metavar="N",
+        help="job for --part move and --kind compare, 1-based, counted through the game "
+        "then the sort (default 1)",
+    )
+    p.add_argument(
+        "--speeds",
+        type=speed_list,
+        default=list(DEFAULT_SPEEDS),
+        metavar="K,K,...",
+        help="speed factors of --kind speed (default 0.1,0.2,...,1.0)",
+    )
+    p.add_argument("--policy", choices=ORDERS, default="seed", help="game slot policy")
+    p.add_argument("--order", choices=ORDERS, default="seed", help="sort order")
+    p.add_argument("--dpi", type=_positive_float, default=100.0, help="PNG resolution [dpi]")
+    p.add_argument("-o", "--output", required=True, help="file to write (.png or .svg)")
+    add_setup_args(p)
+    add_motion_args(p)
+    p.set_defaults(run=run)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be ≥ 1")
+    return n
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
+    return v
+
+
+def check_output(path: str, formats: tuple[str, ...]) -> str:
+    """The format of ``path`` from its extension, its folder checked before any work.
+
+    Raises:
+        PlotArgError: for an unsupported extension.
+        OutputError: when the folder does not exist.
+    """
+    target = Path(path)
+    ext = target.suffix.lower().lstrip(".")
+    if ext not in formats:
+        supported = ", ".join(f".{f}" for f in formats)
+        raise PlotArgError(
+            f"cannot write {path}: unsupported extension {target.suffix or '(none)'!r}; "
+            f"use {supported}"
+        )
+    folder = target.parent if str(target.parent) else Path(".")
+    if not folder.is_dir():
+        raise OutputError(f"cannot write {target}: folder {folder} does not exist")
+    return ext
+
+
+def _job_text(timed: CycleTiming, job: int) -> str:
+    jobs = timed.plan.game_jobs + timed.plan.sort_jobs
+    if not 1 <= job <= len(jobs):
+        raise PlotArgError(f"--job {job}: the game and its sort have {len(jobs)} job(s)")
+    j = jobs[job - 1]
+    where = "game" if job <= len(timed.plan.game_jobs) else "sort"
+    return f"job {job} ({where}): {j.pick}→{j.place}"
+
+
+def run(args: argparse.Namespace) -> int:
+    from scara_traj import plotting
+
+    fmt = check_output(args.output, IMAGE_FORMATS)
+    work = load_work(args)
+    limits = limit_set(work, args.speed, args.payload)
+    moves = parse_transcript(args.moves, work.cell.grid_size)
+    if args.kind == "speed":
+        from scara_traj.sequencing import sort_speed_sweep
+
+        cache = LegCache(work, args.method, limits)
+        plan = plan_cycle(work, moves, cache, args.policy, "seed")
+        if plan.sort is None:
+            raise PlotArgError(f"the board {plan.board} is empty: there is no sort to sweep")
+        empty = [job.pick for job in plan.game_jobs]
+        rows = sort_speed_sweep(
+            work,
+            Board.parse(plan.board, work.cell.grid_size),
+            args.method,
+            args.speeds,
+            args.payload,
+            start=plan.game.end.name,
+            empty_slots=empty,
+        )
+        fig = plotting.speed_figure(
+            plotting.sweep_points(rows),
+            args.method,
+            f"board {plan.board} (payload {limits.payload_kg:g} kg, from above "
+            f"{plan.game.end.name})",
+        )
+        summary = f"{len(rows)} speeds"
+    else:
+        timed = time_cycle(work, moves, args.method, limits, args.policy, args.order)
+        if args.kind == "compare" or args.part == "move":
+            what = _job_text(timed, args.job)
+        if args.kind == "compare":
+            legs = [leg for leg in timed.plan.game.legs if leg.carrying]
+            if timed.plan.sort is not None:
+                legs += [leg for leg in timed.plan.sort.legs if leg.carrying]
+            leg = legs[args.job - 1]
+            timed_moves = {
+                m: plotting.with_dwells(time_leg(leg, work, m, limits), leg, work.cell.dwell_s)
+                for m in METHODS
+            }
+            fig = plotting.compare_figure(timed_moves, work, limits, what)
+            summary = ", ".join(f"{m} {t.duration_s:.3f} s" for m, t in timed_moves.items())
+        else:
+            if args.part == "move":
+                cycle = timed.part("both") if timed.sort is not None else timed.game
+                traj = plotting.job_move(cycle, args.job)
+            else:
+                traj = timed.part(args.part)
+                what = f"{args.part} {' '.join(map(str, moves))}"
+            draw = plotting.joints_figure if args.kind == "joints" else plotting.top_figure
+            fig = draw(traj, work, limits, what)
+            summary = f"{args.method} {args.part}, {traj.duration_s:.4f} s"
+    data = plotting.figure_bytes(fig, fmt, args.dpi)
+    write_atomic(args.output, lambda f: f.write(data), binary=True)
+    print(f"wrote {args.output} ({args.kind}, {fmt}): {summary}")
+    return 0
+
+
+__all__ = ["IMAGE_FORMATS", "KINDS", "add_parser", "check_output", "run"]
