@@ -61,7 +61,7 @@ MAX_FRAMES = 300
 
 _CARRY_COLOR = "#fff2b3"
 _LIMIT_COLOR = "tab:red"
-_BAND_COLOR = "#eef3ee"
+_BEYOND_COLOR = "#fbe3e3"
 
 
 # ------------------------------------------------------------------------------ helpers
@@ -143,7 +143,7 @@ def _carry_intervals(traj: Trajectory) -> list[tuple[float, float]]:
 def _mark_events(ax: Axes, traj: Trajectory, t0: float = 0.0) -> None:
     """Shade the carrying intervals and draw the magnet events (on solid, off dashed)."""
     for on, off in _carry_intervals(traj):
-        ax.axvspan(on + t0, off + t0, color=_CARRY_COLOR, zorder=0, lw=0)
+        ax.axvspan(on + t0, off + t0, color=_CARRY_COLOR, zorder=0.5, lw=0)
     for ev in traj.events:
         ax.axvline(
             ev.time_s + t0,
@@ -152,6 +152,17 @@ def _mark_events(ax: Axes, traj: Trajectory, t0: float = 0.0) -> None:
             ls="-" if ev.kind == "magnet_on" else "--",
             zorder=1,
         )
+
+
+def _limit_band(ax: Axes, lo: float | None, hi: float) -> None:
+    """Shade what lies beyond the limits ``lo`` and ``hi`` and draw them as dotted lines."""
+    big = 1e6
+    for a, b in ((hi, big), (-big, lo)):
+        if a is not None and b is not None:
+            ax.axhspan(a, b, color=_BEYOND_COLOR, zorder=0.6, lw=0)
+    for v in (lo, hi):
+        if v is not None:
+            ax.axhline(v, color=_LIMIT_COLOR, lw=0.8, ls=":", zorder=1)
 
 
 def _title(traj: Trajectory, limits: LimitSet, what: str) -> str:
@@ -319,9 +330,7 @@ def joints_figure(
     fig = _figure(10.0, 12.0)
     axes = fig.subplots(len(panels) + 1, 1, sharex=True)
     for ax, (label, values, note) in zip(axes, panels, strict=False):
-        ax.axhspan(-1, 1, color=_BAND_COLOR, zorder=0, lw=0)
-        ax.axhline(1, color=_LIMIT_COLOR, lw=0.8, ls=":")
-        ax.axhline(-1, color=_LIMIT_COLOR, lw=0.8, ls=":")
+        _limit_band(ax, -1.0, 1.0)
         _mark_events(ax, traj)
         for j in range(values.shape[1]):
             ax.plot(s.t, values[:, j], color=JOINT_COLORS[j], lw=1.1, zorder=3)
@@ -331,8 +340,7 @@ def joints_figure(
         ax.set_ylabel(label)
         _note(ax, note)
     ax = axes[-1]
-    ax.axhspan(0, 1, color=_BAND_COLOR, zorder=0, lw=0)
-    ax.axhline(1, color=_LIMIT_COLOR, lw=0.8, ls=":")
+    _limit_band(ax, None, 1.0)
     _mark_events(ax, traj)
     ax.plot(s.t, retention, color="k", lw=1.1, zorder=3)
     peak = float(np.nanmax(retention)) if np.any(s.magnet) else 0.0
@@ -351,13 +359,12 @@ def joints_figure(
     ]
     handles += [
         Line2D([], [], color="k", lw=1.5, label="retention"),
-        Patch(color=_BAND_COLOR, label="within limit (±1)"),
-        Line2D([], [], color=_LIMIT_COLOR, lw=0.8, ls=":", label="limit"),
+        Patch(color=_BEYOND_COLOR, label="beyond the limit (|ratio| > 1)"),
         Patch(color=_CARRY_COLOR, label="carrying"),
         Line2D([], [], color="0.25", lw=0.8, label="magnet on"),
         Line2D([], [], color="0.25", lw=0.8, ls="--", label="magnet off"),
     ]
-    fig.legend(handles=handles, loc="outside upper center", ncol=6, fontsize=8, frameon=False)
+    fig.legend(handles=handles, loc="outside lower center", ncol=9, fontsize=8, frameon=False)
     fig.suptitle(_title(traj, limits, what or "trajectory"))
     return fig
 
@@ -431,11 +438,20 @@ def draw_cell(ax: Axes, work: Workcell, labels: bool = True) -> None:
     ax.set_ylabel("y [m] (cell frame)")
 
 
-def _cell_limits(work: Workcell, margin_m: float = 0.03) -> tuple[tuple[float, float], ...]:
+def _cell_limits(
+    work: Workcell, extra: np.ndarray | None = None, margin_m: float = 0.03
+) -> tuple[tuple[float, float], tuple[float, float]]:
+    """x and y ranges [m] holding every location, the base and ``extra`` points (n, 2)."""
     cell = work.cell
     xs = [loc.x_m for loc in work.locations.values()] + [cell.base_x_m]
     ys = [loc.y_m for loc in work.locations.values()] + [cell.base_y_m]
-    return (min(xs) - margin_m, max(xs) + margin_m), (min(ys) - margin_m, max(ys) + margin_m)
+    if extra is not None and len(extra):
+        xs += list(extra[:, 0])
+        ys += list(extra[:, 1])
+    return (
+        (min(xs) - margin_m, max(xs) + margin_m),
+        (min(ys) - margin_m - 0.01, max(ys) + margin_m),
+    )
 
 
 def top_figure(
@@ -466,11 +482,13 @@ def top_figure(
     ax.add_collection(lc)
     cb = fig.colorbar(lc, ax=ax, shrink=0.8, pad=0.02)
     cb.set_label("tool speed [m/s]")
+    arms = [pts]
     events = list(traj.events)
     if events:
         at = traj.sample([ev.time_s for ev in events])
         for ev, q in zip(events, at.q, strict=True):
             arm = _arm_points(work, q)
+            arms.append(arm)
             on = ev.kind == "magnet_on"
             ax.plot(
                 arm[:, 0],
@@ -485,9 +503,9 @@ def top_figure(
             )
     ax.plot(x[:1], y[:1], marker="^", color="k", ms=7, ls="none", zorder=6)
     ax.plot(x[-1:], y[-1:], marker="s", color="k", ms=6, ls="none", zorder=6)
-    (xl, yl) = _cell_limits(work)
+    (xl, yl) = _cell_limits(work, np.concatenate(arms))
     ax.set_xlim(*xl)
-    ax.set_ylim(yl[0] - 0.01, yl[1])
+    ax.set_ylim(*yl)
     handles = [
         Line2D([], [], color="0.2", lw=1.2, alpha=0.6, marker="o", ms=3, label="arm at magnet on"),
         Line2D(
@@ -506,7 +524,7 @@ def top_figure(
         Patch(fc="none", ec=PLAYER_COLORS[0], label="player 1 slots"),
         Patch(fc="none", ec=PLAYER_COLORS[1], label="player 2 slots"),
     ]
-    ax.legend(handles=handles, loc="lower right", fontsize=7.5, framealpha=0.9)
+    ax.legend(handles=handles, loc="upper left", fontsize=7.5, framealpha=0.9)
     peak = float(speed.max())
     ax.set_title(
         f"{_title(traj, limits, what or 'trajectory')}\npeak tool speed {peak:.2f} m/s",
@@ -534,9 +552,7 @@ def compare_figure(
     lim = limits.joints
     longest = max((m.duration_s for m in moves.values()), default=1.0)
     for ax, j, unit in ((axes[0], 0, "rad/s"), (axes[1], 2, "m/s")):
-        ax.axhspan(-lim.velocity[j], lim.velocity[j], color=_BAND_COLOR, zorder=0, lw=0)
-        for sign in (-1, 1):
-            ax.axhline(sign * lim.velocity[j], color=_LIMIT_COLOR, lw=0.8, ls=":")
+        _limit_band(ax, -lim.velocity[j], lim.velocity[j])
         ax.set_ylabel(f"{JOINT_NAMES[j]} velocity [{unit}]")
     axes[2].set_ylabel("tool path progress [%]")
     for method, traj in moves.items():
@@ -554,9 +570,10 @@ def compare_figure(
         axes[2].plot(s.t, progress, color=color, lw=1.4, label=label)
         for ax in axes:
             ax.axvline(traj.duration_s, color=color, lw=0.8, ls="--")
-    for ax in axes:
-        ymin, ymax = ax.get_ylim()
-        ax.set_ylim(ymin, ymax + 0.12 * (ymax - ymin))
+    for ax, j in ((axes[0], 0), (axes[1], 2)):
+        top = 1.15 * lim.velocity[j]
+        ax.set_ylim(-top, 1.3 * top)
+    axes[2].set_ylim(-5.0, 118.0)
     axes[0].legend(
         loc="upper right", fontsize=8, title="method: duration", title_fontsize=8, ncol=2
     )
@@ -620,7 +637,7 @@ def speed_figure(points: Sequence[SweepPoint], method: str, what: str = "") -> F
         color = _combo_color(p.active)
         combos.setdefault(name, color)
         for a in (ax, axg):
-            a.axvspan(lo, hi, color=color, lw=0, zorder=0)
+            a.axvspan(lo, hi, color=color, alpha=0.6, lw=0, zorder=0)
     ax.plot(k, seed, "o--", color="tab:gray", label="report's order (seed)")
     ax.plot(k, cyc, "o-", color="tab:red", label="optimal order (MILP)")
     ax.set_ylabel("sort cycle time [s]")
@@ -628,7 +645,7 @@ def speed_figure(points: Sequence[SweepPoint], method: str, what: str = "") -> F
     leg1 = ax.legend(loc="upper right", fontsize=8.5)
     ax.add_artist(leg1)
     ax.legend(
-        handles=[Patch(color=c, label=n) for n, c in combos.items()],
+        handles=[Patch(color=c, alpha=0.6, label=n) for n, c in combos.items()],
         loc="upper center",
         fontsize=8,
         title="active limits (optimal sort)",

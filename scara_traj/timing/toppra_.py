@@ -17,9 +17,11 @@ from __future__ import annotations
 import logging
 
 import numpy as np
+import pinocchio
 import toppra
 import toppra.algorithm
 import toppra.constraint
+from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
 from toppra.interpolator import AbstractGeometricPath
 
 from scara_traj.cell import Workcell
@@ -73,6 +75,50 @@ class _Path(AbstractGeometricPath):
         return self._path.length
 
 
+def _rnea(dyn: Dynamics):
+    """Pinocchio's recursive Newton-Euler inverse dynamics τ(q, q̇, q̈) for one state."""
+    model, data = dyn.model, dyn.data
+
+    def inv_dyn(q, v, a):
+        return pinocchio.rnea(model, data, q, v, a).copy()
+
+    return inv_dyn
+
+
+class _RetentionConstraint(toppra.constraint.SecondOrderConstraint):
+    """Payload retention as a toppra second-order constraint, evaluated vectorised.
+
+    The horizontal tool acceleration along the path is ``a(s) s̈ + b(s) ṡ²`` with
+    ``a = J p'`` and ``b = J p'' + p'ᵀ H p'``; it is kept inside a polygon of
+    :data:`POLYGON_SIDES` sides inscribed in the circle of radius ``limit_m_s2``.
+    """
+
+    def __init__(self, work: Workcell, limit_m_s2: float) -> None:
+        angles = np.linspace(0.0, 2 * np.pi, POLYGON_SIDES, endpoint=False)
+        self._F = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        self._g = np.full(POLYGON_SIDES, limit_m_s2 * np.cos(np.pi / POLYGON_SIDES))
+        self._geo = work.robot.geometry
+        super().__init__(
+            self._acc,
+            lambda _q: self._F,
+            lambda _q: self._g,
+            4,
+            discretization_scheme=toppra.constraint.DiscretizationType.Interpolation,
+        )
+
+    def _acc(self, q, qd, qdd):
+        return np.array(tool_xy_acceleration(self._geo, q, qd, qdd))
+
+    def compute_constraint_params(self, path, gridpoints):
+        p, ps, pss = path(gridpoints), path(gridpoints, 1), path(gridpoints, 2)
+        a = np.stack(tool_xy_acceleration(self._geo, p, np.zeros_like(p), ps), axis=1)
+        b = np.stack(tool_xy_acceleration(self._geo, p, ps, pss), axis=1)
+        n = len(gridpoints)
+        F = np.broadcast_to(self._F, (n, *self._F.shape)).copy()
+        g = np.broadcast_to(self._g, (n, len(self._g))).copy()
+        return canlinear_colloc_to_interpolate(a, b, np.zeros_like(a), F, g, None, None, gridpoints)
+
+
 _DYNAMICS: dict[tuple[int, float], Dynamics] = {}
 
 
@@ -98,27 +144,14 @@ def _constraints(leg: Leg, work: Workcell, limits: LimitSet, margin: float) -> l
     dyn = _dynamics(work, limits.payload_kg if leg.carrying else 0.0)
     out.append(
         c.JointTorqueConstraint(
-            dyn.inverse_dynamics,
+            _rnea(dyn),
             np.stack([-lim.effort, lim.effort], axis=1) * margin,
             np.zeros(4),
             discretization_scheme=interp,
         )
     )
     if leg.carrying:
-        geo = work.robot.geometry
-        angles = np.linspace(0.0, 2 * np.pi, POLYGON_SIDES, endpoint=False)
-        F = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-        g = np.full(POLYGON_SIDES, limits.retention_accel_m_s2 * np.cos(np.pi / POLYGON_SIDES))
-        g = g * margin
-
-        def tool_acc(q, qd, qdd):
-            return np.array(tool_xy_acceleration(geo, q, qd, qdd))
-
-        out.append(
-            c.SecondOrderConstraint(
-                tool_acc, lambda _q: F, lambda _q: g, 4, discretization_scheme=interp
-            )
-        )
+        out.append(_RetentionConstraint(work, limits.retention_accel_m_s2 * margin))
     return out
 
 
