@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from scara_traj.config import Geometry
+from scara_traj.kinematics import forward_xy
 from scara_traj.planner import Leg
 
 TRANSIT_LENGTH = 1.0
@@ -73,26 +75,58 @@ class LegPath:
             if order == 0:
                 h = sig * sig * (3 - 2 * sig)
                 v = np.outer(h, d)
-                v[:, 2] = -c * sig * (1 - sig)
+                v[:, 2] -= c * sig * (1 - sig)
                 out[m] = p.a + v
             else:
                 hs = {1: 6 * sig * (1 - sig), 2: 6 - 12 * sig, 3: np.full_like(sig, -12.0)}[order]
                 v = np.outer(hs, d)
-                v[:, 2] = {1: -c * (1 - 2 * sig), 2: np.full_like(sig, 2 * c), 3: 0 * sig}[order]
+                v[:, 2] += {1: -c * (1 - 2 * sig), 2: np.full_like(sig, 2 * c), 3: 0 * sig}[order]
                 out[m] = v / L**order
         return out
 
 
-def leg_path(leg: Leg, lift_m: float, j3_min: float = 0.0) -> LegPath:
+def _drift_sigma(
+    geometry: Geometry, a: np.ndarray, d: np.ndarray, drift_m: float, at_start: bool
+) -> float:
+    """Largest σ of a smoothstep transit whose tool drift from its end is ≤ drift_m."""
+    end = a if at_start else a + d
+    x0, y0 = forward_xy(geometry, end[0], end[1])
+    lo, hi = 0.0, 0.5
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        hh = mid * mid * (3 - 2 * mid)
+        q = a + d * (hh if at_start else 1.0 - hh)
+        x, y = forward_xy(geometry, q[0], q[1])
+        if np.hypot(x - x0, y - y0) <= drift_m:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def leg_path(
+    leg: Leg,
+    lift_m: float,
+    j3_min: float = 0.0,
+    geometry: Geometry | None = None,
+    drift_m: float = 0.0,
+) -> LegPath:
     """The blended path of ``leg`` with a transit lift of ``lift_m`` [m].
+
+    With ``geometry`` and a ``drift_m`` > 0 the transit begins (and ends) below clearance
+    height, as low as keeps the tool's x/y drift below clearance within ``drift_m``: J1 and
+    J2 start moving while the quill is still rising (SPEC §2 allows that drift).
 
     Args:
         leg: The leg (its kinds and via-points).
         lift_m: How far J3 rises above clearance height mid-transit [m]; clipped to what
             the J3 range leaves.
         j3_min: Lower bound of J3 [m] (the top of the quill stroke).
+        geometry: Link lengths, for the drift of a blended start and end.
+        drift_m: Allowed x/y drift below clearance height [m]; 0 keeps the transit at or
+            above clearance height.
     """
-    wp = leg.waypoints
+    wp = np.array(leg.waypoints, dtype=float)
     kinds = leg.kinds
     has_transit = "transit" in kinds
     if has_transit:
@@ -100,6 +134,24 @@ def leg_path(leg: Leg, lift_m: float, j3_min: float = 0.0) -> LegPath:
         j3_clear = wp[i, 2]
         lift = float(max(min(lift_m, j3_clear - j3_min), 1e-4))
         c = 4.0 * lift
+        if geometry is not None and drift_m > 0:
+            d = wp[i + 1] - wp[i]
+            lows = []
+            if i > 0:  # a rise precedes: start the transit below clearance
+                sg = _drift_sigma(geometry, wp[i], d, drift_m, True)
+                lows.append(c * sg * (1 - sg))
+            if i + 2 < len(wp):
+                sg = _drift_sigma(geometry, wp[i], d, drift_m, False)
+                lows.append(c * sg * (1 - sg))
+            if lows:
+                room = [
+                    abs(wp[k + 1, 2] - wp[k, 2]) for k, kd in enumerate(kinds) if kd != "transit"
+                ]
+                low = min(min(lows), 0.8 * min(room))
+                if i > 0:
+                    wp[i, 2] += low
+                if i + 2 < len(wp):
+                    wp[i + 1, 2] += low
     pieces: list[_Piece] = []
     s = 0.0
     for i, kind in enumerate(kinds):

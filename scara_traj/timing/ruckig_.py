@@ -27,6 +27,7 @@ import ruckig
 
 from scara_traj.cell import Workcell
 from scara_traj.errors import InfeasibleError
+from scara_traj.kinematics import forward_xy
 from scara_traj.planner import Leg
 from scara_traj.timing.common import (
     fit_and_validate,
@@ -207,7 +208,9 @@ def choose_via_speeds(chain: _Chain, v_max: float) -> tuple[float, float]:
     return (v_up if has_up else 0.0), (v_dn if has_dn else 0.0)
 
 
-def _chained(chain: _Chain, leg: Leg, v_max: float) -> tuple[list[PolySegment], list[str]]:
+def _chained(
+    chain: _Chain, leg: Leg, v_max: float
+) -> tuple[list[PolySegment], list[str], tuple[float, float]]:
     v_up, v_dn = choose_via_speeds(chain, v_max)
     segments: list[PolySegment] = []
     labels: list[str] = []
@@ -225,7 +228,135 @@ def _chained(chain: _Chain, leg: Leg, v_max: float) -> tuple[list[PolySegment], 
                 offset[d] = 0.0
         segments.append(poly_from_ruckig(solved.traj, offset, basis))
         labels.append(f"{kind} {leg.label}")
-    return segments, labels
+    return segments, labels, (v_up, v_dn)
+
+
+def _concat(segments: list[PolySegment]) -> PolySegment:
+    """Pieces laid end to end in time (each keeps its local polynomial)."""
+    breaks = [0.0]
+    coeffs = []
+    for seg in segments:
+        breaks.extend(breaks[-1] + seg.breaks[1:])
+        coeffs.append(seg.coeffs)
+    return PolySegment(np.array(breaks), np.concatenate(coeffs))
+
+
+def _merge(a: PolySegment, b: PolySegment, from_b: np.ndarray) -> PolySegment:
+    """Joints ``from_b`` (bool mask) from ``b``, the others from ``a``, on merged pieces."""
+    t = np.unique(np.concatenate([a.breaks, b.breaks]))
+    t = t[np.concatenate([[True], np.diff(t) > 1e-12])]
+    t[-1] = min(a.duration_s, b.duration_s)
+    starts = t[:-1]
+    qa, va, aa, ja = a.sample(starts)
+    qb, vb, ab, jb = b.sample(starts)
+    pick = np.asarray(from_b)[None, :]
+    coeffs = np.stack(
+        [np.where(pick, x, y) for x, y in ((qb, qa), (vb, va), (ab, aa), (jb, ja))], axis=-1
+    )
+    return PolySegment(t, coeffs)
+
+
+def _drift_fraction(chain: _Chain, work: Workcell, i: int, at_start: bool, drift_m: float) -> float:
+    """Largest fraction u of the J1-J2 line whose tool drift from its end stays ≤ drift_m."""
+    a = chain.wp[i]
+    end = a if at_start else a + chain.line
+    p0 = np.array(forward_xy(work.robot.geometry, end[0], end[1]))
+    lo, hi = 0.0, 0.5
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        q = a + chain.line * (mid if at_start else 1.0 - mid)
+        if np.hypot(*(np.array(forward_xy(work.robot.geometry, q[0], q[1])) - p0)) <= drift_m:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def _ruckig_1dof(p0, v0, p1, v1, bounds, minimum_duration=None) -> ruckig.Trajectory | None:
+    inp = ruckig.InputParameter(1)
+    inp.current_position, inp.current_velocity = [p0], [v0]
+    inp.target_position, inp.target_velocity = [p1], [v1]
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = ([b] for b in bounds)
+    if minimum_duration is not None:
+        inp.minimum_duration = minimum_duration
+    traj = ruckig.Trajectory(1)
+    try:
+        result = ruckig.Ruckig(1).calculate(inp, traj)
+    except RuntimeError:
+        return None
+    return traj if result in (ruckig.Result.Working, ruckig.Result.Finished) else None
+
+
+def _overlapped(
+    chain: _Chain, leg: Leg, work: Workcell, v_up: float, v_dn: float
+) -> tuple[list[PolySegment], list[str]] | None:
+    """The leg with J1, J2 starting before the rise ends and stopping after the descent
+    begins, as far as the tool's x/y drift below clearance height stays inside its bound
+    (SPEC §2: vertical below clearance, drift ≤ vertical_drift_m). None if not applicable."""
+    kinds = leg.kinds
+    if "transit" not in kinds:
+        return None
+    i = kinds.index("transit")
+    j3c0, j3c1 = chain.wp[i, 2], chain.wp[i + 1, 2]
+    drift = 0.9 * work.cell.vertical_drift_m
+    rise = chain.piece("rise", v_up, v_dn) if "rise" in kinds else None
+    desc = chain.piece("descend", v_up, v_dn) if "descend" in kinds else None
+    t_r = rise.duration if rise else 0.0
+    t_d = desc.duration if desc else 0.0
+    u = _ruckig_1dof(0.0, 0.0, 1.0, 0.0, chain.u_bounds)
+    if u is None:
+        return None
+    j3_bounds = (
+        float(chain.lim.velocity[2]),
+        float(chain.lim.acceleration[2]),
+        float(chain.lim.jerk[2]),
+    )
+    for _ in range(3):
+        t_u = u.duration
+        d1 = 0.0
+        if rise:
+            t1 = u.get_first_time_at_position(0, _drift_fraction(chain, work, i, True, drift))
+            d1 = min(t1 if t1 is not None else 0.0, t_r)
+        d2 = 0.0
+        if desc:
+            t2 = u.get_first_time_at_position(
+                0, 1.0 - _drift_fraction(chain, work, i, False, drift)
+            )
+            d2 = min(t_u - t2 if t2 is not None else 0.0, t_d)
+        j3 = _ruckig_1dof(j3c0, -v_up, j3c1, v_dn, j3_bounds, max(t_u - d1 - d2, 0.0))
+        if j3 is None:
+            return None
+        ext = j3.position_extrema[0]
+        if ext.max > max(j3c0, j3c1) + _TOL or ext.min < chain.lim.position_min[2] - _TOL:
+            return None
+        if j3.duration <= t_u - d1 - d2 + 1e-12:
+            break
+        u = _ruckig_1dof(0.0, 0.0, 1.0, 0.0, chain.u_bounds, j3.duration + d1 + d2)
+        if u is None:
+            return None
+    else:
+        return None
+    q0 = np.array(chain.wp[0], dtype=float)
+    e3 = np.zeros((4, 1))
+    e3[2, 0] = 1.0
+    off3 = q0.copy()
+    off3[2] = 0.0
+    j3_parts = [poly_from_ruckig(t.traj, off3, e3) for t in (rise, desc) if t is not None]
+    j3_mid = poly_from_ruckig(j3, off3, e3)
+    j3_seq = ([j3_parts[0]] if rise else []) + [j3_mid] + ([j3_parts[-1]] if desc else [])
+    j3_seg = _concat(j3_seq)
+    line = chain.line.reshape(4, 1)
+    start = np.array(chain.wp[i], dtype=float)
+    u_seg = poly_from_ruckig(u, start, line)
+    u_parts = []
+    if t_r - d1 > 0:
+        u_parts.append(PolySegment.hold(start, t_r - d1))
+    u_parts.append(u_seg)
+    rest = j3_seg.duration_s - (t_r - d1) - u_seg.duration_s
+    if rest > 1e-12:
+        u_parts.append(PolySegment.hold(start + chain.line, rest))
+    merged = _merge(_concat(u_parts), j3_seg, np.array([False, False, True, False]))
+    return [merged], [f"blended {leg.label}"]
 
 
 def time_leg_ruckig(leg: Leg, work: Workcell, limits: LimitSet) -> Trajectory:
@@ -242,7 +373,8 @@ def time_leg_ruckig(leg: Leg, work: Workcell, limits: LimitSet) -> Trajectory:
     """
     v_max = float(limits.joints.velocity[2])
     scale = 1.0
-    segments, labels = _chained(_Chain(leg, limits), leg, v_max)
+    chain = _Chain(leg, limits)
+    segments, labels, vias = _chained(chain, leg, v_max)
     if "transit" in leg.kinds:
         k = leg.kinds.index("transit")
         for _ in range(ARM_SCALE_STEPS):
@@ -251,6 +383,15 @@ def time_leg_ruckig(leg: Leg, work: Workcell, limits: LimitSet) -> Trajectory:
             if lam >= 1.0:
                 break
             scale *= lam
-            segments, labels = _chained(_Chain(leg, limits, scale), leg, v_max)
+            chain = _Chain(leg, limits, scale)
+            segments, labels, vias = _chained(chain, leg, v_max)
     traj, _ = fit_and_validate(leg, segments, labels, work, limits, "ruckig", True)
+    blended = _overlapped(chain, leg, work, *vias)
+    if blended is not None and sum(s.duration_s for s in blended[0]) < traj.duration_s:
+        try:
+            other, _ = fit_and_validate(leg, blended[0], blended[1], work, limits, "ruckig", True)
+        except InfeasibleError:
+            return traj
+        if other.duration_s < traj.duration_s:
+            return other
     return traj

@@ -40,6 +40,8 @@ MARGIN = 0.995
 """Limits given to toppra are tightened by this factor (overshoot between grid points)."""
 LIFT_M = 0.06
 """Default transit lift above clearance height [m]."""
+BLEND_DRIFT = 0.9
+"""Share of the cell's vertical drift bound a blended transit may use below clearance."""
 LIFTS_M = (0.06, 0.02)
 """Transit lifts tried for each leg; the fastest is kept (short transits prefer low lifts)."""
 N_TRANSIT = 60
@@ -162,13 +164,15 @@ def parametrize(
     lift_m: float = LIFT_M,
     n_transit: int = N_TRANSIT,
     margin: float = MARGIN,
+    blend: bool = True,
 ) -> PathSegment:
     """toppra's time-optimal parametrisation of the leg's blended path (not yet checked).
 
     Raises:
         InfeasibleError: when toppra finds no parametrisation.
     """
-    path = leg_path(leg, lift_m, float(limits.joints.position_min[2]))
+    drift = BLEND_DRIFT * work.cell.vertical_drift_m if blend else 0.0
+    path = leg_path(leg, lift_m, float(limits.joints.position_min[2]), work.robot.geometry, drift)
     grid = leg_grid(path, n_transit, N_LINE)
     instance = toppra.algorithm.TOPPRA(
         _constraints(leg, work, limits, margin),
@@ -197,17 +201,23 @@ def time_leg_toppra(leg: Leg, work: Workcell, limits: LimitSet) -> Trajectory:
     Raises:
         InfeasibleError: when toppra finds nothing or no slowed-down result is valid.
     """
-    best: PathSegment | None = None
     error: InfeasibleError | None = None
-    for lift in LIFTS_M:
+    for blend in (True, False):
+        best: PathSegment | None = None
+        for lift in LIFTS_M:
+            try:
+                seg = parametrize(leg, work, limits, lift_m=lift, blend=blend)
+            except InfeasibleError as err:
+                error = err
+                continue
+            if best is None or seg.duration_s < best.duration_s:
+                best = seg
+        if best is None:
+            continue
         try:
-            seg = parametrize(leg, work, limits, lift_m=lift)
+            traj, _ = fit_and_validate(leg, [best], [leg.label], work, limits, "toppra", False)
         except InfeasibleError as err:
             error = err
             continue
-        if best is None or seg.duration_s < best.duration_s:
-            best = seg
-    if best is None:
-        raise error if error else InfeasibleError(f"toppra: nothing for {leg.label}")
-    traj, _ = fit_and_validate(leg, [best], [leg.label], work, limits, "toppra", False)
-    return traj
+        return traj
+    raise error if error else InfeasibleError(f"toppra: no parametrisation of {leg.label}")
