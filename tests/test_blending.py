@@ -47,9 +47,9 @@ def test_arm_moves_below_clearance_within_drift(work, lim, method, src, dst):
 
 @pytest.mark.parametrize("method", ["toppra", "ruckig"])
 def test_blend_shortens_the_leg(work, lim, method):
-    """The blended leg is no longer than the seed baseline minus its two stops' worth."""
+    """On a short move the blend saves over 10 % against the stop-and-go baseline."""
     leg = make_leg(
-        place_of(work, "s2,5"), place_of(work, "c1"), src_down=True, dst_down=True, carrying=False
+        place_of(work, "s1,1"), place_of(work, "c5"), src_down=True, dst_down=True, carrying=False
     )
     base = "seed" if method == "toppra" else "seed-scurve"
     assert (
