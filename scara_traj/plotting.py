@@ -14,6 +14,7 @@ N·m, the J3 force in N), so all four joints share one axis and the limit is ±1
 from __future__ import annotations
 
 import io
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
@@ -48,14 +49,17 @@ METHOD_COLORS: Mapping[str, str] = {
 """Line colour of each timing method."""
 PLAYER_COLORS: tuple[str, str] = ("tab:red", "tab:blue")
 """Pawn colour of player 1 (X) and player 2 (O)."""
-ACTIVE_COLORS: Mapping[str, str] = {
-    "velocity": "#c6dbef",
-    "acceleration": "#fdd0a2",
-    "jerk": "#d9f0a3",
-    "torque": "#fcbba1",
-    "retention": "#dadaeb",
-}
-"""Background colour of each limit class in the speed sweep."""
+COMBO_COLORS: tuple[str, ...] = (
+    "#c6dbef",
+    "#fdd0a2",
+    "#dadaeb",
+    "#c7e9c0",
+    "#fcbba1",
+    "#fff7bc",
+    "#d9d9d9",
+    "#f1b6da",
+)
+"""Background colours of the speed sweep, one per distinct set of active limit classes."""
 MAX_FRAMES = 300
 """Default cap on the number of GIF frames."""
 
@@ -67,9 +71,9 @@ _BEYOND_COLOR = "#fbe3e3"
 # ------------------------------------------------------------------------------ helpers
 
 
-def _figure(width_in: float, height_in: float) -> Figure:
+def _figure(width_in: float, height_in: float, dpi: float = 100.0) -> Figure:
     """A figure with its own Agg canvas and constrained layout (size in [in])."""
-    fig = Figure(figsize=(width_in, height_in), layout="constrained")
+    fig = Figure(figsize=(width_in, height_in), dpi=dpi, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 
@@ -163,6 +167,25 @@ def _limit_band(ax: Axes, lo: float | None, hi: float) -> None:
     for v in (lo, hi):
         if v is not None:
             ax.axhline(v, color=_LIMIT_COLOR, lw=0.8, ls=":", zorder=1)
+
+
+def _mark_instants(axes: Sequence[Axes], marks: Sequence[tuple[float, str]]) -> None:
+    """A thick grey line through every panel at each mark, its text atop the first panel."""
+    for t, text in marks:
+        for ax in axes:
+            ax.axvline(t, color="0.45", lw=2.5, alpha=0.6, zorder=2)
+        axes[0].annotate(
+            text,
+            (t, 1.0),
+            xycoords=("data", "axes fraction"),
+            xytext=(3, -3),
+            textcoords="offset points",
+            ha="left",
+            va="top",
+            fontsize=8,
+            color="0.25",
+            fontweight="bold",
+        )
 
 
 def _title(traj: Trajectory, limits: LimitSet, what: str) -> str:
@@ -269,7 +292,12 @@ def with_dwells(leg_traj: Trajectory, leg: Leg, dwell_s: float) -> Trajectory:
 
 
 def joints_figure(
-    traj: Trajectory, work: Workcell, limits: LimitSet, what: str = "", rate_hz: float = 1000.0
+    traj: Trajectory,
+    work: Workcell,
+    limits: LimitSet,
+    what: str = "",
+    rate_hz: float = 1000.0,
+    marks: Sequence[tuple[float, str]] = (),
 ) -> Figure:
     """Joint position, velocity, acceleration, jerk, torque and retention against time.
 
@@ -284,6 +312,10 @@ def joints_figure(
         limits: The limits it was timed for (speed factor applied).
         what: What the trajectory is (``game``, ``move 1: s1,1→c5`` …), for the title.
         rate_hz: Sampling rate in [Hz].
+        marks: (time [s], text) of instants to mark, e.g. where the sort starts.
+
+    For a method that does not limit jerk the jerk panel is for information only: its ±1
+    lines are drawn but nothing beyond them is shaded.
     """
     s = traj.dense_samples(rate_hz)
     lim = limits.joints
@@ -329,8 +361,12 @@ def joints_figure(
         )
     fig = _figure(10.0, 12.0)
     axes = fig.subplots(len(panels) + 1, 1, sharex=True)
-    for ax, (label, values, note) in zip(axes, panels, strict=False):
-        _limit_band(ax, -1.0, 1.0)
+    for i, (ax, (label, values, note)) in enumerate(zip(axes, panels, strict=False)):
+        if i == 3 and not traj.jerk_limited:
+            for v in (-1.0, 1.0):
+                ax.axhline(v, color=_LIMIT_COLOR, lw=0.8, ls=":", zorder=1)
+        else:
+            _limit_band(ax, -1.0, 1.0)
         _mark_events(ax, traj)
         for j in range(values.shape[1]):
             ax.plot(s.t, values[:, j], color=JOINT_COLORS[j], lw=1.1, zorder=3)
@@ -352,7 +388,9 @@ def joints_figure(
         "(never scaled by the speed factor)",
     )
     ax.set_xlabel("time [s]")
-    ax.set_xlim(0, traj.duration_s)
+    pad = 0.006 * traj.duration_s
+    ax.set_xlim(-pad, traj.duration_s + pad)
+    _mark_instants(axes, marks)
     handles = [
         Line2D([], [], color=c, lw=1.5, label=n)
         for c, n in zip(JOINT_COLORS, JOINT_NAMES, strict=True)
@@ -583,7 +621,9 @@ def compare_figure(
     )
     _note(axes[1], f"limit ±{lim.velocity[2]:.3g} m/s; J3 positive down (rise < 0, descent > 0)")
     _note(axes[2], "distance travelled by the tool tip / path length")
-    axes[2].set_xlabel("time [s] (from the magnet switching on)")
+    axes[2].set_xlabel(
+        f"time [s] from the magnet switching on (a {work.cell.dwell_s:g} s dwell at each end)"
+    )
     axes[2].set_xlim(0, longest * 1.02)
     fig.suptitle(
         f"methods compared — {what or 'move'}: speed {limits.speed:g}, "
@@ -616,7 +656,7 @@ def speed_figure(points: Sequence[SweepPoint], method: str, what: str = "") -> F
     """Sort cycle time against the speed factor, seed order vs optimal, active limits shaded.
 
     Each speed factor gets a background band coloured by the set of limit classes that are
-    active (reached to ≥ 98 %) in the optimal sort at that speed.
+    active (reached to ≥ 98 %) in the optimal sort at that speed, one colour per set.
 
     Args:
         points: One per speed factor (e.g. from :func:`sweep_points`).
@@ -634,8 +674,7 @@ def speed_figure(points: Sequence[SweepPoint], method: str, what: str = "") -> F
     combos: dict[str, str] = {}
     for (lo, hi), p in zip(edges, pts, strict=True):
         name = " + ".join(p.active) if p.active else "none ≥ 98 %"
-        color = _combo_color(p.active)
-        combos.setdefault(name, color)
+        color = combos.setdefault(name, COMBO_COLORS[len(combos) % len(COMBO_COLORS)])
         for a in (ax, axg):
             a.axvspan(lo, hi, color=color, alpha=0.6, lw=0, zorder=0)
     ax.plot(k, seed, "o--", color="tab:gray", label="report's order (seed)")
@@ -652,8 +691,8 @@ def speed_figure(points: Sequence[SweepPoint], method: str, what: str = "") -> F
         title_fontsize=8,
     )
     axg.plot(k, gain, "o-", color="k")
-    axg.set_ylabel("gain [%]")
-    axg.set_ylim(0, max(1.0, 1.25 * float(gain.max())))
+    axg.set_ylabel("gain [%]\n(seed − optimal)/seed")
+    axg.set_ylim(min(0.0, 1.25 * float(gain.min())), max(1.0, 1.25 * float(gain.max())))
     axg.set_xlabel("speed factor k (velocity, acceleration, jerk limits × k)")
     axg.set_xlim(edges[0][0], edges[-1][1])
     axg.set_xticks(k)
@@ -669,14 +708,6 @@ def _band_edges(k: np.ndarray) -> list[tuple[float, float]]:
     lo = np.concatenate([[k[0] - (mids[0] - k[0])], mids])
     hi = np.concatenate([mids, [k[-1] + (k[-1] - mids[-1])]])
     return list(zip(lo.tolist(), hi.tolist(), strict=True))
-
-
-def _combo_color(active: Sequence[str]) -> str:
-    """A colour for a set of active limit classes: the most specific one decides."""
-    for kind in ("torque", "retention", "jerk", "acceleration", "velocity"):
-        if kind in active:
-            return ACTIVE_COLORS[kind]
-    return "white"
 
 
 def sweep_points(rows: Sequence[object]) -> list[SweepPoint]:
@@ -768,18 +799,44 @@ def full_storage(work: Workcell) -> dict[str, int]:
     return {loc.name: loc.player for p in (1, 2) for loc in work.slots(p)}
 
 
-def frame_times(duration_s: float, fps: float, speedup: float, max_frames: int) -> np.ndarray:
-    """Trajectory times [s] of the GIF frames, both ends included.
+_SAME_PLACE = re.compile(r"(?:\w+ )?move (\S+)→(\S+)$")
+
+
+def segment_text(label: str) -> str:
+    """A segment label for people: the final ``move c7→c7`` (a rise on the spot) is a depart."""
+    m = _SAME_PLACE.fullmatch(label)
+    return f"depart {m[1]}" if m and m[1] == m[2] else label
+
+
+def frame_times(
+    duration_s: float, fps: float, speedup: float, max_frames: int = MAX_FRAMES
+) -> tuple[np.ndarray, float]:
+    """Trajectory times of the GIF frames and the playback interval between frames.
+
+    GIF frame delays are whole centiseconds, so the interval is ``1/fps`` rounded to one
+    (at least 0.02 s) and lengthened when needed to respect ``max_frames``; frames are that
+    interval × ``speedup`` apart in trajectory time, the last one at the end.
 
     Args:
         duration_s: Trajectory duration [s].
         fps: Frames per second of playback.
         speedup: Playback speed (2 = twice real time).
-        max_frames: Cap on the number of frames (the frame rate drops to respect it).
+        max_frames: Cap on the number of frames.
+
+    Returns:
+        (times [s], interval [s]).
     """
-    n = int(np.ceil(duration_s / speedup * fps)) + 1
-    n = max(2, min(n, max_frames))
-    return np.linspace(0.0, duration_s, n)
+    play_s = duration_s / speedup
+    cs = max(2, round(100.0 / fps))
+    if play_s / (cs / 100.0) + 2 > max_frames:
+        cs = max(cs, int(np.ceil(100.0 * play_s / max(max_frames - 2, 1))))
+    step = cs / 100.0 * speedup
+    times = np.arange(0.0, duration_s, step)
+    if len(times) == 0 or duration_s - times[-1] > 1e-9:
+        times = np.append(times, duration_s)
+    if len(times) < 2:
+        times = np.array([0.0, duration_s])
+    return times, cs / 100.0
 
 
 def animation_gif(
@@ -790,12 +847,14 @@ def animation_gif(
     speedup: float = 1.0,
     max_frames: int = MAX_FRAMES,
     what: str = "",
-    dpi: float = 80.0,
+    dpi: float = 100.0,
+    hold_s: float = 1.0,
 ) -> bytes:
-    """A GIF of the top view: arm, tool trail, pawns (moving with the tool while carried).
+    """A GIF of the top view: arm, tool path, pawns (moving with the tool while carried).
 
     Every frame shows a clock and the label of the current segment (``carry s1,1→c5`` …).
-    Frames are rendered with Agg and assembled with PIL, sharing one palette.
+    Frames are rendered with Agg (static background drawn once) and assembled with PIL,
+    sharing one palette.
 
     Args:
         traj: The timed trajectory.
@@ -803,61 +862,83 @@ def animation_gif(
         pawns: Location name → owner (1 or 2) at time 0.
         fps: Playback frames per second.
         speedup: Playback speed relative to real time.
-        max_frames: Cap on the number of frames.
+        max_frames: Cap on the number of frames (see :func:`frame_times`).
         what: What is animated, for the title.
         dpi: Resolution of the frames [dots per inch] (frames are 6.4 × 5.6 in).
+        hold_s: How long the last frame stays before the GIF loops [s].
 
     Raises:
-        ValueError: for a non-positive fps, speedup or frame cap.
+        ValueError: for a non-positive fps or speedup, or fewer than 2 frames.
+        InvalidMoveError: when the magnet switches on where no pawn stands.
     """
     from PIL import Image
 
     if not (fps > 0 and speedup > 0 and max_frames >= 2):
         raise ValueError("fps and speedup must be > 0 and max_frames ≥ 2")
-    times = frame_times(traj.duration_s, fps, speedup, max_frames)
+    times, interval_s = frame_times(traj.duration_s, fps, speedup, max_frames)
     s = traj.sample(times)
     x, y, _ = tool_motion(work, s)
+    dense = traj.sample_uniform(200.0)
+    px, py, _ = tool_motion(work, dense)
     tracks = pawn_tracks(traj, pawns)
     starts = traj.segment_times()
-    fig = _figure(6.4, 5.6)
+    arms = np.array([_arm_points(work, q) for q in s.q])
+    fig = _figure(6.4, 5.6, dpi)
     ax = fig.subplots()
     draw_cell(ax, work)
-    (xl, yl) = _cell_limits(work)
+    (xl, yl) = _cell_limits(work, arms.reshape(-1, 2))
     ax.set_xlim(*xl)
-    ax.set_ylim(yl[0] - 0.01, yl[1])
-    (trail,) = ax.plot([], [], color="0.6", lw=1.0, zorder=2)
+    ax.set_ylim(*yl)
+    (trail,) = ax.plot([], [], color="0.6", lw=1.0, zorder=2, animated=True)
     (arm,) = ax.plot(
-        [], [], color="0.15", lw=3.0, marker="o", ms=5, zorder=6, solid_capstyle="round"
+        [],
+        [],
+        color="0.15",
+        lw=3.0,
+        marker="o",
+        ms=5,
+        zorder=6,
+        solid_capstyle="round",
+        animated=True,
     )
-    (tool,) = ax.plot([], [], marker="o", ms=8, mfc="none", mec="k", mew=1.5, zorder=7)
+    (tool,) = ax.plot(
+        [], [], marker="o", ms=8, mfc="none", mec="k", mew=1.5, zorder=9, animated=True
+    )
     r = work.cell.pawn_radius_m
     discs = []
     for track in tracks:
-        disc = Circle((0, 0), r, fc=PLAYER_COLORS[track.player - 1], ec="k", lw=0.6, zorder=5)
+        disc = Circle(
+            (0, 0), r, fc=PLAYER_COLORS[track.player - 1], ec="k", lw=0.6, zorder=5, animated=True
+        )
         ax.add_patch(disc)
         discs.append(disc)
-    clock = ax.text(
-        0.01, 0.99, "", transform=ax.transAxes, ha="left", va="top", fontsize=9, family="monospace"
-    )
-    label = ax.text(0.99, 0.99, "", transform=ax.transAxes, ha="right", va="top", fontsize=9)
-    ax.set_title(f"{traj.method} — {what or 'cycle'}: {traj.duration_s:.2f} s", fontsize=10)
+    fig.suptitle(f"{traj.method} — {what or 'cycle'}: {traj.duration_s:.2f} s", fontsize=10)
+    clock = ax.set_title("t = 0.00 s", loc="left", fontsize=9, family="monospace")
+    label = ax.set_title(traj.labels[0], loc="right", fontsize=9)
+    clock.set_animated(True)
+    label.set_animated(True)
     ax.legend(
         handles=[
             Patch(color=PLAYER_COLORS[0], label="player 1 (X)"),
             Patch(color=PLAYER_COLORS[1], label="player 2 (O)"),
+            Line2D([], [], marker="o", ms=8, mfc="gold", mec="k", ls="none", label="magnet on"),
+            Line2D([], [], color="0.6", lw=1.0, label="tool path"),
         ],
-        loc="lower right",
+        loc="upper left",
         fontsize=7.5,
     )
+    canvas = fig.canvas
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)  # type: ignore[attr-defined]
     frames: list[Image.Image] = []
     palette: Image.Image | None = None
     for i, t in enumerate(times):
-        q = s.q[i]
-        pts = _arm_points(work, q)
+        pts = arms[i]
         arm.set_data(pts[:, 0], pts[:, 1])
         tool.set_data([x[i]], [y[i]])
         tool.set_markerfacecolor("gold" if s.magnet[i] else "none")
-        trail.set_data(x[: i + 1], y[: i + 1])
+        n = int(np.searchsorted(dense.t, t, side="right"))
+        trail.set_data(np.append(px[:n], x[i]), np.append(py[:n], y[i]))
         for disc, track in zip(discs, tracks, strict=True):
             loc = track.location(float(t))
             if loc is None:
@@ -868,28 +949,33 @@ def animation_gif(
                 disc.center = (where.x_m, where.y_m)
                 disc.set_zorder(5)
         k = int(np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(traj.labels) - 1))
-        clock.set_text(f"t = {t:5.2f} s / {traj.duration_s:.2f} s")
-        label.set_text(traj.labels[k])
-        fig.canvas.draw()
-        rgb = Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3])  # type: ignore[attr-defined]
+        clock.set_text(f"t = {t:5.2f} s")
+        label.set_text(segment_text(traj.labels[k]))
+        canvas.restore_region(background)  # type: ignore[attr-defined]
+        for artist in sorted([trail, arm, tool, *discs], key=lambda a: a.get_zorder()):
+            ax.draw_artist(artist)
+        fig.draw_artist(clock)
+        fig.draw_artist(label)
+        rgb = Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3])  # type: ignore[attr-defined]
         if palette is None:
             palette = rgb.quantize(colors=128, method=Image.Quantize.MEDIANCUT)
         frames.append(rgb.quantize(palette=palette, dither=Image.Dither.NONE))
-    frame_ms = 1000.0 * (traj.duration_s / speedup) / max(len(times) - 1, 1)
+    ms = int(round(1000 * interval_s))
+    durations = [ms] * (len(frames) - 1) + [max(ms, int(round(1000 * hold_s)))]
     buf = io.BytesIO()
     frames[0].save(
         buf,
         format="GIF",
         save_all=True,
         append_images=frames[1:],
-        duration=max(20, int(round(frame_ms))),
+        duration=durations,
         loop=0,
     )
     return buf.getvalue()
 
 
 __all__ = [
-    "ACTIVE_COLORS",
+    "COMBO_COLORS",
     "FORMATS",
     "JOINT_COLORS",
     "KINDS",
@@ -908,6 +994,7 @@ __all__ = [
     "joints_figure",
     "pawn_tracks",
     "pawns_after",
+    "segment_text",
     "speed_figure",
     "sweep_points",
     "tool_motion",

@@ -53,7 +53,10 @@ def _available() -> list[tuple[str, object]]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every available subcommand."""
-    parser = _Parser(prog="scara-traj", description=__doc__.splitlines()[0])
+    parser = _Parser(
+        prog="scara-traj",
+        description="Plan, time, check and export SCARA pick-and-place motions.",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for _, mod in _available():

@@ -125,6 +125,15 @@ def _job_text(timed: CycleTiming, job: int) -> str:
     return f"job {job} ({where}): {j.pick}→{j.place}"
 
 
+def _part_text(part: str, moves: tuple[int, ...]) -> str:
+    game = " ".join(map(str, moves))
+    return {
+        "game": f"game {game}",
+        "sort": f"sort after {game}",
+        "both": f"game {game} + sort",
+    }[part]
+
+
 def run(args: argparse.Namespace) -> int:
     from scara_traj import plotting
 
@@ -177,9 +186,12 @@ def run(args: argparse.Namespace) -> int:
                 traj = plotting.job_move(cycle, args.job)
             else:
                 traj = timed.part(args.part)
-                what = f"{args.part} {' '.join(map(str, moves))}"
-            draw = plotting.joints_figure if args.kind == "joints" else plotting.top_figure
-            fig = draw(traj, work, limits, what)
+                what = _part_text(args.part, moves)
+            if args.kind == "joints":
+                marks = [(timed.game_s, " sort starts")] if args.part == "both" else []
+                fig = plotting.joints_figure(traj, work, limits, what, marks=marks)
+            else:
+                fig = plotting.top_figure(traj, work, limits, what)
             summary = f"{args.method} {args.part}, {traj.duration_s:.4f} s"
     data = plotting.figure_bytes(fig, fmt, args.dpi)
     write_atomic(args.output, lambda f: f.write(data), binary=True)

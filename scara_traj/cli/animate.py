@@ -1,0 +1,100 @@
+"""``scara-traj animate``: a GIF of the top view through a game and its sort."""
+
+from __future__ import annotations
+
+import argparse
+
+from scara_traj.cli.common import add_motion_args, add_setup_args, load_work, write_atomic
+from scara_traj.cli.plot import check_output
+from scara_traj.cycle import ORDERS, PARTS, time_cycle
+from scara_traj.game import parse_transcript
+from scara_traj.timing import METHODS
+from scara_traj.validate import limit_set
+
+MAX_FRAMES = 300
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("animate", help="GIF of the top view through a game and its sort")
+    p.add_argument("--method", choices=METHODS, default="toppra", help="timing method")
+    p.add_argument("--moves", required=True, help='transcript, e.g. "5 1 9 3 7"')
+    p.add_argument("--part", choices=PARTS, default="both", help="game, sort or both")
+    p.add_argument("--fps", type=_positive, default=10.0, help="frames per second (default 10)")
+    p.add_argument(
+        "--speedup", type=_positive, default=1.0, help="playback speed, 2 = twice real time"
+    )
+    p.add_argument(
+        "--max-frames",
+        type=_frames,
+        default=MAX_FRAMES,
+        metavar="N",
+        help=f"cap on the frames; the frame rate drops to respect it (default {MAX_FRAMES})",
+    )
+    p.add_argument(
+        "--dpi",
+        type=_positive,
+        default=100.0,
+        help="frame resolution [dpi] (frames are 6.4 x 5.6 in)",
+    )
+    p.add_argument("--policy", choices=ORDERS, default="seed", help="game slot policy")
+    p.add_argument("--order", choices=ORDERS, default="seed", help="sort order")
+    p.add_argument("-o", "--output", required=True, help="file to write (.gif)")
+    add_setup_args(p)
+    add_motion_args(p)
+    p.set_defaults(run=run)
+
+
+def _positive(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0 < v < float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
+    return v
+
+
+def _frames(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if not 2 <= n <= 5000:
+        raise argparse.ArgumentTypeError(f"{text!r} must be in 2..5000")
+    return n
+
+
+def run(args: argparse.Namespace) -> int:
+    from scara_traj import plotting
+
+    check_output(args.output, ("gif",))
+    work = load_work(args)
+    limits = limit_set(work, args.speed, args.payload)
+    moves = parse_transcript(args.moves, work.cell.grid_size)
+    timed = time_cycle(work, moves, args.method, limits, args.policy, args.order)
+    traj = timed.part(args.part)
+    pawns = plotting.full_storage(work)
+    if args.part == "sort":
+        pawns = plotting.pawns_after(timed.game, pawns)
+    game = " ".join(map(str, moves))
+    what = {"game": f"game {game}", "sort": f"sort after {game}", "both": f"game {game} + sort"}
+    data = plotting.animation_gif(
+        traj,
+        work,
+        pawns,
+        fps=args.fps,
+        speedup=args.speedup,
+        max_frames=args.max_frames,
+        what=what[args.part],
+        dpi=args.dpi,
+    )
+    write_atomic(args.output, lambda f: f.write(data), binary=True)
+    times, interval = plotting.frame_times(traj.duration_s, args.fps, args.speedup, args.max_frames)
+    print(
+        f"wrote {args.output} (gif): {args.method} {args.part}, {traj.duration_s:.4f} s, "
+        f"{len(times)} frames, {interval:g} s apart"
+    )
+    return 0
+
+
+__all__ = ["add_parser", "run"]
