@@ -5,7 +5,8 @@ order) and of the optimal one (order and slots by the CasADi MILP), both from on
 matrix of the chosen timing method; the MILP's solve time; the exact DP reference and whether
 it agrees with the MILP (1e-6 s). Prints a table by pawn count and writes JSON.
 
-    python benchmarks/bench_sort.py [--method toppra] [--quick] [--solver highs] [--json FILE]
+    python benchmarks/bench_sort.py [--method toppra] [--quick] [--solver highs]
+        [--formulation flow] [--speed 1.0] [--json FILE]
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from scara_traj.cell import Workcell, slot_name  # noqa: E402
 from scara_traj.config import CONFIG_DIR, load_cell, load_robot  # noqa: E402
 from scara_traj.game import terminal_boards  # noqa: E402
 from scara_traj.sequencing import (  # noqa: E402
+    FORMULATIONS,
     SOLVERS,
     dp_sort,
     move_times,
@@ -35,7 +37,7 @@ from scara_traj.validate import limit_set  # noqa: E402
 AGREE_S = 1e-6
 
 
-def run(method: str, quick: bool, solver: str, speed: float) -> dict:
+def run(method: str, quick: bool, solver: str, speed: float, formulation: str = "flow") -> dict:
     work = Workcell.build(
         load_robot(CONFIG_DIR / "cobra_s350.yaml"), load_cell(CONFIG_DIR / "tictactoe.yaml")
     )
@@ -48,7 +50,9 @@ def run(method: str, quick: bool, solver: str, speed: float) -> dict:
     boards = terminal_boards()[:50] if quick else terminal_boards()
     rows = []
     for board in boards:
-        milp = optimise_sort(work, board, cache, times=times, solver=solver)
+        milp = optimise_sort(
+            work, board, cache, times=times, solver=solver, formulation=formulation
+        )
         dp = dp_sort(board, times)
         seed = seed_sort_time(board, times)
         rows.append(
@@ -74,6 +78,7 @@ def run(method: str, quick: bool, solver: str, speed: float) -> dict:
         "cpus": os.cpu_count(),
         "method": method,
         "solver": solver,
+        "formulation": formulation,
         "speed": speed,
         "start": work.cell.start,
         "matrix_legs": len(times.moves()),
@@ -118,7 +123,8 @@ def _summary(rows: list[dict]) -> dict:
 def print_table(out: dict) -> None:
     print(
         f"sort benchmark: {len(out['boards'])} terminal boards, method {out['method']}, "
-        f"speed {out['speed']:g}, solver {out['solver']}, start above {out['start']}; "
+        f"speed {out['speed']:g}, solver {out['solver']} ({out['formulation']} MILP), "
+        f"start above {out['start']}; "
         f"matrix of {out['matrix_legs']} moves timed in {out['matrix_s']:.2f} s"
     )
     print(
@@ -150,10 +156,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--method", choices=METHODS, default="toppra", help="timing method")
     p.add_argument("--quick", action="store_true", help="only the first 50 boards")
     p.add_argument("--solver", choices=SOLVERS, default="highs", help="MILP solver")
+    p.add_argument("--formulation", choices=FORMULATIONS, default="flow", help="MILP formulation")
     p.add_argument("--speed", type=float, default=1.0, help="speed factor in (0, 1]")
     p.add_argument("--json", metavar="FILE", help="write every board's result as JSON")
     args = p.parse_args(argv)
-    out = run(args.method, args.quick, args.solver, args.speed)
+    out = run(args.method, args.quick, args.solver, args.speed, args.formulation)
     print_table(out)
     if args.json:
         with open(args.json, "w", encoding="utf-8") as f:

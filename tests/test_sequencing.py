@@ -137,6 +137,15 @@ def test_empty_board_needs_no_move(work, cache, times):
     assert sq.dp_sort(Board.empty(), times).cycle_s == 0.0
 
 
+@pytest.mark.parametrize("board", BOARDS[1::7], ids=str)
+def test_positional_formulation_agrees(work, cache, times, board):
+    flow = sq.optimise_sort(work, board, cache, times=times)
+    pos = sq.optimise_sort(work, board, cache, times=times, formulation="positional")
+    assert pos.objective == pytest.approx(flow.objective, abs=1e-6)
+    assert pos.cycle_s == pytest.approx(flow.cycle_s, abs=1e-6)
+    tasks.check_sort(work, board, pos.jobs)
+
+
 @pytest.mark.parametrize("board", BOARDS[::12], ids=str)
 def test_cbc_agrees_with_highs(work, cache, times, board):
     highs = sq.optimise_sort(work, board, cache, times=times, solver="highs")
@@ -210,6 +219,8 @@ def test_bad_board_solver_and_start(work, cache, times):
         sq.optimise_sort(work, Board.parse("X" + "." * 15), cache)
     with pytest.raises(InvalidMoveError, match="solver"):
         sq.optimise_sort(work, Board.parse("XO......."), cache, solver="gurobi")
+    with pytest.raises(InvalidMoveError, match="formulation"):
+        sq.optimise_sort(work, Board.parse("XO......."), cache, formulation="mtz")
     with pytest.raises(InvalidMoveError, match="unknown location"):
         sq.optimise_sort(work, Board.parse("XO......."), cache, start="c12")
     with pytest.raises(InvalidMoveError, match="start at"):
