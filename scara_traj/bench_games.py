@@ -95,3 +95,84 @@ def _distribution(
         "max_s": stats[3],
         "slot_policy": "seed",
     }
+
+
+def optimal_slot_distribution(work: Workcell, cache: LegCache) -> dict[str, float | int | str]:
+    """Game cycle over all 3×3 games with the ``optimal`` slot policy, exactly [s].
+
+    The transcript fixes every circle, so a pawn taken from slot s for move j costs
+    ``empty(previous circle → s) + carry(s → circle_j)`` whatever the other choices: each
+    player's choice is an assignment of its moves to its slots. All games are solved at once
+    by evaluating every injective assignment (at most 5!/0! = 120) with numpy.
+    """
+    from itertools import permutations
+
+    import numpy as np
+
+    from scara_traj.game import all_games
+
+    if work.cell.grid_size != 3:
+        raise ValueError("the all-games distribution is for the 3x3 game")
+    places = {n: place_of(work, n) for n in work.locations}
+    start = place_of(work, work.cell.start)
+    n_slots = work.cell.slots_per_player
+    dwell2 = 2 * work.cell.dwell_s
+
+    def leg(src, dst, src_down, dst_down, carrying) -> float:
+        return cache.leg_duration(
+            make_leg(src, dst, src_down=src_down, dst_down=dst_down, carrying=carrying)
+        )
+
+    # empty[p][prev, k]: previous circle prev (0 = the start pose) to slot k of player p;
+    # carry[p][k, c]: slot k of player p to circle c (1-based columns).
+    empty = np.zeros((3, 10, n_slots))
+    carry = np.zeros((3, n_slots, 10))
+    for p in (1, 2):
+        for k in range(n_slots):
+            slot = places[slot_name(p, k + 1)]
+            empty[p, 0, k] = leg(start, slot, False, True, False)
+            for c in range(1, 10):
+                circ = places[circle_name(c)]
+                empty[p, c, k] = leg(circ, slot, True, True, False)
+                carry[p, k, c] = leg(slot, circ, True, True, True)
+    depart = np.array(
+        [0.0]
+        + [
+            leg(places[circle_name(c)], places[circle_name(c)], True, False, False)
+            for c in range(1, 10)
+        ]
+    )
+    games = list(all_games())
+    totals = np.zeros(len(games))
+    seed_totals = np.zeros(len(games))
+    for p in (1, 2):
+        by_len: dict[int, list[tuple[int, list[int], list[int]]]] = {}
+        for g, moves in enumerate(games):
+            circles = list(moves[p - 1 :: 2])
+            prevs = [moves[i - 1] if i else 0 for i in range(p - 1, len(moves), 2)]
+            by_len.setdefault(len(circles), []).append((g, prevs, circles))
+        for k, rows in by_len.items():
+            idx = np.array([r[0] for r in rows])
+            prev = np.array([r[1] for r in rows])
+            circ = np.array([r[2] for r in rows])
+            # cost[g, j, s]: move j of game g from slot s.
+            cost = empty[p][prev] + np.transpose(carry[p][:, circ], (1, 2, 0))
+            perms = np.array(list(permutations(range(n_slots), k)))
+            j = np.arange(k)
+            best = cost[:, j[None, :], perms].sum(axis=2).min(axis=1)
+            totals[idx] += best
+            seed_totals[idx] += cost[:, j, j].sum(axis=1)
+    n_moves = np.array([len(m) for m in games])
+    last = np.array([m[-1] for m in games])
+    extra = n_moves * dwell2 + depart[last]
+    totals += extra
+    seed_totals += extra
+    return {
+        "games": len(games),
+        "mean_s": float(totals.mean()),
+        "min_s": float(totals.min()),
+        "max_s": float(totals.max()),
+        "slot_policy": "optimal",
+        "seed_policy_mean_s": float(seed_totals.mean()),
+        "mean_gain_pct": float(100 * np.mean(1 - totals / seed_totals)),
+    }

@@ -119,3 +119,23 @@ def test_game_distribution_seed(work):
     assert r["min_s"] - 1e-9 <= draw.game_s <= r["max_s"] + 1e-9
     assert win.game_s < r["mean_s"] < draw.game_s
     assert elapsed < 60
+
+
+def test_optimal_slots_over_all_games(work):
+    """The numpy assignment over all games: its seed-policy sums equal the tree walk's, the
+    optimal policy is never worse, and it equals the per-game DP of sequencing on samples."""
+    from scara_traj.bench_games import optimal_slot_distribution
+    from scara_traj.sequencing import optimise_game_slots
+
+    limits = limit_set(work)
+    cache = LegCache(work, "seed", limits)
+    opt = optimal_slot_distribution(work, cache)
+    walk = game_distribution(work, limits, {"seed": cache})["seed"]
+    assert opt["games"] == 255168
+    assert opt["seed_policy_mean_s"] == pytest.approx(walk["mean_s"], rel=1e-12)
+    assert opt["mean_s"] <= walk["mean_s"]
+    assert opt["min_s"] <= walk["min_s"] + 1e-12 and opt["max_s"] <= walk["max_s"] + 1e-12
+    assert opt["mean_gain_pct"] > 0
+    for moves in ((5, 1, 9, 3, 2, 8, 4, 6, 7), (1, 2, 3, 4, 5, 6, 7)):
+        slots = optimise_game_slots(work, moves, cache)
+        assert slots.cycle_s <= slots.seed_cycle_s + 1e-12

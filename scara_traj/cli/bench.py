@@ -45,9 +45,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _all_games(work, limits, caches) -> dict:
-    from scara_traj.bench_games import game_distribution
+    from scara_traj.bench_games import game_distribution, optimal_slot_distribution
 
-    return game_distribution(work, limits, caches, progress=sys.stderr)
+    seed = game_distribution(work, limits, caches, progress=sys.stderr)
+    return {
+        name: {"seed_slots": seed[name], "optimal_slots": optimal_slot_distribution(work, cache)}
+        for name, cache in caches.items()
+    }
 
 
 def run(args: argparse.Namespace) -> int:
@@ -105,10 +109,15 @@ def run(args: argparse.Namespace) -> int:
     }
     if args.all_games:
         doc["all_games"] = _all_games(work, limits, caches)
+        print(
+            f"all games, game cycle [s]  {'seed slots: mean   min    max':>31}  "
+            f"{'optimal slots: mean   min    max':>33}"
+        )
         for name, d in doc["all_games"].items():
+            a, b = d["seed_slots"], d["optimal_slots"]
             print(
-                f"all {d['games']} games, {name:12}: mean {d['mean_s']:.3f} s, min "
-                f"{d['min_s']:.3f} s, max {d['max_s']:.3f} s"
+                f"{name:12} {a['games']:7d} games {a['mean_s']:12.3f} {a['min_s']:6.3f} "
+                f"{a['max_s']:6.3f} {b['mean_s']:19.3f} {b['min_s']:6.3f} {b['max_s']:6.3f}"
             )
     if args.json:
         write_atomic(args.json, lambda f: json.dump(doc, f, indent=1))
