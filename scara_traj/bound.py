@@ -8,10 +8,11 @@ path, not along one geometric path as the timing methods do.
 The horizon is split into the leg's phases, each with its own duration variable and node
 count — which models the vertical rule of SPEC §2 exactly:
 
-* ``rise``: J1 and J2 at rest at the source, J3 from the pick height upwards;
+* ``rise``: from the pick height up to clearance height, the tool's x/y within
+  ``vertical_drift_m`` of the source (J1 and J2 may start moving inside that circle);
 * ``transit``: anything inside the limits with the tool at or above clearance height
   (J3 ≤ J3_clear), which also keeps a carried pawn above every other pawn;
-* ``descend``: J1 and J2 at rest at the target, J3 down to the place height.
+* ``descend``: from clearance height down to the place, x/y within the drift radius of it.
 
 J4 stays still (pawns are round; moving it could only act as a reaction wheel of the quill's
 and tool's spin inertia, about 1e-4 kg·m², on J1 — negligible). On each of the N intervals the
@@ -24,7 +25,9 @@ integrated exactly between knots. Constraints:
   piecewise-linear velocities, and on the Bernstein control points of the quadratic velocity
   pieces of the jerk-limited bound (the convex-hull property makes that sufficient);
 * joint ranges, "not below the pick height" and, in the transit, J3 ≤ J3_clear on the Bernstein
-  control points of the position pieces (sufficient between knots too);
+  control points of the position pieces (sufficient between knots too); in rise and descent the
+  drift circle at the knots and at the control points mapped through the forward kinematics
+  (sufficient to within the curvature of the map over 0.5 mm, about 1e-9 m);
 * torques from :func:`~scara_traj.dynamics.closed_form_torques` (payload while carrying) and,
   while carrying, the payload-retention bound ``ẍ² + ÿ² ≤ a_max²`` at both ends of every
   interval (acceleration-limited) or at every knot (jerk-limited).
@@ -54,7 +57,7 @@ import numpy as np
 from scara_traj.cell import Workcell
 from scara_traj.dynamics import closed_form_torques
 from scara_traj.errors import InfeasibleError, InvalidMoveError
-from scara_traj.kinematics import tool_xy_acceleration
+from scara_traj.kinematics import forward_xy, tool_xy_acceleration
 from scara_traj.planner import Leg, Place, make_leg, place_of
 from scara_traj.trajectory import DOF, PolySegment, Trajectory
 from scara_traj.validate import LimitSet, validate
@@ -63,6 +66,8 @@ DEFAULT_NODES = 60
 """Default number of collocation intervals over the whole leg."""
 CLEAR_MARGIN_M = 1e-7
 """The transit keeps J3 this far above the clearance height [m] (validation resolves 1e-9)."""
+DRIFT_MARGIN = 1e-5
+"""Rise and descent keep the drift this fraction inside ``vertical_drift_m``."""
 MIN_PHASE_S = 1e-4
 """Lower bound on each phase duration [s]."""
 MOVING = 3
@@ -90,7 +95,7 @@ class BoundResult:
             bound; above 1 + 1e-6 it was slowed down).
         phase_s: Duration of each phase of the raw motion [s], in ``leg.kinds`` order.
         nodes: Number of collocation intervals per phase.
-        iterations: ipopt iterations.
+        iterations: ipopt iterations (over both starts when the first one failed).
         build_s: Wall time spent building the problem and the initial guess [s].
     """
 
@@ -280,8 +285,10 @@ def _guess_arrays(
     return np.diff(bounds), q, qd, qdd, u
 
 
-def _ipopt_options(max_iter: int) -> dict:
-    return {
+def _ipopt_options(max_iter: int, warm: bool) -> dict:
+    """ipopt's options; ``warm`` starts with a small barrier close to the initial guess."""
+    opts = {
+        "expand": True,
         "print_time": False,
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
@@ -289,6 +296,12 @@ def _ipopt_options(max_iter: int) -> dict:
         "ipopt.tol": 1e-9,
         "ipopt.constr_viol_tol": 1e-10,
     }
+    if warm:
+        # The guess (a timed trajectory of the same leg) is nearly feasible with many
+        # constraints almost active: ipopt's default start (mu = 0.1, bounds pushed 1e-2
+        # inwards) walks far away from it and spends hundreds of iterations coming back.
+        opts.update({"ipopt.mu_init": 1e-4, "ipopt.bound_push": 1e-8, "ipopt.bound_frac": 1e-8})
+    return opts
 
 
 def minimum_time_bound(
@@ -299,6 +312,7 @@ def minimum_time_bound(
     n: int = DEFAULT_NODES,
     initial: Trajectory | None = None,
     max_iter: int = 3000,
+    regularisation: float = 1e-6,
 ) -> BoundResult:
     """The shortest time of ``leg`` over all paths, by direct collocation (see the module).
 
@@ -313,6 +327,9 @@ def minimum_time_bound(
         initial: A timed trajectory of the same leg to start from (default: its ``ruckig``
             timing, resampled onto the knots).
         max_iter: ipopt iteration limit.
+        regularisation: Weight of the relative control penalty that breaks ties between
+            equally fast motions (0 for none); T_raw is at most this fraction above the
+            unpenalised optimum.
 
     Returns:
         The bound, its validated trajectory and the solver's statistics.
@@ -348,6 +365,9 @@ def minimum_time_bound(
     umax = jmax if jerk else amax
     tau_max = np.array(lim.effort, dtype=float)
     ret2 = limits.retention_accel_m_s2**2
+    drift2 = (work.cell.vertical_drift_m * (1.0 - DRIFT_MARGIN)) ** 2
+    xy_src = [float(c) for c in forward_xy(geo, q_start[0], q_start[1])]
+    xy_dst = [float(c) for c in forward_xy(geo, q_end[0], q_end[1])]
 
     g_phase, g_q, g_qd, g_qdd, g_u = _guess_arrays(
         leg, _guess(leg, work, limits, jerk, initial), nodes, jerk, limits
@@ -360,12 +380,16 @@ def minimum_time_bound(
     as_ = opti.variable(MOVING, k_total + 1) if jerk else None  # acceleration / amax
     us = opti.variable(MOVING, k_total)  # control / umax
     vm, am, um = ca.DM(vmax), ca.DM(amax), ca.DM(umax)
+    ps = ca.DM([1.0, 1.0, 0.1])  # position scale of the defects: [rad], [rad], [dm]
     v = vs * ca.repmat(vm, 1, k_total + 1)
     a = as_ * ca.repmat(am, 1, k_total + 1) if jerk else None
     u = us * ca.repmat(um, 1, k_total)
     dt = [tp[int(phase_of[k])] / nodes[int(phase_of[k])] for k in range(k_total)]
 
-    opti.minimize(ca.sum1(tp))
+    # A tiny penalty on the controls picks one of the many equally fast motions (J3 above
+    # clearance, singular arcs of the jerk-limited problem) and speeds ipopt up; it cannot
+    # raise T by more than REGULARISATION × T (the penalty's bound).
+    opti.minimize(ca.sum1(tp) * (1.0 + regularisation * ca.sumsqr(us) / us.numel()))
     opti.subject_to(tp >= MIN_PHASE_S)
     opti.subject_to(opti.bounded(-1, us, 1))
     opti.subject_to(opti.bounded(-1, vs, 1))
@@ -391,24 +415,25 @@ def minimum_time_bound(
         opti.subject_to(opti.bounded(-1, tau / ca.DM(tau_max), 1))
         if leg.carrying:
             ax, ay = tool_xy_acceleration(geo, fq, fv, fa)
-            opti.subject_to(ax * ax + ay * ay <= ret2)
+            opti.subject_to((ax * ax + ay * ay) / ret2 <= 1)
 
     for k in range(k_total):
         h = dt[k]
         kind = kinds[int(phase_of[k])]
         qk, vk, uk = q[:, k], v[:, k], u[:, k]
+        # defects in scaled units (positions in [rad]/[dm], rates / their limits)
         if jerk:
             ak = a[:, k]
-            opti.subject_to(q[:, k + 1] == qk + h * (vk + h * (ak / 2 + h * uk / 6)))
-            opti.subject_to(v[:, k + 1] == vk + h * (ak + h * uk / 2))
-            opti.subject_to(a[:, k + 1] == ak + h * uk)
+            opti.subject_to((q[:, k + 1] - qk - h * (vk + h * (ak / 2 + h * uk / 6))) / ps == 0)
+            opti.subject_to(vs[:, k + 1] - vs[:, k] - h * (ak + h * uk / 2) / vm == 0)
+            opti.subject_to(as_[:, k + 1] - as_[:, k] - h * uk / am == 0)
             # Bernstein points of the quadratic velocity and the cubic position
             mid_v = (vk + h * ak / 2) / vm
             opti.subject_to(opti.bounded(-1, mid_v, 1))
             ctrl = [qk + h * vk / 3, q[:, k + 1] - h * v[:, k + 1] / 3]
         else:
-            opti.subject_to(q[:, k + 1] == qk + h * vk + h * h * uk / 2)
-            opti.subject_to(v[:, k + 1] == vk + h * uk)
+            opti.subject_to((q[:, k + 1] - qk - h * vk - h * h * uk / 2) / ps == 0)
+            opti.subject_to(vs[:, k + 1] - vs[:, k] - h * uk / vm == 0)
             ctrl = [qk + h * vk / 2]
         points = [qk, *ctrl]
         for i, pts in enumerate(points):
@@ -423,7 +448,11 @@ def minimum_time_bound(
         if kind == "transit" and not (k == k_total - 1 and kinds[-1] == "transit"):
             opti.subject_to(q[2, k + 1] <= j3_clear)
         if kind != "transit":
-            opti.subject_to(us[0:2, k] == 0)
+            # below clearance height: the tool within the drift radius of its place
+            centre = xy_src if kind == "rise" else xy_dst
+            for pts in [*points, q[:, k + 1]]:
+                x, y = forward_xy(geo, pts[0], pts[1])
+                opti.subject_to(((x - centre[0]) ** 2 + (y - centre[1]) ** 2) / drift2 <= 1)
         if not jerk:
             dynamic(qk, vk, uk)
             dynamic(q[:, k + 1], v[:, k + 1], uk)
@@ -438,18 +467,25 @@ def minimum_time_bound(
     if jerk:
         opti.set_initial(as_, np.clip(g_qdd[:, :MOVING] / amax, -1, 1).T)
     opti.set_initial(us, (g_u[:, :MOVING] / umax).T)
-    opti.solver("ipopt", _ipopt_options(max_iter))
     build_s = time.perf_counter() - t_build
     t0 = time.perf_counter()
-    try:
-        sol = opti.solve()
-    except RuntimeError as err:
-        status = str(opti.stats().get("return_status", "failed"))
-        raise InfeasibleError(
-            f"the minimum-time bound of {leg.label} has no solution (ipopt: {status})"
-        ) from err
+    iterations = 0
+    for warm in (True, False):
+        opti.solver("ipopt", _ipopt_options(max_iter, warm))
+        try:
+            sol = opti.solve()
+            break
+        except RuntimeError as err:
+            stats = opti.stats()
+            iterations += int(stats.get("iter_count", 0))
+            if not warm:
+                status = str(stats.get("return_status", "failed"))
+                raise InfeasibleError(
+                    f"the minimum-time bound of {leg.label} has no solution (ipopt: {status})"
+                ) from err
     solve_s = time.perf_counter() - t0
     stats = sol.stats()
+    iterations += int(stats.get("iter_count", 0))
     phase = np.atleast_1d(np.asarray(sol.value(tp), dtype=float))
     controls = np.asarray(sol.value(u), dtype=float).reshape(MOVING, k_total)
     traj = _trajectory(leg, phase, nodes, controls, q_start, q_end, jerk)
@@ -463,7 +499,7 @@ def minimum_time_bound(
         str(stats.get("return_status", "")),
         tuple(float(p) for p in phase),
         nodes,
-        int(stats.get("iter_count", 0)),
+        iterations,
         build_s,
     )
 
@@ -479,16 +515,12 @@ def _trajectory(
 ) -> Trajectory:
     """Exact piecewise polynomials of the collocated motion, one segment per phase."""
     dt = np.concatenate([np.full(m, phase[i] / m) for i, m in enumerate(nodes)])
-    phase_of = np.repeat(np.arange(len(nodes)), nodes)
     order = 3 if jerk else 2
     k_total = len(dt)
     coeffs = np.zeros((k_total, DOF, 4))
     coeffs[:, 3, 0] = q_start[3]
     for j in range(MOVING):
         free = np.ones(k_total, dtype=bool)
-        if j < 2:
-            free = np.array([leg.kinds[p] == "transit" for p in phase_of])
-            controls[j, ~free] = 0.0
         x0 = np.zeros(order)
         x1 = np.zeros(order)
         x0[0], x1[0] = q_start[j], q_end[j]
@@ -560,9 +592,15 @@ def _checked(
 
 
 def carry_leg(work: Workcell, pick: str | Place, place: str | Place) -> Leg:
-    """The carrying leg of a job: from the pick (down, at rest) to the place (down, at rest)."""
+    """The carrying leg of a job: from the pick (down, at rest) to the place (down, at rest).
+
+    Raises:
+        InvalidMoveError: for an unknown location, or the same location twice.
+    """
     src = place_of(work, pick) if isinstance(pick, str) else pick
     dst = place_of(work, place) if isinstance(place, str) else place
+    if src.name == dst.name:
+        raise InvalidMoveError(f"a job picks and places at the same location {src.name}")
     return make_leg(src, dst, src_down=True, dst_down=True, carrying=True)
 
 

@@ -283,7 +283,10 @@ class _Reader:
         name = self._key(key)
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ConfigError(self.source, name, f"must be a number (got {value!r})")
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:
+            raise ConfigError(self.source, name, "must be finite (got a huge integer)") from None
         if not math.isfinite(value):
             raise ConfigError(self.source, name, f"must be finite (got {value})")
         if gt is not None and not value > gt:
@@ -336,6 +339,8 @@ def _read_yaml(path: str | Path) -> tuple[str, Any]:
         raise ConfigError(str(path), "", f"cannot be read ({err.__class__.__name__})") from err
     try:
         data = yaml.safe_load(text)
+    except RecursionError:
+        raise ConfigError(source, "", "is nested too deeply to be a config") from None
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         line = f" at line {mark.line + 1}" if mark is not None else ""

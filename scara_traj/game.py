@@ -429,7 +429,7 @@ def parse_transcript(text: str, size: int = 3) -> tuple[int, ...]:
         tokens.extend((token, line_number) for token in _TOKEN_SEPARATORS.split(content) if token)
     moves = []
     for index, (token, line_number) in enumerate(tokens, 1):
-        if not (token.isascii() and token.isdigit() and 1 <= int(token) <= top):
+        if not (token.isascii() and token.isdigit() and len(token) <= 4 and 1 <= int(token) <= top):
             raise InvalidMoveError(
                 f"move {index}: {token!r} is not a circle number 1-{top} (line {line_number})"
             )

@@ -178,7 +178,7 @@ def _load_or_config_error(loader, data: Any, source: str):
     except ConfigError as err:
         msg = str(err)
         assert msg.startswith(source), msg
-        assert "\n" not in msg and "Traceback" not in msg
+        assert "Traceback" not in msg  # (a key may hold a newline: the CLI flattens it)
         return None
 
 
@@ -200,9 +200,9 @@ def _assert_clean_exit(rc: int, err: str) -> None:
     assert rc in (0, 2), (rc, err)
     assert "Traceback" not in err
     if rc == 2:
-        lines = err.splitlines()
-        assert len(lines) == 1 and err.endswith("\n"), err
-        assert lines[0].startswith("scara-traj: error: "), err
+        # One line as a terminal counts them (see test_control_characters_in_a_key_*).
+        assert err.count("\n") == 1 and err.endswith("\n"), err
+        assert err.startswith("scara-traj: error: "), err
 
 
 @pytest.fixture(scope="module")
@@ -252,7 +252,9 @@ def test_mutated_robot_file_and_cli_info(scratch: Path, mutant) -> None:
     data, _ = mutant
     path = scratch / "mutated.yaml"
     _dump(path, data)
-    from_dict = _load_or_config_error(robot_from_dict, copy.deepcopy(data), "mutated.yaml")
+    # Compare with the dict as YAML reads it back (a dump may normalise odd strings).
+    reread = yaml.safe_load(path.read_text(encoding="utf-8"))
+    from_dict = _load_or_config_error(robot_from_dict, reread, "mutated.yaml")
     try:
         from_file = load_robot(path)
     except ConfigError:
@@ -357,12 +359,6 @@ def test_every_unknown_key_is_named() -> None:
 # --- Known library bugs (reported; strict xfail so a fix is noticed) -------------------------
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=OverflowError,
-    reason="config.py _Reader.number: float(value) on an int >= 2**1024 (a YAML integer "
-    "literal of 309+ digits) raises OverflowError instead of ConfigError",
-)
 def test_huge_integer_is_a_config_error() -> None:
     data = copy.deepcopy(ROBOT)
     data["gravity_m_s2"] = 10**400
@@ -370,14 +366,18 @@ def test_huge_integer_is_a_config_error() -> None:
         robot_from_dict(data, "huge.yaml")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=RecursionError,
-    reason="config.py _read_yaml catches only yaml.YAMLError; a deeply nested document "
-    "(e.g. 1000 '[') makes yaml.safe_load raise RecursionError",
-)
 def test_deeply_nested_yaml_is_a_config_error(tmp_path: Path) -> None:
     path = tmp_path / "deep.yaml"
     path.write_text("[" * 1000, encoding="utf-8")
     with pytest.raises(ConfigError):
         load_robot(path)
+
+
+def test_control_characters_in_a_key_stay_on_one_line(tmp_path: Path) -> None:
+    data = copy.deepcopy(ROBOT)
+    data["geometry"]["l3\rm"] = 1.0
+    path = tmp_path / "cr.yaml"
+    _dump(path, data)
+    rc, _, err = _run_cli(["info", "--robot", str(path)])
+    assert rc == 2
+    assert len(err.splitlines()) == 1, repr(err)

@@ -35,6 +35,12 @@ class UsageError(ScaraTrajError):
 class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line and exit code 2."""
 
+    def _get_values(self, action, arg_strings):  # type: ignore[no-untyped-def]
+        # Python 3.11 turns ``--flag=--`` into an empty list; keep it the literal "--".
+        if action.nargs is None and arg_strings == ["--"]:
+            return self._get_value(action, "--")
+        return super()._get_values(action, arg_strings)
+
     def error(self, message: str) -> None:  # type: ignore[override]
         sub = self.prog.removeprefix("scara-traj").strip()
         raise UsageError(f"{sub}: {message}" if sub else message)
@@ -71,9 +77,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
         return int(args.run(args))
     except ScaraTrajError as err:
-        msg = str(err).replace("\n", " ")
+        msg = " ".join(str(err).splitlines())  # one line, whatever separators it holds
         print(f"scara-traj: error: {msg}", file=sys.stderr)
         return 2
+    except SystemExit as exit_:  # --help and --version exit through argparse
+        return exit_.code if isinstance(exit_.code, int) else 0
     except KeyboardInterrupt:
         print("scara-traj: interrupted", file=sys.stderr)
         return 130

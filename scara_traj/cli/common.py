@@ -71,12 +71,18 @@ def load_work(args: argparse.Namespace) -> Workcell:
 def write_atomic(path: str | Path, write: Callable[[IO], None], binary: bool = False) -> Path:
     """Write a file atomically: a temporary file in the target folder, then a rename.
 
-    An exception while writing leaves the old file intact (or no file at all).
+    An exception while writing leaves the old file intact (or no file at all). The file gets
+    the usual permissions (0666 less the umask), not the temporary file's 0600.
 
     Raises:
-        OutputError: when the folder is missing or not writable.
+        OutputError: when the path is empty or a folder, the folder is missing or not
+            writable, or the disk refuses the write.
     """
+    if not str(path).strip():
+        raise OutputError("cannot write to an empty file name")
     target = Path(path)
+    if target.is_dir():
+        raise OutputError(f"cannot write {target}: it is a folder")
     folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():
         raise OutputError(f"cannot write {target}: folder {folder} does not exist")
@@ -85,6 +91,9 @@ def write_atomic(path: str | Path, write: Callable[[IO], None], binary: bool = F
     except OSError as err:
         raise OutputError(f"cannot write {target}: {err.strerror}") from None
     try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         with os.fdopen(
             fd, "wb" if binary else "w", **({} if binary else {"encoding": "utf-8", "newline": ""})
         ) as f:
@@ -92,6 +101,9 @@ def write_atomic(path: str | Path, write: Callable[[IO], None], binary: bool = F
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, target)
+    except OSError as err:
+        Path(tmp).unlink(missing_ok=True)
+        raise OutputError(f"cannot write {target}: {err.strerror or err}") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

@@ -163,12 +163,10 @@ def run(args: argparse.Namespace) -> int:
     scripted = args.moves is not None or args.moves_file is not None
     if args.vs_computer is not None:
         if scripted:
-            raise UsageError(
-                "scara-traj play: --vs-computer needs an interactive game, not --moves"
-            )
+            raise UsageError("play: --vs-computer needs an interactive game, not --moves")
         if work.cell.grid_size != 3:
             raise UsageError(
-                f"scara-traj play: the computer only plays 3x3, this cell's grid is "
+                f"play: the computer only plays 3x3, this cell's grid is "
                 f"{work.cell.grid_size}x{work.cell.grid_size}"
             )
     if scripted:

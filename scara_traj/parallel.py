@@ -1,0 +1,92 @@
+"""Run a function over many items in worker processes, results in input order.
+
+A thin layer over the standard library's :class:`concurrent.futures.ProcessPoolExecutor` for
+the long benchmark sweeps (every board, every move, every speed factor): the items are sent in
+chunks, the results come back in input order, and the result equals ``[fn(x) for x in items]``
+— with ``workers=1`` (or a single item) it *is* that list comprehension, in this process.
+
+``fn``, the items and the results must be picklable: ``fn`` a module-level function, items
+plain values (names, numbers, strings), not objects holding ``MappingProxyType`` such as a
+:class:`~scara_traj.cell.Workcell`. Per-process state that is costly to build (a workcell, a
+move-time matrix) goes through ``initializer``, which runs once in every worker — and once
+here on the serial path, so that both paths see the same state.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Iterable
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing.context import BaseContext
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+def default_workers() -> int:
+    """Number of worker processes by default: ``os.cpu_count()`` (1 if unknown)."""
+    return os.cpu_count() or 1
+
+
+def chunk_size(n_items: int, workers: int, per_worker: int = 4) -> int:
+    """Items per chunk: about ``per_worker`` chunks per worker, at least 1."""
+    if n_items <= 0 or workers <= 0:
+        return 1
+    return max(1, math.ceil(n_items / (workers * per_worker)))
+
+
+def parallel_map(
+    fn: Callable[[T], R],
+    items: Iterable[T],
+    workers: int | None = None,
+    chunksize: int | None = None,
+    initializer: Callable[..., Any] | None = None,
+    initargs: tuple = (),
+    mp_context: BaseContext | None = None,
+) -> list[R]:
+    """``[fn(x) for x in items]``, computed by a pool of worker processes.
+
+    Args:
+        fn: A picklable (module-level) function of one item.
+        items: The items; consumed once.
+        workers: Worker processes (default :func:`default_workers`); 1 runs serially in this
+            process. Never more workers than items.
+        chunksize: Items sent to a worker at a time (default :func:`chunk_size`).
+        initializer: Called as ``initializer(*initargs)`` once per worker before any item
+            (and once in this process on the serial path).
+        initargs: Its arguments (picklable).
+        mp_context: A :mod:`multiprocessing` context (default: the platform's).
+
+    Returns:
+        The results in input order.
+
+    Raises:
+        ValueError: for ``workers`` or ``chunksize`` < 1.
+        Exception: whatever ``fn`` raised for the first failing item (in input order); the
+            remaining work is cancelled.
+    """
+    items = list(items)
+    n = default_workers() if workers is None else int(workers)
+    if n < 1:
+        raise ValueError(f"workers must be >= 1 (got {workers})")
+    if chunksize is not None and chunksize < 1:
+        raise ValueError(f"chunksize must be >= 1 (got {chunksize})")
+    n = min(n, max(len(items), 1))
+    if n == 1:
+        if initializer is not None:
+            initializer(*initargs)
+        return [fn(x) for x in items]
+    size = chunksize or chunk_size(len(items), n)
+    with ProcessPoolExecutor(
+        max_workers=n, mp_context=mp_context, initializer=initializer, initargs=initargs
+    ) as pool:
+        try:
+            return list(pool.map(fn, items, chunksize=size))
+        except BaseException:
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
+
+
+__all__ = ["chunk_size", "default_workers", "parallel_map"]
