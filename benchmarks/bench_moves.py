@@ -3,7 +3,8 @@
 A move is one job's carrying part: magnet on at the slot (dwell), the carrying leg to the
 circle, magnet off (dwell) — pick at rest to place at rest. For each method: mean and worst
 move time, the gain against its baseline, and the median compute time per move (a fresh
-timing of the leg, dense validation included).
+timing of the leg, dense validation included) with, beside it, what one dense validation of
+the result costs on its own.
 
     python benchmarks/bench_moves.py [--speed 1.0] [--payload KG] [--json FILE]
 """
@@ -55,18 +56,23 @@ def run(speed: float, payload: float | None) -> dict:
         "methods": {},
     }
     for method in METHODS:
-        times, compute = [], []
+        times, compute, checks = [], [], []
         for leg in legs:
             t0 = time.perf_counter()
             traj = time_leg(leg, work, method, limits)
             compute.append(time.perf_counter() - t0)
-            assert validate(traj, work, limits).ok
+            t0 = time.perf_counter()
+            report = validate(traj, work, limits)
+            checks.append(time.perf_counter() - t0)
+            if not report.ok:
+                raise SystemExit(f"{method}: {leg.label} invalid: {report.violations[0]}")
             times.append(traj.duration_s + dwell)
         out["methods"][method] = {
             "move_s": times,
             "mean_s": statistics.fmean(times),
             "worst_s": max(times),
             "median_compute_ms": 1e3 * statistics.median(compute),
+            "median_validate_ms": 1e3 * statistics.median(checks),
         }
     for method, base in BASELINE.items():
         m, b = out["methods"][method]["move_s"], out["methods"][base]["move_s"]
@@ -91,12 +97,15 @@ def main() -> None:
         f"{res['jobs']} (slot, circle) jobs, speed {res['speed']:g}, payload "
         f"{res['payload_kg']:g} kg, {res['machine']}, {res['cpus']} cpus"
     )
-    print(f"{'method':12} {'mean [s]':>9} {'worst [s]':>9} {'gain':>14} {'compute [ms]':>13}")
+    print(
+        f"{'method':12} {'mean [s]':>9} {'worst [s]':>9} {'gain':>20} {'compute [ms]':>13} "
+        f"{'of which one check [ms]':>24}"
+    )
     for method, r in res["methods"].items():
         gain = f"{r['mean_gain_pct']:5.1f}% vs {r['gain_vs']}" if "gain_vs" in r else ""
         print(
-            f"{method:12} {r['mean_s']:9.4f} {r['worst_s']:9.4f} {gain:>14} "
-            f"{r['median_compute_ms']:13.2f}"
+            f"{method:12} {r['mean_s']:9.4f} {r['worst_s']:9.4f} {gain:>20} "
+            f"{r['median_compute_ms']:13.2f} {r['median_validate_ms']:24.2f}"
         )
     for method in BASELINE:
         r = res["methods"][method]

@@ -262,7 +262,7 @@ def _drift_fraction(chain: _Chain, work: Workcell, i: int, at_start: bool, drift
     end = a if at_start else a + chain.line
     p0 = np.array(forward_xy(work.robot.geometry, end[0], end[1]))
     lo, hi = 0.0, 0.5
-    for _ in range(40):
+    for _ in range(24):
         mid = 0.5 * (lo + hi)
         q = a + chain.line * (mid if at_start else 1.0 - mid)
         if np.hypot(*(np.array(forward_xy(work.robot.geometry, q[0], q[1])) - p0)) <= drift_m:
@@ -385,13 +385,14 @@ def time_leg_ruckig(leg: Leg, work: Workcell, limits: LimitSet) -> Trajectory:
             scale *= lam
             chain = _Chain(leg, limits, scale)
             segments, labels, vias = _chained(chain, leg, v_max)
-    traj, _ = fit_and_validate(leg, segments, labels, work, limits, "ruckig", True)
+    chained_s = sum(seg.duration_s for seg in segments)
     blended = _overlapped(chain, leg, work, *vias)
-    if blended is not None and sum(s.duration_s for s in blended[0]) < traj.duration_s:
+    if blended is not None and sum(seg.duration_s for seg in blended[0]) < chained_s:
         try:
             other, _ = fit_and_validate(leg, blended[0], blended[1], work, limits, "ruckig", True)
         except InfeasibleError:
-            return traj
-        if other.duration_s < traj.duration_s:
+            other = None
+        if other is not None and other.duration_s <= chained_s:
             return other
+    traj, _ = fit_and_validate(leg, segments, labels, work, limits, "ruckig", True)
     return traj
