@@ -41,9 +41,19 @@ polynomials (:class:`~scara_traj.trajectory.PolySegment`, after a least-norm cor
 controls of the order of ipopt's tolerance so that the pieces end exactly at rest on the
 target) and wrapped by :func:`~scara_traj.timing.common.leg_trajectory` as method ``bound``.
 
-T_raw is a bound in the sense of a fine discretisation: it is the optimum over piecewise
-constant controls with knot constraints, which converges to the continuous minimum time as N
-grows; the tests check it against every timing method.
+T_raw is a bound up to its discretisation: it is the optimum over piecewise-constant controls
+on a uniform grid per phase, with torque and retention checked at the knots, and converges to
+the continuous minimum time as N grows. On a carrying leg T_60 and T_120 differ by about 0.1 %
+(jerk-limited; 0.05 % acceleration-limited); on a pure vertical depart, where the 1-D S-curve
+of ruckig is exactly time-optimal, T_60 exceeds it by 1e-5 s because the grid cannot place the
+jerk switches exactly. A tiny control penalty that breaks ties between equally fast motions
+can raise T_raw by at most ``regularisation`` (1e-4 relative). The timing methods stay at
+least 2 % above the bound on every carrying leg benchmarked (``docs/benchmarks.md``).
+
+ipopt starts from a timed trajectory of the same leg (``ruckig`` by default, resampled onto
+the knots) with a small barrier parameter for up to 150 iterations; should that fail, it
+retries with its default start, then from the stop-and-go timing, before raising
+:class:`~scara_traj.errors.InfeasibleError`.
 """
 
 from __future__ import annotations
@@ -59,6 +69,7 @@ from scara_traj.dynamics import closed_form_torques
 from scara_traj.errors import InfeasibleError, InvalidMoveError
 from scara_traj.kinematics import forward_xy, tool_xy_acceleration
 from scara_traj.planner import Leg, Place, make_leg, place_of
+from scara_traj.timing import time_leg
 from scara_traj.trajectory import DOF, PolySegment, Trajectory
 from scara_traj.validate import LimitSet, validate
 
@@ -70,6 +81,10 @@ DRIFT_MARGIN = 1e-5
 """Rise and descent keep the drift this fraction inside ``vertical_drift_m``."""
 MIN_PHASE_S = 1e-4
 """Lower bound on each phase duration [s]."""
+WARM_MAX_ITER = 150
+"""Iterations allowed to the warm start before falling back to ipopt's default start."""
+MAX_CPU_S = 60.0
+"""CPU time allowed to each ipopt attempt [s]."""
 MOVING = 3
 """Joints that move: J1, J2, J3 (J4 stays still)."""
 _RATE_RULES = ("velocity", "acceleration", "jerk", "torque", "retention")
@@ -179,8 +194,7 @@ def _propagate(x0: np.ndarray, u: np.ndarray, dt: np.ndarray) -> np.ndarray:
 
 def _end_map(dt: np.ndarray, order: int) -> np.ndarray:
     """Effect of a unit control on each interval on the end state, shape (order, K)."""
-    remaining = np.concatenate([np.cumsum(dt[::-1])[::-1][1:], [0.0]])
-    r = remaining
+    r = np.concatenate([np.cumsum(dt[::-1])[::-1][1:], [0.0]])  # time left after each
     if order == 2:
         return np.vstack([dt * (dt / 2 + r), dt])
     return np.vstack(
@@ -222,8 +236,6 @@ def _guess(
     """A timed trajectory of the same leg to start from (ruckig), or None."""
     if initial is not None:
         return initial
-    from scara_traj.timing import time_leg
-
     for method in ("ruckig", "seed-scurve" if jerk else "seed"):
         try:
             return time_leg(leg, work, method, limits)
@@ -295,12 +307,23 @@ def _ipopt_options(max_iter: int, warm: bool) -> dict:
         "ipopt.max_iter": max_iter,
         "ipopt.tol": 1e-9,
         "ipopt.constr_viol_tol": 1e-10,
+        "ipopt.max_cpu_time": MAX_CPU_S,
     }
     if warm:
         # The guess (a timed trajectory of the same leg) is nearly feasible with many
         # constraints almost active: ipopt's default start (mu = 0.1, bounds pushed 1e-2
         # inwards) walks far away from it and spends hundreds of iterations coming back.
-        opts.update({"ipopt.mu_init": 1e-4, "ipopt.bound_push": 1e-8, "ipopt.bound_frac": 1e-8})
+        # Most warm starts converge in well under 100 iterations; the few that do not tend
+        # to stall with a tiny barrier far from the optimum, so they are cut short and
+        # handed to the default start.
+        opts.update(
+            {
+                "ipopt.mu_init": 1e-4,
+                "ipopt.bound_push": 1e-6,
+                "ipopt.bound_frac": 1e-6,
+                "ipopt.max_iter": min(max_iter, WARM_MAX_ITER),
+            }
+        )
     return opts
 
 
@@ -312,7 +335,7 @@ def minimum_time_bound(
     n: int = DEFAULT_NODES,
     initial: Trajectory | None = None,
     max_iter: int = 3000,
-    regularisation: float = 1e-6,
+    regularisation: float = 1e-4,
 ) -> BoundResult:
     """The shortest time of ``leg`` over all paths, by direct collocation (see the module).
 
@@ -326,7 +349,7 @@ def minimum_time_bound(
         n: Collocation intervals over the whole leg (≥ 12), split over its phases.
         initial: A timed trajectory of the same leg to start from (default: its ``ruckig``
             timing, resampled onto the knots).
-        max_iter: ipopt iteration limit.
+        max_iter: ipopt iteration limit (the warm start gets at most ``WARM_MAX_ITER``).
         regularisation: Weight of the relative control penalty that breaks ties between
             equally fast motions (0 for none); T_raw is at most this fraction above the
             unpenalised optimum.
@@ -369,9 +392,7 @@ def minimum_time_bound(
     xy_src = [float(c) for c in forward_xy(geo, q_start[0], q_start[1])]
     xy_dst = [float(c) for c in forward_xy(geo, q_end[0], q_end[1])]
 
-    g_phase, g_q, g_qd, g_qdd, g_u = _guess_arrays(
-        leg, _guess(leg, work, limits, jerk, initial), nodes, jerk, limits
-    )
+    guess = _guess_arrays(leg, _guess(leg, work, limits, jerk, initial), nodes, jerk, limits)
 
     opti = ca.Opti()
     tp = opti.variable(len(kinds))
@@ -379,98 +400,127 @@ def minimum_time_bound(
     vs = opti.variable(MOVING, k_total + 1)  # velocity / vmax
     as_ = opti.variable(MOVING, k_total + 1) if jerk else None  # acceleration / amax
     us = opti.variable(MOVING, k_total)  # control / umax
-    vm, am, um = ca.DM(vmax), ca.DM(amax), ca.DM(umax)
-    ps = ca.DM([1.0, 1.0, 0.1])  # position scale of the defects: [rad], [rad], [dm]
-    v = vs * ca.repmat(vm, 1, k_total + 1)
-    a = as_ * ca.repmat(am, 1, k_total + 1) if jerk else None
-    u = us * ca.repmat(um, 1, k_total)
-    dt = [tp[int(phase_of[k])] / nodes[int(phase_of[k])] for k in range(k_total)]
+
+    def rep(col, n_cols: int):
+        return ca.repmat(ca.DM(col), 1, n_cols)
+
+    v = vs * rep(vmax, k_total + 1)
+    u = us * rep(umax, k_total)
+    # interval durations: phase duration / its node count, as one row
+    share = np.zeros((k_total, len(kinds)))
+    share[np.arange(k_total), phase_of] = 1.0 / np.asarray(nodes, dtype=float)[phase_of]
+    h = ca.repmat(ca.mtimes(ca.DM(share), tp).T, MOVING, 1)
+    q0, q1, v0, v1 = q[:, :-1], q[:, 1:], v[:, :-1], v[:, 1:]
+    ps = rep([1.0, 1.0, 0.1], k_total)  # position scale of the defects: [rad], [rad], [dm]
 
     # A tiny penalty on the controls picks one of the many equally fast motions (J3 above
     # clearance, singular arcs of the jerk-limited problem) and speeds ipopt up; it cannot
-    # raise T by more than REGULARISATION × T (the penalty's bound).
+    # raise T by more than ``regularisation`` × T (the penalty's bound).
     opti.minimize(ca.sum1(tp) * (1.0 + regularisation * ca.sumsqr(us) / us.numel()))
     opti.subject_to(tp >= MIN_PHASE_S)
-    opti.subject_to(opti.bounded(-1, us, 1))
-    opti.subject_to(opti.bounded(-1, vs, 1))
+    opti.subject_to(opti.bounded(-1, ca.vec(us), 1))
+    opti.subject_to(opti.bounded(-1, ca.vec(vs), 1))
     opti.subject_to(q[:, 0] == q_start[:MOVING])
     opti.subject_to(q[:, -1] == q_end[:MOVING])
     opti.subject_to(vs[:, 0] == 0)
     opti.subject_to(vs[:, -1] == 0)
+    # exact integration of the constant control over each interval (defects in scaled units)
     if jerk:
-        opti.subject_to(opti.bounded(-1, as_, 1))
+        a = as_ * rep(amax, k_total + 1)
+        a0 = a[:, :-1]
+        opti.subject_to(opti.bounded(-1, ca.vec(as_), 1))
         opti.subject_to(as_[:, 0] == 0)
         opti.subject_to(as_[:, -1] == 0)
-
-    def full(col_q, col_v, col_a):
-        return (
-            ca.vertcat(col_q, j4),
-            ca.vertcat(col_v, 0),
-            ca.vertcat(col_a, 0),
+        opti.subject_to(ca.vec((q1 - q0 - h * (v0 + h * (a0 / 2 + h * u / 6))) / ps) == 0)
+        opti.subject_to(
+            ca.vec(vs[:, 1:] - vs[:, :-1] - h * (a0 + h * u / 2) / rep(vmax, k_total)) == 0
         )
+        opti.subject_to(ca.vec(as_[:, 1:] - as_[:, :-1] - h * u / rep(amax, k_total)) == 0)
+        # Bernstein points of the quadratic velocity and of the cubic position pieces
+        opti.subject_to(opti.bounded(-1, ca.vec((v0 + h * a0 / 2) / rep(vmax, k_total)), 1))
+        ctrl = [q0 + h * v0 / 3, q1 - h * v1 / 3]
+    else:
+        opti.subject_to(ca.vec((q1 - q0 - h * v0 - h * h * u / 2) / ps) == 0)
+        opti.subject_to(ca.vec(vs[:, 1:] - vs[:, :-1] - h * u / rep(vmax, k_total)) == 0)
+        ctrl = [q0 + h * v0 / 2]
+    points = [q, *ctrl]
+    for pts in points:
+        n_cols = pts.shape[1]
+        opti.subject_to(opti.bounded(rep(pmin, n_cols), pts, rep(pmax, n_cols)))
 
-    def dynamic(col_q, col_v, col_a) -> None:
-        fq, fv, fa = full(col_q, col_v, col_a)
-        tau = closed_form_torques(robot, fq, fv, fa, payload)
-        opti.subject_to(opti.bounded(-1, tau / ca.DM(tau_max), 1))
+    # Transit: J3 at or above clearance height on every knot and control point, except those
+    # fixed by a rest state exactly at clearance height (a leg starting or ending there).
+    transit = [k for k in range(k_total) if kinds[int(phase_of[k])] == "transit"]
+    if transit:
+        knots = sorted({*transit, *(k + 1 for k in transit)})
+        if kinds[0] == "transit":
+            knots.remove(0)
+        if kinds[-1] == "transit":
+            knots.remove(k_total)
+        opti.subject_to(q[2, knots] <= j3_clear)
+        # From or to rest (and zero acceleration when jerk-limited) every control point of
+        # the first or last interval equals the rest point.
+        cols = [k for k in transit if not (k == 0 and kinds[0] == "transit")]
+        cols = [k for k in cols if not (k == k_total - 1 and kinds[-1] == "transit")]
+        if cols:
+            for pts in ctrl:
+                opti.subject_to(pts[2, cols] <= j3_clear)
+
+    # Below clearance height: the tool within the drift radius of its place, on the knots
+    # and on the control points mapped through the forward kinematics.
+    qsym = ca.SX.sym("q", MOVING)
+    xy = forward_xy(geo, qsym[0], qsym[1])
+    for kind, centre in (("rise", xy_src), ("descend", xy_dst)):
+        ks = [k for k in range(k_total) if kinds[int(phase_of[k])] == kind]
+        if not ks:
+            continue
+        off = ((xy[0] - centre[0]) ** 2 + (xy[1] - centre[1]) ** 2) / drift2
+        pts = ca.horzcat(q[:, ks], q[:, [k + 1 for k in ks]], *(c[:, ks] for c in ctrl))
+        drift = ca.Function("drift", [qsym], [off]).map(pts.shape[1])
+        opti.subject_to(drift(pts) <= 1)
+
+    # Torques (payload while carrying) and payload retention: at both ends of every interval
+    # with its constant acceleration, or at every knot when the acceleration is continuous.
+    vsym, asym = ca.SX.sym("v", MOVING), ca.SX.sym("a", MOVING)
+    fq, fv, fa = ca.vertcat(qsym, j4), ca.vertcat(vsym, 0), ca.vertcat(asym, 0)
+    out = [closed_form_torques(robot, fq, fv, fa, payload) / ca.DM(tau_max)]
+    if leg.carrying:
+        ax, ay = tool_xy_acceleration(geo, fq, fv, fa)
+        out.append((ax * ax + ay * ay) / ret2)
+    dyn_sx = ca.Function("dynamic", [qsym, vsym, asym], [ca.vertcat(*out)])
+    if jerk:
+        args = [(q, v, a)]
+    else:
+        args = [(q0, v0, u), (q1, v1, u)]
+    for aq, av, aa in args:
+        g = dyn_sx.map(aq.shape[1])(aq, av, aa)
+        opti.subject_to(opti.bounded(-1, ca.vec(g[:DOF, :]), 1))
         if leg.carrying:
-            ax, ay = tool_xy_acceleration(geo, fq, fv, fa)
-            opti.subject_to((ax * ax + ay * ay) / ret2 <= 1)
+            opti.subject_to(g[DOF, :] <= 1)
 
-    for k in range(k_total):
-        h = dt[k]
-        kind = kinds[int(phase_of[k])]
-        qk, vk, uk = q[:, k], v[:, k], u[:, k]
-        # defects in scaled units (positions in [rad]/[dm], rates / their limits)
+    def start_from(arrays) -> None:
+        g_phase, g_q, g_qd, g_qdd, g_u = arrays
+        opti.set_initial(tp, np.maximum(g_phase, 2 * MIN_PHASE_S))
+        opti.set_initial(q, g_q[:, :MOVING].T)
+        opti.set_initial(vs, np.clip(g_qd[:, :MOVING] / vmax, -1, 1).T)
         if jerk:
-            ak = a[:, k]
-            opti.subject_to((q[:, k + 1] - qk - h * (vk + h * (ak / 2 + h * uk / 6))) / ps == 0)
-            opti.subject_to(vs[:, k + 1] - vs[:, k] - h * (ak + h * uk / 2) / vm == 0)
-            opti.subject_to(as_[:, k + 1] - as_[:, k] - h * uk / am == 0)
-            # Bernstein points of the quadratic velocity and the cubic position
-            mid_v = (vk + h * ak / 2) / vm
-            opti.subject_to(opti.bounded(-1, mid_v, 1))
-            ctrl = [qk + h * vk / 3, q[:, k + 1] - h * v[:, k + 1] / 3]
-        else:
-            opti.subject_to((q[:, k + 1] - qk - h * vk - h * h * uk / 2) / ps == 0)
-            opti.subject_to(vs[:, k + 1] - vs[:, k] - h * uk / vm == 0)
-            ctrl = [qk + h * vk / 2]
-        points = [qk, *ctrl]
-        for i, pts in enumerate(points):
-            opti.subject_to(opti.bounded(pmin, pts, pmax))
-            # A leg that starts or ends at clearance height starts or ends exactly on it:
-            # the knot there and its neighbouring control point are fixed by the rest state.
-            fixed = (k == 0 and i <= 1 and kinds[0] == "transit") or (
-                k == k_total - 1 and i == len(points) - 1 and kinds[-1] == "transit"
-            )
-            if kind == "transit" and not fixed:
-                opti.subject_to(pts[2] <= j3_clear)
-        if kind == "transit" and not (k == k_total - 1 and kinds[-1] == "transit"):
-            opti.subject_to(q[2, k + 1] <= j3_clear)
-        if kind != "transit":
-            # below clearance height: the tool within the drift radius of its place
-            centre = xy_src if kind == "rise" else xy_dst
-            for pts in [*points, q[:, k + 1]]:
-                x, y = forward_xy(geo, pts[0], pts[1])
-                opti.subject_to(((x - centre[0]) ** 2 + (y - centre[1]) ** 2) / drift2 <= 1)
-        if not jerk:
-            dynamic(qk, vk, uk)
-            dynamic(q[:, k + 1], v[:, k + 1], uk)
-    opti.subject_to(opti.bounded(pmin, q[:, -1], pmax))
-    if jerk:
-        for k in range(k_total + 1):
-            dynamic(q[:, k], v[:, k], a[:, k])
+            opti.set_initial(as_, np.clip(g_qdd[:, :MOVING] / amax, -1, 1).T)
+        opti.set_initial(us, (g_u[:, :MOVING] / umax).T)
 
-    opti.set_initial(tp, np.maximum(g_phase, 2 * MIN_PHASE_S))
-    opti.set_initial(q, g_q[:, :MOVING].T)
-    opti.set_initial(vs, np.clip(g_qd[:, :MOVING] / vmax, -1, 1).T)
-    if jerk:
-        opti.set_initial(as_, np.clip(g_qdd[:, :MOVING] / amax, -1, 1).T)
-    opti.set_initial(us, (g_u[:, :MOVING] / umax).T)
     build_s = time.perf_counter() - t_build
     t0 = time.perf_counter()
     iterations = 0
-    for warm in (True, False):
+    # ipopt from the guess with a small barrier, then with its default start, then from the
+    # stop-and-go timing of the leg (another path into the same problem).
+    attempts = [(guess, True), (guess, False), ("seed", True)]
+    for k, (start, warm) in enumerate(attempts):
+        if start == "seed":
+            try:
+                alt = time_leg(leg, work, "seed-scurve" if jerk else "seed", limits)
+            except InfeasibleError:
+                alt = None
+            start = _guess_arrays(leg, alt, nodes, jerk, limits)
+        start_from(start)
         opti.solver("ipopt", _ipopt_options(max_iter, warm))
         try:
             sol = opti.solve()
@@ -478,7 +528,7 @@ def minimum_time_bound(
         except RuntimeError as err:
             stats = opti.stats()
             iterations += int(stats.get("iter_count", 0))
-            if not warm:
+            if k == len(attempts) - 1:
                 status = str(stats.get("return_status", "failed"))
                 raise InfeasibleError(
                     f"the minimum-time bound of {leg.label} has no solution (ipopt: {status})"

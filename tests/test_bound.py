@@ -96,15 +96,21 @@ def test_move_time_bound_adds_the_dwells(work, limits, cases):
     assert mb.leg.duration_s == pytest.approx(cases[MOVES[0]][2][False].duration_s, rel=0.02)
 
 
-def test_bound_of_empty_legs(work, limits):
+@pytest.mark.parametrize("jerk", [False, True], ids=["acc", "jerk"])
+def test_bound_of_empty_legs(work, limits, jerk):
     """Legs that start or end at clearance height (the first leg of a cycle, the depart)."""
     start, slot = place_of(work, "c5"), place_of(work, "s1,2")
     first = make_leg(start, slot, src_down=False, dst_down=True, carrying=False)
     depart = make_leg(slot, slot, src_down=True, dst_down=False, carrying=False)
-    for leg in (first, depart):
-        b = minimum_time_bound(leg, work, limits, n=24)
-        assert b.valid
-        assert b.duration_s <= time_leg(leg, work, "toppra", limits).duration_s + 1e-9
+    back = make_leg(slot, start, src_down=True, dst_down=False, carrying=False)
+    method = "ruckig" if jerk else "toppra"
+    for leg in (first, depart, back):
+        b = minimum_time_bound(leg, work, limits, jerk=jerk, n=36)
+        assert b.valid, leg.label
+        # The vertical depart is a 1-D rest-to-rest move that the methods time exactly
+        # optimally; the collocation grid cannot place the switches exactly (≈1e-4 rel.).
+        tol = 1e-3 if leg.kinds == ("rise",) else 1e-9
+        assert b.duration_s <= time_leg(leg, work, method, limits).duration_s * (1 + tol)
 
 
 def test_exact_integration_helpers():

@@ -1,0 +1,91 @@
+"""The benchmark report generator (issue 7) runs end to end in its smoke mode."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
+SECTIONS = (
+    "# Benchmarks",
+    "## (a) Move times against the minimum-time bound",
+    "## (b) Reference game and sort per strategy",
+    "## (c) Distributions: every game, every terminal board",
+    "## (d) Compute times",
+    "## (e) Growth: sort MILP and DP on larger boards",
+)
+
+
+@pytest.fixture(scope="module")
+def run_all():
+    # Importable by name, so that worker processes (fork or spawn) can find its tasks.
+    sys.path.insert(0, str(BENCHMARKS))
+    try:
+        import run_all
+
+        yield run_all
+    finally:
+        sys.path.remove(str(BENCHMARKS))
+
+
+@pytest.fixture(scope="module")
+def report(run_all, tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench") / "benchmarks.md"
+    json_out = out.with_suffix(".json")
+    code = run_all.main(["--smoke", "--workers", "2", "--out", str(out), "--json", str(json_out)])
+    assert code == 0
+    return out, json_out
+
+
+def test_report_has_every_section(report):
+    out, _ = report
+    text = out.read_text(encoding="utf-8")
+    for header in SECTIONS:
+        assert f"\n{header}\n" in f"\n{text}", header
+    # the machine is stated at the top
+    head = text.split("## (a)")[0]
+    assert "Machine:" in head and "CPUs" in head
+    # every method is compared with its bound
+    section_a = text.split("## (a)")[1].split("## (b)")[0]
+    for method in ("seed", "seed-scurve", "toppra", "ruckig"):
+        assert f"| {method} |" in section_a
+
+
+def test_report_figures_exist(report):
+    out, _ = report
+    text = out.read_text(encoding="utf-8")
+    figures = [line.split("](")[1].rstrip(")") for line in text.splitlines() if "![" in line]
+    assert len(figures) == 3
+    for rel in figures:
+        png = out.parent / rel
+        assert png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_results_are_consistent(report):
+    import json
+
+    _, json_out = report
+    res = json.loads(json_out.read_text(encoding="utf-8"))
+    assert res["mode"] == "smoke"
+    for move in res["moves"]:
+        acc, jerk = move["bounds"]["acc"], move["bounds"]["jerk"]
+        assert acc["valid"] and jerk["valid"]
+        assert acc["raw_s"] <= jerk["raw_s"] + 1e-9
+        for method, t in move["methods"].items():
+            bound = jerk if method in ("seed-scurve", "ruckig") else acc
+            assert bound["raw_s"] <= t["leg_s"] + 1e-9, (move["name"], method)
+    assert all(b["agree"] for b in res["games"]["boards"])
+    assert all(r["optimal_s"] <= r["seed_s"] + 1e-9 for r in res["games"]["boards"])
+    assert all(r.get("agree", True) for r in res["growth"])
+
+
+def test_modes_and_arguments(run_all, tmp_path):
+    assert set(run_all.MODES) == {"full", "quick", "smoke"}
+    assert run_all.MODES["quick"].random_moves == 20 and run_all.MODES["full"].random_moves == 200
+    assert run_all.MODES["quick"].boards == 50 and run_all.MODES["full"].boards is None
+    with pytest.raises(SystemExit):
+        run_all.main(["--smoke", "--quick"])
+    with pytest.raises(SystemExit):
+        run_all.main(["--smoke", "--workers", "0", "--out", str(tmp_path / "x.md")])
