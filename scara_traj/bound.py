@@ -51,8 +51,9 @@ can raise T_raw by at most ``regularisation`` (1e-4 relative). The timing method
 least 2 % above the bound on every carrying leg benchmarked (``docs/benchmarks.md``).
 
 ipopt starts from a timed trajectory of the same leg (``ruckig`` by default, resampled onto
-the knots) with a small barrier parameter for up to 150 iterations; should that fail, it
-retries with its default start, then from the stop-and-go timing, before raising
+the knots) with a small barrier parameter (twice, with two bound pushes, up to 150 iterations each);
+should that fail, it retries with its default start, then from the stop-and-go timing, before
+raising
 :class:`~scara_traj.errors.InfeasibleError`.
 """
 
@@ -82,7 +83,7 @@ DRIFT_MARGIN = 1e-5
 MIN_PHASE_S = 1e-4
 """Lower bound on each phase duration [s]."""
 WARM_MAX_ITER = 150
-"""Iterations allowed to the warm start before falling back to ipopt's default start."""
+"""Iterations allowed to each warm start before the next start is tried."""
 MAX_CPU_S = 60.0
 """CPU time allowed to each ipopt attempt [s]."""
 MOVING = 3
@@ -297,8 +298,8 @@ def _guess_arrays(
     return np.diff(bounds), q, qd, qdd, u
 
 
-def _ipopt_options(max_iter: int, warm: bool) -> dict:
-    """ipopt's options; ``warm`` starts with a small barrier close to the initial guess."""
+def _ipopt_options(max_iter: int, push: float | None) -> dict:
+    """ipopt's options; a warm start (``push`` given) begins close to the initial guess."""
     opts = {
         "expand": True,
         "print_time": False,
@@ -309,18 +310,18 @@ def _ipopt_options(max_iter: int, warm: bool) -> dict:
         "ipopt.constr_viol_tol": 1e-10,
         "ipopt.max_cpu_time": MAX_CPU_S,
     }
-    if warm:
+    if push is not None:
         # The guess (a timed trajectory of the same leg) is nearly feasible with many
         # constraints almost active: ipopt's default start (mu = 0.1, bounds pushed 1e-2
         # inwards) walks far away from it and spends hundreds of iterations coming back.
         # Most warm starts converge in well under 100 iterations; the few that do not tend
-        # to stall with a tiny barrier far from the optimum, so they are cut short and
-        # handed to the default start.
+        # to stall with a tiny barrier far from the optimum, so they are cut short and the
+        # next start is tried.
         opts.update(
             {
                 "ipopt.mu_init": 1e-4,
-                "ipopt.bound_push": 1e-6,
-                "ipopt.bound_frac": 1e-6,
+                "ipopt.bound_push": push,
+                "ipopt.bound_frac": push,
                 "ipopt.max_iter": min(max_iter, WARM_MAX_ITER),
             }
         )
@@ -510,10 +511,11 @@ def minimum_time_bound(
     build_s = time.perf_counter() - t_build
     t0 = time.perf_counter()
     iterations = 0
-    # ipopt from the guess with a small barrier, then with its default start, then from the
-    # stop-and-go timing of the leg (another path into the same problem).
-    attempts = [(guess, True), (guess, False), ("seed", True)]
-    for k, (start, warm) in enumerate(attempts):
+    # ipopt from the guess with a small barrier (bounds pushed in by two amounts: which one
+    # converges depends on the leg), then with its default start, then from the stop-and-go
+    # timing of the leg (another way into the same problem).
+    attempts = [(guess, 1e-8), (guess, 1e-6), (guess, None), ("seed", 1e-6)]
+    for k, (start, push) in enumerate(attempts):
         if start == "seed":
             try:
                 alt = time_leg(leg, work, "seed-scurve" if jerk else "seed", limits)
@@ -521,7 +523,7 @@ def minimum_time_bound(
                 alt = None
             start = _guess_arrays(leg, alt, nodes, jerk, limits)
         start_from(start)
-        opti.solver("ipopt", _ipopt_options(max_iter, warm))
+        opti.solver("ipopt", _ipopt_options(max_iter, push))
         try:
             sol = opti.solve()
             break

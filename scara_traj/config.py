@@ -30,7 +30,8 @@ ARM_CONFIGS: tuple[str, ...] = ("lefty", "righty")
 """Arm configurations: ``lefty`` has J2 > 0, ``righty`` J2 < 0 (V+ LEFTY/RIGHTY)."""
 
 
-def _frozen_array(values: Any) -> np.ndarray:
+def readonly_array(values: Any) -> np.ndarray:
+    """A float copy of ``values`` that cannot be written to (for frozen dataclasses)."""
     arr = np.array(values, dtype=float)
     arr.setflags(write=False)
     return arr
@@ -76,7 +77,7 @@ class JointLimits:
 
     def __post_init__(self) -> None:
         for name in ("position_min", "position_max", "velocity", "acceleration", "jerk", "effort"):
-            arr = _frozen_array(getattr(self, name))
+            arr = readonly_array(getattr(self, name))
             if arr.shape != (4,) or not np.all(np.isfinite(arr)):
                 raise ConfigError("limits", name, f"must be 4 finite numbers (got {arr})")
             object.__setattr__(self, name, arr)

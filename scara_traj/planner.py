@@ -17,14 +17,9 @@ from typing import Protocol
 import numpy as np
 
 from scara_traj.cell import TOOL_J4_RAD, Workcell
+from scara_traj.config import readonly_array
 from scara_traj.errors import InvalidMoveError, UnreachableError
 from scara_traj.kinematics import check_joint_ranges, inverse
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True)
@@ -46,8 +41,8 @@ class Place:
     q_clear: np.ndarray
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "q_pick", _readonly(self.q_pick))
-        object.__setattr__(self, "q_clear", _readonly(self.q_clear))
+        object.__setattr__(self, "q_pick", readonly_array(self.q_pick))
+        object.__setattr__(self, "q_clear", readonly_array(self.q_clear))
 
 
 def place_of(work: Workcell, name: str) -> Place:
@@ -100,7 +95,7 @@ class Leg:
     kinds: tuple[str, ...]
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "waypoints", _readonly(self.waypoints))
+        object.__setattr__(self, "waypoints", readonly_array(self.waypoints))
         if len(self.kinds) != len(self.waypoints) - 1:
             raise ValueError("Leg: one kind per piece between waypoints")
 

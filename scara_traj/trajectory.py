@@ -20,13 +20,9 @@ from typing import Protocol
 
 import numpy as np
 
+from scara_traj.config import readonly_array
+
 DOF = 4
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True)
@@ -88,8 +84,8 @@ class PolySegment:
     coeffs: np.ndarray
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "breaks", _readonly(self.breaks))
-        object.__setattr__(self, "coeffs", _readonly(self.coeffs))
+        object.__setattr__(self, "breaks", readonly_array(self.breaks))
+        object.__setattr__(self, "coeffs", readonly_array(self.coeffs))
         if self.breaks.ndim != 1 or self.coeffs.shape != (len(self.breaks) - 1, DOF, 4):
             raise ValueError("PolySegment: breaks (m+1,) and coeffs (m, 4, 4) must agree")
 
@@ -157,7 +153,7 @@ class PathSegment:
 
     def __post_init__(self) -> None:
         for name in ("grid", "sd", "times", "sdd"):
-            object.__setattr__(self, name, _readonly(getattr(self, name)))
+            object.__setattr__(self, name, readonly_array(getattr(self, name)))
 
     @staticmethod
     def from_velocities(path: GeometricPath, grid: np.ndarray, sd: np.ndarray) -> PathSegment:
@@ -246,7 +242,9 @@ class Trajectory:
         if len(self.labels) != len(self.segments):
             raise ValueError("Trajectory: one label per segment")
         durations = [seg.duration_s for seg in self.segments]
-        object.__setattr__(self, "starts", _readonly(np.concatenate([[0.0], np.cumsum(durations)])))
+        object.__setattr__(
+            self, "starts", readonly_array(np.concatenate([[0.0], np.cumsum(durations)]))
+        )
 
     @property
     def duration_s(self) -> float:

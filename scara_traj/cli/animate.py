@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-from scara_traj.cli.common import add_motion_args, add_setup_args, load_work, write_atomic
+from scara_traj.cli.common import add_cycle_args, load_work, write_atomic
 from scara_traj.cli.plot import check_output
-from scara_traj.cycle import ORDERS, PARTS, time_cycle
+from scara_traj.cycle import PARTS, time_cycle
 from scara_traj.game import parse_transcript
 from scara_traj.timing import METHODS
 from scara_traj.validate import limit_set
@@ -36,11 +36,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=100.0,
         help="frame resolution [dpi] (frames are 6.4 x 5.6 in)",
     )
-    p.add_argument("--policy", choices=ORDERS, default="seed", help="game slot policy")
-    p.add_argument("--order", choices=ORDERS, default="seed", help="sort order")
-    p.add_argument("-o", "--output", required=True, help="file to write (.gif)")
-    add_setup_args(p)
-    add_motion_args(p)
+    add_cycle_args(p, "file to write (.gif)")
     p.set_defaults(run=run)
 
 

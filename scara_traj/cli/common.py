@@ -47,6 +47,18 @@ def add_motion_args(p: argparse.ArgumentParser, speeds: bool = False) -> None:
     )
 
 
+def add_cycle_args(p: argparse.ArgumentParser, output_help: str) -> None:
+    """``--policy``, ``--order``, ``-o``, ``--robot``, ``--cell``, ``--speed``, ``--payload``:
+    what every subcommand that times a game and its sort takes."""
+    from scara_traj.cycle import ORDERS
+
+    p.add_argument("--policy", choices=ORDERS, default="seed", help="game slot policy")
+    p.add_argument("--order", choices=ORDERS, default="seed", help="sort order")
+    p.add_argument("-o", "--output", required=True, help=output_help)
+    add_setup_args(p)
+    add_motion_args(p)
+
+
 def speed_value(text: str) -> float:
     """Parse one speed factor in (0, 1]."""
     try:

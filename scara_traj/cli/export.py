@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from scara_traj.cli.common import add_motion_args, add_setup_args, load_work, write_atomic
-from scara_traj.cycle import ORDERS, PARTS, time_cycle
+from scara_traj.cli.common import add_cycle_args, load_work, write_atomic
+from scara_traj.cycle import PARTS, time_cycle
 from scara_traj.export import metadata, to_csv, to_json, to_ros, to_vplus
 from scara_traj.game import parse_transcript
 from scara_traj.timing import METHODS
@@ -27,11 +27,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="output format (default: from the file extension, else csv)",
     )
     p.add_argument("--rate", type=float, default=1000.0, help="sampling rate [Hz]")
-    p.add_argument("--policy", choices=ORDERS, default="seed", help="game slot policy")
-    p.add_argument("--order", choices=ORDERS, default="seed", help="sort order")
-    p.add_argument("-o", "--output", required=True, help="file to write")
-    add_setup_args(p)
-    add_motion_args(p)
+    add_cycle_args(p, "file to write")
     p.set_defaults(run=run)
 
 

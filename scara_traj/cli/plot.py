@@ -12,13 +12,12 @@ from pathlib import Path
 
 from scara_traj.cli.common import (
     OutputError,
-    add_motion_args,
-    add_setup_args,
+    add_cycle_args,
     load_work,
     speed_list,
     write_atomic,
 )
-from scara_traj.cycle import ORDERS, PARTS, CycleTiming, plan_cycle, time_cycle
+from scara_traj.cycle import PARTS, CycleTiming, plan_cycle, time_cycle
 from scara_traj.errors import ScaraTrajError
 from scara_traj.game import Board, parse_transcript
 from scara_traj.timing import METHODS, LegCache, time_leg
@@ -66,12 +65,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="K,K,...",
         help="speed factors of --kind speed (default 0.1,0.2,...,1.0)",
     )
-    p.add_argument("--policy", choices=ORDERS, default="seed", help="game slot policy")
-    p.add_argument("--order", choices=ORDERS, default="seed", help="sort order")
     p.add_argument("--dpi", type=_positive_float, default=100.0, help="PNG resolution [dpi]")
-    p.add_argument("-o", "--output", required=True, help="file to write (.png or .svg)")
-    add_setup_args(p)
-    add_motion_args(p)
+    add_cycle_args(p, "file to write (.png or .svg)")
     p.set_defaults(run=run)
 
 
