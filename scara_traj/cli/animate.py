@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from scara_traj.cli.common import add_cycle_args, load_work, write_atomic
+from scara_traj.cli.common import add_cycle_args, load_work, positive_float, write_atomic
 from scara_traj.cli.plot import check_output
 from scara_traj.cycle import PARTS, time_cycle
 from scara_traj.game import parse_transcript
@@ -19,9 +19,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--method", choices=METHODS, default="toppra", help="timing method")
     p.add_argument("--moves", required=True, help='transcript, e.g. "5 1 9 3 7"')
     p.add_argument("--part", choices=PARTS, default="both", help="game, sort or both")
-    p.add_argument("--fps", type=_positive, default=10.0, help="frames per second (default 10)")
     p.add_argument(
-        "--speedup", type=_positive, default=1.0, help="playback speed, 2 = twice real time"
+        "--fps", type=positive_float, default=10.0, help="frames per second (default 10)"
+    )
+    p.add_argument(
+        "--speedup", type=positive_float, default=1.0, help="playback speed, 2 = twice real time"
     )
     p.add_argument(
         "--max-frames",
@@ -32,22 +34,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--dpi",
-        type=_positive,
+        type=positive_float,
         default=100.0,
         help="frame resolution [dpi] (frames are 6.4 x 5.6 in)",
     )
     add_cycle_args(p, "file to write (.gif)")
     p.set_defaults(run=run)
-
-
-def _positive(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not 0 < v < float("inf"):
-        raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
-    return v
 
 
 def _frames(text: str) -> int:

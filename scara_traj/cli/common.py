@@ -59,6 +59,17 @@ def add_cycle_args(p: argparse.ArgumentParser, output_help: str) -> None:
     add_motion_args(p)
 
 
+def positive_float(text: str) -> float:
+    """Parse a finite number > 0 (rates, frame rates, resolutions)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0 < v < float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
+    return v
+
+
 def speed_value(text: str) -> float:
     """Parse one speed factor in (0, 1]."""
     try:

@@ -14,6 +14,7 @@ from scara_traj.cli.common import (
     OutputError,
     add_cycle_args,
     load_work,
+    positive_float,
     speed_list,
     write_atomic,
 )
@@ -65,7 +66,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="K,K,...",
         help="speed factors of --kind speed (default 0.1,0.2,...,1.0)",
     )
-    p.add_argument("--dpi", type=_positive_float, default=100.0, help="PNG resolution [dpi]")
+    p.add_argument("--dpi", type=positive_float, default=100.0, help="PNG resolution [dpi]")
     add_cycle_args(p, "file to write (.png or .svg)")
     p.set_defaults(run=run)
 
@@ -78,16 +79,6 @@ def _positive_int(text: str) -> int:
     if n < 1:
         raise argparse.ArgumentTypeError(f"{text!r} must be ≥ 1")
     return n
-
-
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not v > 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
-    return v
 
 
 def check_output(path: str, formats: tuple[str, ...]) -> str:
