@@ -8,6 +8,7 @@ origin on the J1 axis at table height; the cell frame is SPEC §2's.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -51,6 +52,45 @@ def circle_name(number: int) -> str:
 def slot_name(player: int, slot: int) -> str:
     """``s1,3`` for player 1's slot 3."""
     return f"s{player},{slot}"
+
+
+_CIRCLE_NAME = re.compile(r"c([0-9]+)")
+_SLOT_NAME = re.compile(r"s([0-9]+),([0-9]+)")
+
+
+def parse_circle_name(name: object, circles: int | None = None) -> int:
+    """Circle number n of ``c<n>`` (the inverse of :func:`circle_name`), else 0.
+
+    Args:
+        name: A location name (anything else gives 0).
+        circles: Number of circles of the grid; when given, n must also be at most this.
+
+    Returns:
+        n >= 1, or 0 when ``name`` is not a circle name (in range).
+    """
+    match = _CIRCLE_NAME.fullmatch(name) if isinstance(name, str) else None
+    number = int(match[1]) if match else 0
+    return number if number >= 1 and (circles is None or number <= circles) else 0
+
+
+def parse_slot_name(name: object, slots: int | None = None) -> tuple[int, int]:
+    """(player, slot) of ``s<p>,<k>`` (the inverse of :func:`slot_name`), else (0, 0).
+
+    Args:
+        name: A location name (anything else gives (0, 0)).
+        slots: Storage slots per player; when given, k must also be at most this.
+
+    Returns:
+        (p, k) with p in 1, 2 and k >= 1, or (0, 0) when ``name`` is not a slot name (in
+        range). Sorting slot names by this key orders them player 1 first, then by slot.
+    """
+    match = _SLOT_NAME.fullmatch(name) if isinstance(name, str) else None
+    if not match:
+        return 0, 0
+    player, k = int(match[1]), int(match[2])
+    if player in (1, 2) and k >= 1 and (slots is None or k <= slots):
+        return player, k
+    return 0, 0
 
 
 def build_locations(cell: Cell) -> tuple[Location, ...]:

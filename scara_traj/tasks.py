@@ -18,23 +18,25 @@ feasible.
 
 from __future__ import annotations
 
-import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from math import isqrt
 from types import MappingProxyType
 from typing import Protocol, runtime_checkable
 
-from scara_traj.cell import Workcell, circle_name, slot_name
+from scara_traj.cell import (
+    Workcell,
+    circle_name,
+    parse_circle_name,
+    parse_slot_name,
+    slot_name,
+)
 from scara_traj.config import Cell
 from scara_traj.errors import InvalidMoveError, ScaraTrajError
 from scara_traj.game import Board, Game, replay
 
 PLAYERS = (1, 2)
 """The two players; player 1 moves first."""
-
-_CIRCLE = re.compile(r"c(\d+)")
-_SLOT = re.compile(r"s(\d+),(\d+)")
 
 
 @dataclass(frozen=True)
@@ -145,7 +147,6 @@ class CellState:
                 f"{cell.name}"
             )
         if empty_slots is None:
-            rows = []
             for player in PLAYERS:
                 k = board.count(player)
                 if k > slots:
@@ -153,23 +154,20 @@ class CellState:
                         f"player {player} has {k} pawns on the board but only {slots} storage "
                         f"slots in cell {cell.name}"
                     )
-                rows.append((False,) * k + (True,) * (slots - k))
-        else:
-            if isinstance(empty_slots, str):
+            empty_slots = default_empty_slots(board)
+        elif isinstance(empty_slots, str):
+            raise InvalidMoveError(
+                f"empty_slots must be a collection of slot names, not the string {empty_slots!r}"
+            )
+        full = [[True] * slots, [True] * slots]
+        for name in empty_slots:
+            player, k = parse_slot_name(name, slots)
+            if player == 0:
                 raise InvalidMoveError(
-                    "empty_slots must be a collection of slot names, "
-                    f"not the string {empty_slots!r}"
+                    f"{name!r} is not a storage slot of cell {cell.name} (s1,1 … s2,{slots})"
                 )
-            full = [[True] * slots, [True] * slots]
-            for name in empty_slots:
-                player, k = _parse_slot(name, slots)
-                if player == 0:
-                    raise InvalidMoveError(
-                        f"{name!r} is not a storage slot of cell {cell.name} (s1,1 … s2,{slots})"
-                    )
-                full[player - 1][k - 1] = False
-            rows = [tuple(row) for row in full]
-        return cls(board.cells, (rows[0], rows[1]))
+            full[player - 1][k - 1] = False
+        return cls(board.cells, (tuple(full[0]), tuple(full[1])))
 
     @property
     def size(self) -> int:
@@ -212,10 +210,10 @@ class CellState:
         Raises:
             InvalidMoveError: If ``name`` is neither a circle nor a slot of this state.
         """
-        circle = _parse_circle(name, len(self.grid))
+        circle = parse_circle_name(name, len(self.grid))
         if circle:
             return self.grid[circle - 1]
-        player, k = _parse_slot(name, self.slots_per_player)
+        player, k = parse_slot_name(name, self.slots_per_player)
         if player:
             return player if self.slots[player - 1][k - 1] else 0
         raise InvalidMoveError(f"unknown location {name!r}: {self._names()}")
@@ -236,7 +234,7 @@ class CellState:
             return f"{job.pick} holds a pawn of player {owner}, not of player {job.player}"
         if self.owner(job.place) != 0:
             return f"{job.place} is already full"
-        player, _ = _parse_slot(job.place, self.slots_per_player)
+        player, _ = parse_slot_name(job.place, self.slots_per_player)
         if player and player != job.player:
             return (
                 f"{job.place} is a slot of player {player}, the pawn belongs to player {job.player}"
@@ -256,33 +254,26 @@ class CellState:
         grid = list(self.grid)
         rows = [list(self.slots[0]), list(self.slots[1])]
         for name, value in ((job.pick, 0), (job.place, job.player)):
-            circle = _parse_circle(name, len(grid))
+            circle = parse_circle_name(name, len(grid))
             if circle:
                 grid[circle - 1] = value
             else:
-                player, k = _parse_slot(name, self.slots_per_player)
+                player, k = parse_slot_name(name, self.slots_per_player)
                 rows[player - 1][k - 1] = value != 0
         return CellState(tuple(grid), (tuple(rows[0]), tuple(rows[1])))
 
 
+def default_empty_slots(board: Board) -> tuple[str, ...]:
+    """The slots a game from full storage with the ``seed`` policy leaves empty.
+
+    Each player's first k slots, k being that player's pawns on ``board``: player 1's, then
+    player 2's, in slot order (the default of :meth:`CellState.after_game` and of the sort).
+    """
+    return tuple(slot_name(p, k) for p in PLAYERS for k in range(1, board.count(p) + 1))
+
+
 def _job_text(job: Job) -> str:
     return f"{job.pick} → {job.place} (player {job.player})"
-
-
-def _parse_circle(name: str, circles: int) -> int:
-    """Circle number of ``c<n>`` with 1 <= n <= circles, else 0."""
-    match = _CIRCLE.fullmatch(name) if isinstance(name, str) else None
-    if match and 1 <= int(match[1]) <= circles:
-        return int(match[1])
-    return 0
-
-
-def _parse_slot(name: str, slots: int) -> tuple[int, int]:
-    """(player, slot) of ``s<p>,<k>`` with p in 1, 2 and 1 <= k <= slots, else (0, 0)."""
-    match = _SLOT.fullmatch(name) if isinstance(name, str) else None
-    if match and int(match[1]) in PLAYERS and 1 <= int(match[2]) <= slots:
-        return int(match[1]), int(match[2])
-    return 0, 0
 
 
 # --------------------------------------------------------------------------- slot policies
@@ -519,14 +510,14 @@ def check_sort(
     cleared: dict[str, int] = {}
     for index, job in enumerate(jobs, 1):
         where = f"sort job {index} ({_job_text(job)})"
-        if not _parse_circle(job.pick, len(state.grid)):
+        if not parse_circle_name(job.pick, len(state.grid)):
             state.owner(job.pick)  # raises for an unknown name
             raise InvalidMoveError(f"{where}: {job.pick} is not a circle of the grid")
         if job.pick in cleared:
             raise InvalidMoveError(
                 f"{where}: circle {job.pick} was already cleared by sort job {cleared[job.pick]}"
             )
-        if not _parse_slot(job.place, state.slots_per_player)[0]:
+        if not parse_slot_name(job.place, state.slots_per_player)[0]:
             state.owner(job.place)  # raises for an unknown name
             raise InvalidMoveError(f"{where}: {job.place} is not a storage slot")
         why = state.problem(job)
