@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test test-fast test-deep clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -18,6 +18,15 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/ruff check scara_traj tests benchmarks
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
+
+# The suite without the tests marked `slow` (the quick loop while developing).
+test-fast: $(STAMP)
+	$(BIN)/ruff check scara_traj tests benchmarks
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q -m "not slow"
+
+# Hypothesis's exploratory profile: random draws, ten times the examples (see tests/hyp.py).
+test-deep: $(STAMP)
+	MPLBACKEND=Agg SCARA_TRAJ_HYPOTHESIS=deep $(BIN)/python -m pytest -q
 
 clean:
 	rm -rf $(VENV) build *.egg-info

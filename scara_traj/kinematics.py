@@ -18,6 +18,12 @@ import numpy as np
 from scara_traj.config import ARM_CONFIGS, JOINT_NAMES, Geometry, JointLimits
 from scara_traj.errors import UnreachableError
 
+BRANCH_SNAP_RAD = 1e-12
+"""J1 values within this of −π are reported as +π [rad], so that J1 stays in (−π, π].
+
+Rounding can put the computed J1 of a pose whose true J1 is just below +π at −π (the same arm
+pose, the other branch): this snap keeps J1 on the +π side and J4 = θ − J1 − J2 as given."""
+
 
 def _math(*xs: Any) -> Any:
     """numpy for arrays, casadi for symbols (so the formulas serve optimisation too)."""
@@ -86,7 +92,8 @@ def inverse(geometry: Geometry, pose: Any, arm: str = "lefty") -> np.ndarray:
         arm: ``lefty`` (J2 > 0) or ``righty`` (J2 < 0).
 
     Returns:
-        Joint values, shape (..., 4). J1 is wrapped to (−π, π].
+        Joint values, shape (..., 4). J1 is wrapped to (−π, π] (a J1 within
+        :data:`BRANCH_SNAP_RAD` of −π is returned as π); J4 = θ − J1 − J2.
 
     Raises:
         UnreachableError: when a pose lies outside the annulus the arm reaches.
@@ -113,7 +120,8 @@ def inverse(geometry: Geometry, pose: Any, arm: str = "lefty") -> np.ndarray:
     s2 = sign * np.sqrt(1.0 - c2 * c2)
     j2 = np.arctan2(s2, c2)
     j1 = np.arctan2(y, x) - np.arctan2(l2 * s2, l1 + l2 * c2)
-    j1 = np.arctan2(np.sin(j1), np.cos(j1))
+    j1 = np.arctan2(np.sin(j1), np.cos(j1))  # [−π, π]
+    j1 = np.where(j1 <= -np.pi + BRANCH_SNAP_RAD, np.minimum(j1 + 2 * np.pi, np.pi), j1)
     j3 = geometry.h2_m - z
     j4 = theta - j1 - j2
     return np.stack([j1, j2, j3, j4], axis=-1)

@@ -6,21 +6,23 @@ import matplotlib
 
 matplotlib.use("Agg")  # toppra imports matplotlib; never open a window in tests
 
-import sys  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
 
-# Let `pytest` (not only `python -m pytest`) import the package from a checkout that has not
-# been `pip install -e`'d yet.
-_ROOT = Path(__file__).resolve().parent.parent
-if str(_ROOT) not in sys.path:
-    sys.path.insert(0, str(_ROOT))
-
+import hyp  # noqa: E402  (tests/ is on pytest's pythonpath: pyproject.toml)
 import pytest  # noqa: E402
 import yaml  # noqa: E402
 
 from scara_traj.cell import Workcell  # noqa: E402
 from scara_traj.config import Cell, Robot, load_cell, load_robot  # noqa: E402
+
+HYPOTHESIS_PROFILE = hyp.load()
+
+
+def pytest_report_header(config: pytest.Config) -> str:
+    """Name the hypothesis profile in the run's header (reproducible runs say so)."""
+    return f"hypothesis profile: {HYPOTHESIS_PROFILE} (set {hyp.PROFILE_ENV}=deep to explore)"
+
 
 CONFIGS = Path(__file__).parent.parent / "configs"
 """The repository's default configuration files."""

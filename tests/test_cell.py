@@ -7,6 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hyp import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -280,7 +281,7 @@ def test_cell_to_robot_hand_computed_yaw(cell):
     assert robot_to_cell(c, 1.0, 0.0) == pytest.approx((0.0, 1.0), abs=1e-15)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(
     x=st.floats(-1, 1),
     y=st.floats(-1, 1),

@@ -25,6 +25,7 @@ from unittest import mock
 
 import pytest
 import yaml
+from hyp import examples
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from hypothesis.errors import InvalidArgument
@@ -270,13 +271,13 @@ def _fuzz_one(files: Path, argv: list[str], stdin: str = "") -> None:
     _check(real, rc, err, out_dir)
 
 
-@settings(FUZZ, max_examples=60)
+@settings(FUZZ, max_examples=examples(60))
 @given(st.data())
 def test_info(files: Path, data) -> None:
     _fuzz_one(files, data.draw(argvs("info")))
 
 
-@settings(FUZZ, max_examples=40)
+@settings(FUZZ, max_examples=examples(40))
 @given(st.data())
 def test_urdf(files: Path, data) -> None:
     _fuzz_one(files, data.draw(argvs("urdf")))
@@ -288,13 +289,13 @@ PLAY_STDIN = st.lists(
 ).map(lambda lines: "\n".join(lines))
 
 
-@settings(FUZZ, max_examples=60)
+@settings(FUZZ, max_examples=examples(60))
 @given(st.data())
 def test_play(files: Path, data) -> None:
     _fuzz_one(files, data.draw(argvs("play")), data.draw(PLAY_STDIN))
 
 
-@settings(FUZZ, max_examples=25)
+@settings(FUZZ, max_examples=examples(25))
 @given(st.data())
 def test_export(files: Path, data) -> None:
     _fuzz_one(files, data.draw(argvs("export")))
@@ -304,7 +305,7 @@ PARSE_ONLY = sorted(set(SUBPARSERS) - set(CHEAP))
 
 
 @pytest.mark.parametrize("cmd", PARSE_ONLY)
-@settings(FUZZ, max_examples=40)
+@settings(FUZZ, max_examples=examples(40))
 @given(data=st.data())
 def test_parse_only_subcommands(files: Path, cmd: str, data) -> None:
     argv = data.draw(argvs(cmd))
@@ -321,7 +322,7 @@ TOP_LEVEL = st.lists(
 )
 
 
-@settings(FUZZ, max_examples=60)
+@settings(FUZZ, max_examples=examples(60))
 @given(TOP_LEVEL)
 def test_top_level(files: Path, argv: list[str]) -> None:
     # A bare subcommand name with no further arguments may run for real: only the cheap ones.

@@ -21,6 +21,7 @@ from typing import Any
 
 import pytest
 import yaml
+from hyp import examples
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
@@ -36,12 +37,12 @@ DEFAULT_ROBOT = robot_from_dict(copy.deepcopy(ROBOT), "cobra_s350.yaml")
 DEFAULT_CELL = cell_from_dict(copy.deepcopy(CELL), "tictactoe.yaml")
 
 FUZZ = settings(
-    max_examples=150,
+    max_examples=examples(150),
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
 )
 CLI_FUZZ = settings(
-    max_examples=40,
+    max_examples=examples(40),
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
 )

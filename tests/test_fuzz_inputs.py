@@ -11,13 +11,14 @@ from __future__ import annotations
 import sys
 
 import pytest
+from hyp import examples
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from scara_traj.errors import InvalidMoveError
 from scara_traj.game import SIZES, Board, parse_transcript, replay
 
-FUZZ = settings(max_examples=300, deadline=None)
+FUZZ = settings(max_examples=examples(300), deadline=None)
 
 TRANSCRIPT_ALPHABET = "0123456789 ,\n\t#-+.xXoO;:\r\x0b\x0c\u00a0\u2028\u00b2\u0663"
 TRANSCRIPTS = st.one_of(

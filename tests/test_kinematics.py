@@ -7,7 +7,8 @@ import re
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hyp import examples
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from scara_traj.config import Geometry
@@ -125,7 +126,7 @@ def test_inverse_j1_wrapped():
 
 # --------------------------------------------------------------------------- round trips
 
-J1S = st.floats(-math.pi, math.pi, exclude_min=True, exclude_max=True)
+J1S = st.floats(-math.pi + 1e-9, math.pi)
 J2S = st.floats(0.05, math.pi - 0.05)
 J3S = st.floats(0.0, 0.2)
 J4S = st.floats(-2 * math.pi, 2 * math.pi)
@@ -135,18 +136,44 @@ ANGLE = st.floats(-math.pi, math.pi)
 ZS = st.floats(-0.05, 0.3)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(j1=J1S, j2=J2S, j3=J3S, j4=J4S, arm=st.sampled_from(["lefty", "righty"]))
+@example(j1=3.1415926535897927, j2=2.5625, j3=0.0, j4=0.0, arm="lefty")  # came back as −π, 2π
+@example(j1=math.pi, j2=1.0, j3=0.1, j4=0.0, arm="righty")
 def test_ik_of_fk_is_identity(j1, j2, j3, j4, arm):
+    """J1 in (−π, π] comes back as given, and so J4 (no 2π shift between them)."""
     if arm == "righty":
         j2 = -j2
     q = np.array([j1, j2, j3, j4])
     back = inverse(GEO, forward(GEO, q), arm)
-    assert_same_joints(back, q)
     assert -math.pi < back[0] <= math.pi
+    np.testing.assert_allclose(back, q, rtol=0, atol=TOL)
 
 
-@settings(max_examples=300, deadline=None)
+@pytest.mark.parametrize("arm", ["lefty", "righty"])
+@pytest.mark.parametrize(
+    "j1", [math.pi, math.nextafter(math.pi, 0.0), -math.pi + 1e-9, 0.0, -0.0, math.pi / 2]
+)
+def test_ik_j1_boundaries(j1, arm):
+    """On and next to the ±π boundary J1 stays in (−π, π] and J4 keeps its value."""
+    j2 = 1.2 if arm == "lefty" else -1.2
+    q = np.array([j1, j2, 0.05, 0.0])
+    back = inverse(GEO, forward(GEO, q), arm)
+    assert -math.pi < back[0] <= math.pi
+    np.testing.assert_allclose(back, q, rtol=0, atol=TOL)
+
+
+def test_ik_exactly_minus_pi_is_reported_as_pi():
+    """J1 = −π is outside (−π, π]: the same pose comes back with J1 = π, J4 shifted by 2π
+    so that θ = J1 + J2 + J4 is kept."""
+    q = np.array([-math.pi, 1.0, 0.05, 0.3])
+    back = inverse(GEO, forward(GEO, q), "lefty")
+    assert back[0] == pytest.approx(math.pi, abs=TOL)
+    assert back[3] == pytest.approx(0.3 - 2 * math.pi, abs=TOL)
+    np.testing.assert_allclose(forward(GEO, back), forward(GEO, q), rtol=0, atol=TOL)
+
+
+@settings(max_examples=examples(300), deadline=None)
 @given(
     r=RADIUS,
     phi=ANGLE,
@@ -165,7 +192,7 @@ def test_fk_of_ik_is_identity(r, phi, z, theta, arm):
     assert q[2] == pytest.approx(H2 - z, abs=1e-15)
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=examples(100), deadline=None)
 @given(r=RADIUS, phi=ANGLE)
 def test_two_arm_configurations_are_mirror_images(r, phi):
     """lefty and righty reach the same point with J2 of opposite sign, mirrored about the

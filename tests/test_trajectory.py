@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hyp import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -92,7 +93,7 @@ def test_random_c2_poly_derivatives_match_finite_differences(seed):
         np.testing.assert_allclose(fd, exact, atol=1e-4 * max(1, np.max(np.abs(exact))))
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples(25), deadline=None)
 @given(
     q0=st.lists(st.floats(-1.0, 1.0), min_size=4, max_size=4),
     dq=st.lists(st.floats(-1.0, 1.0), min_size=4, max_size=4),
