@@ -1,6 +1,7 @@
 """YAML configuration files → frozen, validated dataclasses.
 
-Two kinds of file: a robot (``configs/cobra_s350.yaml``) and a cell (``configs/tictactoe.yaml``).
+Two kinds of file: a robot (``cobra_s350.yaml``) and a cell (``tictactoe.yaml``), both bundled in
+``scara_traj/data/``.
 Every value is checked for presence, type, sign and range, unknown keys are rejected, and a
 failure raises :class:`~scara_traj.errors.ConfigError` naming the file and the dotted key path,
 e.g. ``cobra_s350.yaml: joints.J2.velocity must be > 0 (got -1.0)``.
@@ -21,6 +22,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from scara_traj.data import bundled_dir
 from scara_traj.errors import ConfigError
 
 JOINT_NAMES: tuple[str, ...] = ("J1", "J2", "J3", "J4")
@@ -523,15 +525,16 @@ def cell_from_dict(data: Any, source: str = "cell") -> Cell:
 
 
 def load_robot(path: str | Path) -> Robot:
-    """Load and validate a robot config file (see ``configs/cobra_s350.yaml``)."""
+    """Load and validate a robot config file (see ``scara_traj/data/cobra_s350.yaml``)."""
     source, data = _read_yaml(path)
     return robot_from_dict(data, source)
 
 
 def load_cell(path: str | Path) -> Cell:
-    """Load and validate a cell config file (see ``configs/tictactoe.yaml``)."""
+    """Load and validate a cell config file (see ``scara_traj/data/tictactoe.yaml``)."""
     source, data = _read_yaml(path)
     return cell_from_dict(data, source)
 
 
-CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
+CONFIG_DIR = bundled_dir()
+"""The bundled configs (package data: :mod:`scara_traj.data`)."""

@@ -24,12 +24,12 @@ def pytest_report_header(config: pytest.Config) -> str:
     return f"hypothesis profile: {HYPOTHESIS_PROFILE} (set {hyp.PROFILE_ENV}=deep to explore)"
 
 
-CONFIGS = Path(__file__).parent.parent / "configs"
-"""The repository's default configuration files."""
+CONFIGS = Path(__file__).parent.parent / "scara_traj" / "data"
+"""The bundled default configuration files (package data)."""
 
 
 def load_config_dict(name: str) -> dict[str, Any]:
-    """A fresh, mutable dict parsed from ``configs/<name>`` (e.g. ``cobra_s350.yaml``)."""
+    """A fresh, mutable dict parsed from ``scara_traj/data/<name>`` (e.g. ``cobra_s350.yaml``)."""
     with open(CONFIGS / name, encoding="utf-8") as fh:
         return yaml.safe_load(fh)
 

@@ -23,7 +23,7 @@ from scara_traj.dynamics import (
 from scara_traj.errors import ConfigError
 from scara_traj.kinematics import forward
 
-CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+CONFIGS = Path(__file__).resolve().parent.parent / "scara_traj" / "data"
 ROBOTS = ("cobra_s350.yaml", "cobra_s600.yaml")
 N_CASES = 250
 

@@ -32,7 +32,7 @@ from hypothesis.errors import InvalidArgument
 
 from scara_traj.cli import build_parser, main
 
-CONFIGS = Path(__file__).parent.parent / "configs"
+CONFIGS = Path(__file__).parent.parent / "scara_traj" / "data"
 ALARM_S = 30
 
 CHEAP = ("info", "urdf", "play", "export")

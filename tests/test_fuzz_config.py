@@ -1,6 +1,6 @@
 """Fuzzing the config loaders: mutated default configs and garbage files.
 
-The default ``configs/cobra_s350.yaml`` and ``configs/tictactoe.yaml`` are loaded as dicts and
+The default ``cobra_s350.yaml`` and ``tictactoe.yaml`` (``scara_traj/data``) are loaded as dicts and
 mutated: a key path deleted, a value replaced by a wrong type / NaN / inf / a negative, zero or
 huge number / a string / a list / None, an unknown key added at some level, units swapped
 (degrees for radians, millimetres for metres). Each mutant must load, or raise ConfigError and
@@ -30,7 +30,7 @@ from scara_traj.cli import main
 from scara_traj.config import cell_from_dict, load_cell, load_robot, robot_from_dict
 from scara_traj.errors import ConfigError, UnreachableError
 
-CONFIGS = Path(__file__).parent.parent / "configs"
+CONFIGS = Path(__file__).parent.parent / "scara_traj" / "data"
 ROBOT = yaml.safe_load((CONFIGS / "cobra_s350.yaml").read_text(encoding="utf-8"))
 CELL = yaml.safe_load((CONFIGS / "tictactoe.yaml").read_text(encoding="utf-8"))
 DEFAULT_ROBOT = robot_from_dict(copy.deepcopy(ROBOT), "cobra_s350.yaml")

@@ -1,6 +1,6 @@
 # A 5x5 grid cell for the sort-growth benchmark (issue 7), derived from tictactoe.yaml.
 # SI units: m, rad, s, kg, m/s^2.
-# Reach: every slot and circle is reachable by the Cobra s350 (configs/cobra_s350.yaml) in the
+# Reach: every slot and circle is reachable by the Cobra s350 (cobra_s350.yaml) in the
 # lefty configuration; the 13-slot rows (420 mm) pass on either side of the robot, which is
 # rotated by -50 deg; the grid pitch is reduced to 40 mm, the grid beyond the rows (J2 >= 29 deg).
 # Cell frame: origin at player 1's first pawn s1,1; x along player 1's storage row;

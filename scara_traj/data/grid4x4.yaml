@@ -1,6 +1,6 @@
 # A 4x4 grid cell for the sort-growth benchmark (issue 7), derived from tictactoe.yaml.
 # SI units: m, rad, s, kg, m/s^2.
-# Reach: every slot and circle is reachable by the Cobra s350 (configs/cobra_s350.yaml) in the
+# Reach: every slot and circle is reachable by the Cobra s350 (cobra_s350.yaml) in the
 # lefty configuration with the report's pitches; the 8-slot rows (245 mm) do not fit beside
 # the robot as in tictactoe.yaml, so the robot stands between the rows near their far end,
 # rotated by +60 deg, with the grid between the rows on the other side (J2 >= 19 deg).
