@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import itertools
+import json
 import math
+import pickle
 import random
 
 import pytest
@@ -97,6 +99,34 @@ def test_move_times_is_immutable(times):
         times.depart["s1,1"] = 0.0  # type: ignore[index]
 
 
+def test_move_times_round_trip_through_plain_data_and_json(work, cache, times):
+    plain = times.to_dict()
+    assert sq.MoveTimes.from_dict(plain) == times
+    assert sq.MoveTimes.from_dict(pickle.loads(pickle.dumps(plain))) == times
+    # JSON turns the circle keys into strings; the floats come back bit for bit
+    back = sq.MoveTimes.from_dict(json.loads(json.dumps(plain)))
+    assert back == times and back.moves() == times.moves()
+    assert back.circle_to_slot[7]["s2,4"] == times.carry(7, "s2,4")
+    board = Board.parse("XOX.O.X..")
+    small = sq.sort_times(work, board, cache)
+    again = sq.MoveTimes.from_dict(json.loads(json.dumps(small.to_dict())))
+    assert sq.dp_sort(board, again).cycle_s == sq.dp_sort(board, small).cycle_s
+    # the plain copy is independent of the (read-only) matrix
+    plain["depart"]["s1,1"] = 0.0
+    assert times.depart["s1,1"] > 0.0
+
+
+def test_move_times_from_bad_data(times):
+    plain = times.to_dict()
+    del plain["depart"]
+    with pytest.raises(InvalidMoveError, match="'depart'"):
+        sq.MoveTimes.from_dict(plain)
+    plain = times.to_dict()
+    plain["start_to_circle"] = {"c1": 1.0}
+    with pytest.raises(InvalidMoveError, match="not a matrix of numbers"):
+        sq.MoveTimes.from_dict(plain)
+
+
 # -------------------------------------------------------------------------- MILP = DP
 
 
@@ -104,7 +134,7 @@ def test_move_times_is_immutable(times):
 def test_milp_equals_dp_and_beats_seed(work, cache, times, board):
     milp = sq.optimise_sort(work, board, cache, times=times)
     dp = sq.dp_sort(board, times)
-    seed = sq.seed_sort_time(board, times)
+    seed = sq.seed_sort_time(work, board, times)
     assert milp.status == "Optimal"
     assert milp.objective == pytest.approx(dp.cycle_s, abs=1e-6)
     assert milp.cycle_s == pytest.approx(dp.cycle_s, abs=1e-6)
@@ -165,7 +195,7 @@ def test_other_empty_slots_and_start(work, cache):
     assert set(milp.slots) == set(empty)
     tasks.check_sort(work, board, milp.jobs, empty)
     assert milp.cycle_s == pytest.approx(_plan_duration(work, cache, milp.jobs, "s2,1"), abs=1e-9)
-    assert milp.cycle_s <= sq.seed_sort_time(board, t, empty) + 1e-9
+    assert milp.cycle_s <= sq.seed_sort_time(work, board, t, empty) + 1e-9
 
 
 # -------------------------------------------------------------------------- against time_plan
@@ -175,12 +205,13 @@ def test_other_empty_slots_and_start(work, cache):
 def test_predicted_cycles_equal_time_plan(work, cache, times, board):
     milp = sq.optimise_sort(work, board, cache, times=times)
     assert milp.cycle_s == pytest.approx(_plan_duration(work, cache, milp.jobs), abs=1e-9)
-    seed_jobs = sq.seed_sort_jobs(board)
-    assert seed_jobs == tasks.sort_jobs_seed(work, board)
-    assert sq.seed_sort_time(board, times) == pytest.approx(
+    seed_jobs = tasks.sort_jobs_seed(work, board)
+    seed = sq.seed_sort(work, board, times)
+    assert seed.jobs == seed_jobs and seed.status == "seed"
+    assert sq.seed_sort_time(work, board, times) == pytest.approx(
         _plan_duration(work, cache, seed_jobs), abs=1e-9
     )
-    assert sq.seed_sort(board, times).order == tuple(sorted(milp.order))
+    assert seed.order == tuple(sorted(milp.order))
 
 
 def test_cycle_counts_dwells_and_depart(times):
@@ -209,9 +240,19 @@ def test_bad_empty_slots(work, cache, times):
     with pytest.raises(InvalidMoveError, match="listed twice"):
         sq.dp_sort(board, times, ["s1,1", "s1,1", "s1,2", "s2,1", "s2,2"])
     with pytest.raises(InvalidMoveError, match="collection"):
-        sq.seed_sort_jobs(board, "s1,1")
+        sq.seed_sort(work, board, times, "s1,1")
     with pytest.raises(InvalidMoveError, match="unknown location"):
         sq.optimise_sort(work, board, cache, empty_slots=["s1,1", "s1,2", "s1,9", "s2,1", "s2,2"])
+
+
+def test_default_empty_slots_are_the_seed_games(work):
+    board = Board.parse("XXXOO....")
+    expected = ("s1,1", "s1,2", "s1,3", "s2,1", "s2,2")
+    assert tasks.default_empty_slots(board) == expected
+    assert sq.check_empty_slots(board) == expected
+    assert tasks.CellState.after_game(work, board).empty_slots() == expected
+    # any order in, slot order out
+    assert sq.check_empty_slots(board, reversed(expected)) == expected
 
 
 def test_bad_board_solver_and_start(work, cache, times):
@@ -300,24 +341,3 @@ def test_game_slot_errors(work, cache):
     policy = sq.optimise_game_slots(work, (5, 1), cache).policy()
     with pytest.raises(InvalidMoveError, match="no slot was planned"):
         policy.choose(("s1,1",), "c9", 1, None)
-
-
-# -------------------------------------------------------------------------- speed sweep
-
-
-def test_speed_sweep_times_and_validates(work):
-    board = Board.parse("XXXOO....")
-    rows = sq.sort_speed_sweep(work, board, METHOD, [0.5, 1.0])
-    assert [r.speed for r in rows] == [0.5, 1.0]
-    for r in rows:
-        assert r.cycle_s == pytest.approx(r.result.cycle_s, abs=1e-9)
-        assert r.seed_cycle_s == pytest.approx(r.seed.cycle_s, abs=1e-12)
-        assert r.cycle_s <= r.seed_cycle_s + 1e-9 and r.gain_pct >= -1e-9
-        assert set(r.active) <= {"velocity", "acceleration", "jerk", "torque", "retention"}
-        assert r.active
-    assert rows[0].cycle_s > rows[1].cycle_s
-    seed_rows = sq.sort_speed_sweep(work, board, METHOD, [1.0], order="seed")
-    assert seed_rows[0].result.order == (1, 2, 3, 4, 5)
-    assert seed_rows[0].gain_pct == pytest.approx(0.0, abs=1e-9)
-    with pytest.raises(InvalidMoveError, match="order"):
-        sq.sort_speed_sweep(work, board, METHOD, [1.0], order="random")

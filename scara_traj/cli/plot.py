@@ -36,7 +36,7 @@ class PlotArgError(ScaraTrajError):
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plot", help="plot a timed game and its sort (PNG or SVG)")
-    p.add_argument("--method", choices=METHODS, default="toppra", help="timing method")
+    add_method_arg(p)
     p.add_argument("--moves", required=True, help='transcript, e.g. "5 1 9 3 7"')
     p.add_argument(
         "--kind",
@@ -128,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
     limits = limit_set(work, args.speed, args.payload)
     moves = parse_transcript(args.moves, work.cell.grid_size)
     if args.kind == "speed":
-        from scara_traj.sequencing import sort_speed_sweep
+        from scara_traj.cli.sweep import sort_speed_sweep
 
         cache = LegCache(work, args.method, limits)
         plan = plan_cycle(work, moves, cache, args.policy, "seed")

@@ -11,10 +11,12 @@ from __future__ import annotations
 import argparse
 import json
 
+from scara_traj.cell import parse_slot_name
 from scara_traj.cli.common import add_motion_args, add_setup_args, load_work, write_atomic
+from scara_traj.cli.sweep import SweepRow, sort_speed_sweep
 from scara_traj.errors import ConfigError, InvalidMoveError
 from scara_traj.game import PLAYER_1, PLAYER_2, Board
-from scara_traj.sequencing import SOLVERS, SweepRow, sort_speed_sweep
+from scara_traj.sequencing import SOLVERS
 from scara_traj.timing import METHODS
 
 DEFAULT_METHOD = "toppra"
@@ -80,10 +82,6 @@ def _sweep(args: argparse.Namespace, work, board: Board) -> tuple[SweepRow, ...]
         ) from None
 
 
-def _slot_key(name: str) -> tuple[int, ...]:
-    return tuple(int(t) for t in name[1:].split(","))
-
-
 def _names(order) -> str:
     return " ".join(f"c{c}" for c in order)
 
@@ -121,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
     payload = args.payload if args.payload is not None else work.cell.pawn_mass_kg
     print(
         f"method {args.method}, payload {payload:g} kg, start above {start}, "
-        f"into {' '.join(sorted(seed.slots, key=_slot_key)) or 'nothing'}"
+        f"into {' '.join(sorted(seed.slots, key=parse_slot_name)) or 'nothing'}"
     )
     label = "optimal" if args.order == "optimal" else "seed"
     width = max(len(_names(res.order)), len("order"))

@@ -1,0 +1,108 @@
+"""The speed sweep of ``scara-traj sort`` and ``scara-traj plot --kind speed``.
+
+At each speed factor the sort is re-optimised on a new move-time matrix and timed whole by
+:func:`~scara_traj.timing.time_plan`, dense validation included.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+from scara_traj.cell import Workcell
+from scara_traj.errors import InvalidMoveError
+from scara_traj.game import Board
+from scara_traj.planner import plan_jobs
+from scara_traj.sequencing import (
+    MoveTimes,
+    SortResult,
+    check_empty_slots,
+    optimise_sort,
+    seed_sort,
+    sort_times,
+)
+from scara_traj.timing import LegCache, time_plan
+from scara_traj.validate import limit_set, validate
+
+
+@dataclass(frozen=True)
+class SweepRow:
+    """One speed factor of :func:`sort_speed_sweep`.
+
+    Attributes:
+        speed: Speed factor k.
+        result: The sort at this speed (optimal, or the report's for ``order="seed"``).
+        seed: The report's sort at this speed.
+        times: The move-time matrix at this speed.
+        cycle_s: Duration of the timed, densely validated sort [s].
+        seed_cycle_s: Cycle of the report's order at this speed [s].
+        gain_pct: 100 · (seed − cycle) / seed.
+        active: Kinds of bound used at ≥ 98 % somewhere in the sort.
+    """
+
+    speed: float
+    result: SortResult
+    seed: SortResult
+    times: MoveTimes
+    cycle_s: float
+    seed_cycle_s: float
+    gain_pct: float
+    active: tuple[str, ...]
+
+
+def sort_speed_sweep(
+    work: Workcell,
+    board: Board,
+    method: str,
+    speeds: Iterable[float],
+    payload: float | None = None,
+    start: str | None = None,
+    empty_slots: Iterable[str] | None = None,
+    order: str = "optimal",
+    solver: str = "highs",
+) -> tuple[SweepRow, ...]:
+    """Optimise the sort at each speed factor (a new :class:`LegCache` per speed) and time it.
+
+    Each sort is timed whole by :func:`~scara_traj.timing.time_plan` and validated densely.
+
+    Args:
+        work: Robot and cell.
+        board: The board after the game.
+        method: Timing method.
+        speeds: Speed factors in (0, 1].
+        payload: Carried mass [kg] (default: the pawn's).
+        start: Location above which the sort starts (default: the cell's start).
+        empty_slots: The empty slots (default: :func:`~scara_traj.tasks.default_empty_slots`).
+        order: ``optimal`` (the MILP) or ``seed`` (the report's order).
+        solver: MILP solver.
+
+    Raises:
+        InvalidMoveError: for a bad board, start or slots.
+        InfeasibleError: when a leg cannot be timed or the MILP fails.
+        LimitViolation: should the timed sort fail validation.
+    """
+    if order not in ("optimal", "seed"):
+        raise InvalidMoveError(f"order must be optimal or seed (got {order!r})")
+    start = start or work.cell.start
+    work.location(start)
+    slots = check_empty_slots(board, empty_slots)
+    rows = []
+    for k in speeds:
+        limits = limit_set(work, k, payload)
+        cache = LegCache(work, method, limits)
+        times = sort_times(work, board, cache, start, slots)
+        seed = seed_sort(work, board, times, slots)
+        if order == "seed":
+            res = seed
+        else:
+            res = optimise_sort(work, board, cache, start, slots, solver, times)
+        traj = time_plan(plan_jobs(work, res.jobs, start), work, method, limits, cache, False)
+        report = validate(traj, work, limits)
+        report.raise_if_invalid()
+        gain = 100.0 * (seed.cycle_s - traj.duration_s) / seed.cycle_s if seed.cycle_s else 0.0
+        rows.append(
+            SweepRow(
+                float(k), res, seed, times, traj.duration_s, seed.cycle_s, gain, report.active()
+            )
+        )
+    return tuple(rows)
