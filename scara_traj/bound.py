@@ -591,7 +591,7 @@ def _trajectory(
     for i, m in enumerate(nodes):
         breaks = np.concatenate([[0.0], np.cumsum(dt[start : start + m])])
         segments.append(PolySegment(breaks, coeffs[start : start + m]))
-        labels.append(f"{leg.kinds[i]} {leg.label}")
+        labels.append(leg.kinds[i])
         start += m
     from scara_traj.timing.common import leg_trajectory
 
@@ -622,7 +622,8 @@ def _checked(
     traj, valid = raw, report.ok
     if not report.ok:
         try:
-            traj, _ = fit_and_validate(leg, raw.segments, raw.labels, work, limits, "bound", jerk)
+            kinds = [i.kind for i in raw.info]
+            traj, _ = fit_and_validate(leg, raw.segments, kinds, work, limits, "bound", jerk)
             valid = True
         except InfeasibleError:
             traj, valid = raw, False

@@ -9,7 +9,8 @@ events. Two kinds of segment cover every method:
   ``s̈`` between grid points (toppra's parametrisation), sampled through the chain rule.
 
 Both can be sampled at any times (position, velocity, acceleration, jerk), and slowed down
-uniformly by a time-scaling factor.
+uniformly by a time-scaling factor. Each segment comes with a :class:`SegmentInfo`: its kind
+and the places it goes from and to, as fields (its text label is derived from them).
 """
 
 from __future__ import annotations
@@ -215,13 +216,86 @@ class Event:
         return Event(self.time_s + dt_s, self.kind, self.location, self.dwell_s)
 
 
+SEGMENT_KINDS: tuple[str, ...] = (
+    "rise",
+    "transit",
+    "descend",
+    "leg",
+    "blended",
+    "settle",
+    "dwell",
+    "rest",
+)
+"""Kinds of :class:`SegmentInfo`: one piece of a leg (``rise``, ``transit``, ``descend``), a
+whole leg as one segment (``leg``: toppra's path; ``blended``: ruckig's profile through the
+clearance via-points), the hold after a stop-and-go piece (``settle``), the magnet switching
+at rest (``dwell``) and the zero-length hold of an empty cycle (``rest``)."""
+_LEG_KINDS = frozenset({"rise", "transit", "descend", "leg", "blended"})
+
+
+@dataclass(frozen=True)
+class SegmentInfo:
+    """What one segment of a trajectory is.
+
+    Attributes:
+        kind: One of :data:`SEGMENT_KINDS`.
+        src: Place the leg (or the dwell, or the rest) starts at, e.g. ``s1,1``.
+        dst: Place it ends at (``src`` itself for a dwell and a rest).
+        carrying: Whether the magnet is on throughout: a pawn is carried, or, for a dwell,
+            the magnet switches on as it starts (off for a ``magnet_off`` dwell).
+
+    Raises:
+        ValueError: for an unknown kind, an empty place, or a dwell or rest that moves
+            between two places.
+    """
+
+    kind: str
+    src: str
+    dst: str
+    carrying: bool = False
+
+    def __post_init__(self) -> None:
+        if self.kind not in SEGMENT_KINDS:
+            raise ValueError(
+                f"segment kind must be one of {', '.join(SEGMENT_KINDS)} (got {self.kind!r})"
+            )
+        if not self.src or not self.dst:
+            raise ValueError(f"{self.kind} segment: src and dst must name places")
+        if self.kind in ("dwell", "rest") and self.src != self.dst:
+            raise ValueError(f"a {self.kind} stays on one place (got {self.src}→{self.dst})")
+
+    @property
+    def is_leg(self) -> bool:
+        """Whether the segment moves the tool along a leg (every kind but settle, dwell, rest)."""
+        return self.kind in _LEG_KINDS
+
+    @property
+    def text(self) -> str:
+        """The label: ``rise carry s1,1→c5``, ``carry s1,1→c5`` (a whole leg),
+        ``dwell magnet_on s1,1``, ``settle``, ``rest``."""
+        if self.kind == "dwell":
+            return f"dwell magnet_{'on' if self.carrying else 'off'} {self.src}"
+        if not self.is_leg:
+            return self.kind
+        leg = f"{'carry' if self.carrying else 'move'} {self.src}→{self.dst}"
+        return leg if self.kind == "leg" else f"{self.kind} {leg}"
+
+    @property
+    def caption(self) -> str:
+        """The label for people: an empty move on the spot (the final depart) reads
+        ``depart c7``."""
+        if self.is_leg and not self.carrying and self.src == self.dst:
+            return f"depart {self.src}"
+        return self.text
+
+
 @dataclass(frozen=True)
 class Trajectory:
     """A timed joint trajectory with its magnet events.
 
     Attributes:
         segments: Segments laid end to end.
-        labels: One label per segment (``rise s1,1``, ``transit s1,1→c5``, ``dwell``...).
+        info: What each segment is (kind, from and to places), one per segment.
         events: Magnet events, in time order.
         method: Timing method that produced it (``seed``, ``seed-scurve``, ``toppra``,
             ``ruckig``, ``bound``).
@@ -231,7 +305,7 @@ class Trajectory:
     """
 
     segments: tuple[Segment, ...]
-    labels: tuple[str, ...]
+    info: tuple[SegmentInfo, ...]
     events: tuple[Event, ...]
     method: str
     jerk_limited: bool
@@ -239,8 +313,8 @@ class Trajectory:
     starts: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        if len(self.labels) != len(self.segments):
-            raise ValueError("Trajectory: one label per segment")
+        if len(self.info) != len(self.segments):
+            raise ValueError("Trajectory: one SegmentInfo per segment")
         durations = [seg.duration_s for seg in self.segments]
         object.__setattr__(
             self, "starts", readonly_array(np.concatenate([[0.0], np.cumsum(durations)]))
@@ -250,6 +324,11 @@ class Trajectory:
     def duration_s(self) -> float:
         """Total duration in [s]."""
         return float(self.starts[-1])
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """The text of every segment's info (``rise carry s1,1→c5``, ``dwell magnet_on c5`` …)."""
+        return tuple(i.text for i in self.info)
 
     def segment_times(self) -> np.ndarray:
         """Start time of every segment and the end time, shape (len(segments) + 1,) [s]."""
@@ -320,7 +399,7 @@ class Trajectory:
         )
         return Trajectory(
             self.segments[start:stop],
-            self.labels[start:stop],
+            self.info[start:stop],
             events,
             self.method,
             self.jerk_limited,
@@ -350,19 +429,19 @@ def concatenate(parts: Sequence[Trajectory]) -> Trajectory:
     if len(methods) != 1:
         raise ValueError(f"cannot concatenate trajectories of methods {sorted(methods)}")
     segments: list[Segment] = []
-    labels: list[str] = []
+    info: list[SegmentInfo] = []
     events: list[Event] = []
     places: dict[str, tuple[str, float, float]] = {}
     offset = 0.0
     for p in parts:
         places.update((pl[0], pl) for pl in p.places)
         segments.extend(p.segments)
-        labels.extend(p.labels)
+        info.extend(p.info)
         events.extend(ev.shifted(offset) for ev in p.events)
         offset += p.duration_s
     return Trajectory(
         tuple(segments),
-        tuple(labels),
+        tuple(info),
         tuple(events),
         parts[0].method,
         all(p.jerk_limited for p in parts),

@@ -13,7 +13,7 @@ from scara_traj.kinematics import forward, inverse
 from scara_traj.planner import place_of, plan_moves
 from scara_traj.timing import time_plan
 from scara_traj.timing.common import scurve_line, trapezoid_line
-from scara_traj.trajectory import DOF, Event, PolySegment, Trajectory
+from scara_traj.trajectory import DOF, Event, PolySegment, SegmentInfo, Trajectory
 from scara_traj.validate import LimitSet, check, limit_set, validate
 
 # --------------------------------------------------------------------------------------------
@@ -21,8 +21,8 @@ from scara_traj.validate import LimitSet, check, limit_set, validate
 
 
 def traj_of(segments, events=(), jerk=False, method="test", places=()) -> Trajectory:
-    labels = tuple(f"piece {i}" for i in range(len(segments)))
-    return Trajectory(tuple(segments), labels, tuple(events), method, jerk, tuple(places))
+    info = tuple(SegmentInfo("leg", "a", "b") for _ in segments)
+    return Trajectory(tuple(segments), info, tuple(events), method, jerk, tuple(places))
 
 
 def rules(report) -> set[str]:

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field, replace
 from scara_traj.cell import Workcell
 from scara_traj.errors import ConfigError
 from scara_traj.planner import Dwell, Leg, Plan
-from scara_traj.trajectory import Event, PolySegment, Trajectory, concatenate
+from scara_traj.trajectory import Event, PolySegment, SegmentInfo, Trajectory, concatenate
 from scara_traj.validate import LimitSet, check
 
 METHODS: tuple[str, ...] = ("seed", "seed-scurve", "toppra", "ruckig")
@@ -101,7 +101,7 @@ class LegCache:
 def _dwell(step: Dwell, q, method: str, jerk: bool) -> Trajectory:
     return Trajectory(
         (PolySegment.hold(q, step.duration_s),),
-        (f"dwell {step.kind} {step.place.name}",),
+        (SegmentInfo("dwell", step.place.name, step.place.name, step.kind == "magnet_on"),),
         (Event(0.0, step.kind, step.place.name, step.duration_s),),
         method,
         jerk,
@@ -143,7 +143,8 @@ def time_plan(
         else:
             parts.append(_dwell(step, step.place.q_pick, method, jerk))
     if not parts:
-        return Trajectory((PolySegment.hold(plan.start.q_clear, 0.0),), ("rest",), (), method, jerk)
+        rest = SegmentInfo("rest", plan.start.name, plan.start.name)
+        return Trajectory((PolySegment.hold(plan.start.q_clear, 0.0),), (rest,), (), method, jerk)
     traj = concatenate(parts)
     if validate:
         check(traj, work, limits)

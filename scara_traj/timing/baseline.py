@@ -34,7 +34,7 @@ def time_leg_seed(leg: Leg, work: Workcell, limits: LimitSet, *, scurve: bool) -
     """
     method = "seed-scurve" if scurve else "seed"
     segments: list[Segment] = []
-    labels: list[str] = []
+    kinds: list[str] = []
     for i, kind in enumerate(leg.kinds):
         q0, q1 = leg.waypoints[i], leg.waypoints[i + 1]
         seg = scurve_line(q0, q1, limits) if scurve else trapezoid_line(q0, q1, limits)
@@ -42,9 +42,9 @@ def time_leg_seed(leg: Leg, work: Workcell, limits: LimitSet, *, scurve: bool) -
         if lam < 1.0:
             seg = seg.time_scaled(lam)
         segments.append(seg)
-        labels.append(f"{kind} {leg.label}")
+        kinds.append(kind)
         if work.cell.settle_s > 0:
             segments.append(PolySegment.hold(q1, work.cell.settle_s))
-            labels.append("settle")
-    traj, _ = fit_and_validate(leg, segments, labels, work, limits, method, scurve)
+            kinds.append("settle")
+    traj, _ = fit_and_validate(leg, segments, kinds, work, limits, method, scurve)
     return traj

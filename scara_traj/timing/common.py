@@ -23,6 +23,7 @@ from scara_traj.trajectory import (
     PolySegment,
     Samples,
     Segment,
+    SegmentInfo,
     Trajectory,
     local_sample_times,
 )
@@ -185,11 +186,13 @@ def poly_from_ruckig(traj: ruckig.Trajectory, offset: np.ndarray, basis: np.ndar
 
 
 def leg_trajectory(
-    leg: Leg, segments: Sequence[Segment], labels: Sequence[str], method: str, jerk: bool
+    leg: Leg, segments: Sequence[Segment], kinds: Sequence[str], method: str, jerk: bool
 ) -> Trajectory:
     """A leg alone as a trajectory, the magnet on throughout when carrying.
 
-    The events check that the leg starts and ends at rest on its places.
+    ``kinds`` gives each segment's :class:`~scara_traj.trajectory.SegmentInfo` kind (``rise``,
+    ``settle``, ``leg`` …); its places and ``carrying`` are the leg's. The events check that
+    the leg starts and ends at rest on its places.
     """
     duration = sum(s.duration_s for s in segments)
     events: tuple[Event, ...] = ()
@@ -201,7 +204,7 @@ def leg_trajectory(
     places = {leg.src.name: (leg.src.x_m, leg.src.y_m), leg.dst.name: (leg.dst.x_m, leg.dst.y_m)}
     return Trajectory(
         tuple(segments),
-        tuple(labels),
+        tuple(SegmentInfo(k, leg.src.name, leg.dst.name, leg.carrying) for k in kinds),
         events,
         method,
         jerk,
@@ -283,19 +286,19 @@ def _factor_from_violations(report: ValidationReport) -> float | None:
 def fit_and_validate(
     leg: Leg,
     segments: Sequence[Segment],
-    labels: Sequence[str],
+    kinds: Sequence[str],
     work: Workcell,
     limits: LimitSet,
     method: str,
     jerk: bool,
 ) -> tuple[Trajectory, ValidationReport]:
     """Validate the leg densely; if it breaks a rate, torque or retention bound, slow it
-    down uniformly as far as needed and validate again.
+    down uniformly as far as needed and validate again (``kinds``: see :func:`leg_trajectory`).
 
     Raises:
         InfeasibleError: when the slowed-down leg is still invalid (with the broken rule).
     """
-    traj = leg_trajectory(leg, segments, labels, method, jerk)
+    traj = leg_trajectory(leg, segments, kinds, method, jerk)
     report = validate(traj, work, limits)
     if report.ok:
         return traj, report
@@ -303,7 +306,7 @@ def fit_and_validate(
     for _ in range(4):
         if lam < 1.0:
             traj = leg_trajectory(
-                leg, [s.time_scaled(lam) for s in traj.segments], labels, method, jerk
+                leg, [s.time_scaled(lam) for s in traj.segments], kinds, method, jerk
             )
         report = validate(traj, work, limits)
         if report.ok:

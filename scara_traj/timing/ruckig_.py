@@ -213,7 +213,7 @@ def _chained(
 ) -> tuple[list[PolySegment], list[str], tuple[float, float]]:
     v_up, v_dn = choose_via_speeds(chain, v_max)
     segments: list[PolySegment] = []
-    labels: list[str] = []
+    kinds: list[str] = []
     for i, kind in enumerate(leg.kinds):
         solved = chain.piece(kind, v_up, v_dn)
         if solved is None:
@@ -227,8 +227,8 @@ def _chained(
                 basis[d, k] = 1.0
                 offset[d] = 0.0
         segments.append(poly_from_ruckig(solved.traj, offset, basis))
-        labels.append(f"{kind} {leg.label}")
-    return segments, labels, (v_up, v_dn)
+        kinds.append(kind)
+    return segments, kinds, (v_up, v_dn)
 
 
 def _concat(segments: list[PolySegment]) -> PolySegment:
@@ -356,7 +356,7 @@ def _overlapped(
     if rest > 1e-12:
         u_parts.append(PolySegment.hold(start + chain.line, rest))
     merged = _merge(_concat(u_parts), j3_seg, np.array([False, False, True, False]))
-    return [merged], [f"blended {leg.label}"]
+    return [merged], ["blended"]
 
 
 def time_leg_ruckig(leg: Leg, work: Workcell, limits: LimitSet) -> Trajectory:
@@ -374,7 +374,7 @@ def time_leg_ruckig(leg: Leg, work: Workcell, limits: LimitSet) -> Trajectory:
     v_max = float(limits.joints.velocity[2])
     scale = 1.0
     chain = _Chain(leg, limits)
-    segments, labels, vias = _chained(chain, leg, v_max)
+    segments, kinds, vias = _chained(chain, leg, v_max)
     if "transit" in leg.kinds:
         k = leg.kinds.index("transit")
         for _ in range(ARM_SCALE_STEPS):
@@ -384,7 +384,7 @@ def time_leg_ruckig(leg: Leg, work: Workcell, limits: LimitSet) -> Trajectory:
                 break
             scale *= lam
             chain = _Chain(leg, limits, scale)
-            segments, labels, vias = _chained(chain, leg, v_max)
+            segments, kinds, vias = _chained(chain, leg, v_max)
     chained_s = sum(seg.duration_s for seg in segments)
     blended = _overlapped(chain, leg, work, *vias)
     if blended is not None and sum(seg.duration_s for seg in blended[0]) < chained_s:
@@ -394,5 +394,5 @@ def time_leg_ruckig(leg: Leg, work: Workcell, limits: LimitSet) -> Trajectory:
             other = None
         if other is not None and other.duration_s <= chained_s:
             return other
-    traj, _ = fit_and_validate(leg, segments, labels, work, limits, "ruckig", True)
+    traj, _ = fit_and_validate(leg, segments, kinds, work, limits, "ruckig", True)
     return traj

@@ -215,7 +215,7 @@ def time_leg_toppra(leg: Leg, work: Workcell, limits: LimitSet) -> Trajectory:
         if best is None:
             continue
         try:
-            traj, _ = fit_and_validate(leg, [best], [leg.label], work, limits, "toppra", False)
+            traj, _ = fit_and_validate(leg, [best], ["leg"], work, limits, "toppra", False)
         except InfeasibleError as err:
             error = err
             continue
