@@ -54,7 +54,7 @@ def run(method: str, quick: bool, solver: str, speed: float, formulation: str = 
             work, board, cache, times=times, solver=solver, formulation=formulation
         )
         dp = dp_sort(board, times)
-        seed = seed_sort_time(board, times)
+        seed = seed_sort_time(work, board, times)
         rows.append(
             {
                 "board": str(board),

@@ -1,4 +1,5 @@
-"""The benchmark report generator (issue 7) runs end to end in its smoke mode."""
+"""The benchmark report generator runs end to end in its smoke mode; the report is rendered
+from plain data alone."""
 
 from __future__ import annotations
 
@@ -79,6 +80,35 @@ def test_results_are_consistent(report):
     assert all(b["agree"] for b in res["games"]["boards"])
     assert all(r["optimal_s"] <= r["seed_s"] + 1e-9 for r in res["games"]["boards"])
     assert all(r.get("agree", True) for r in res["growth"])
+
+
+def test_report_renders_from_the_json_alone(run_all, report):
+    out, json_out = report
+    again = out.with_name("again.md")
+    code = run_all.main(["--from-json", str(json_out), "--out", str(again)])
+    assert code == 0
+    assert again.read_text(encoding="utf-8") == out.read_text(encoding="utf-8")
+
+
+def test_results_are_plain_data(report):
+    import json
+
+    _, json_out = report
+    res = json.loads(json_out.read_text(encoding="utf-8"))
+    settings = res["settings"]
+    assert settings["name"] == "smoke" and settings["methods"] == list(settings["bound_of"])
+    assert settings["dwell_s"] > 0
+    # matrices are not kept in the results (they cross processes as MoveTimes.to_dict)
+    assert all("matrix" not in g for g in res["games"]["methods"])
+    assert all("matrix" not in r for r in res["growth"])
+
+
+def test_from_json_errors(run_all, tmp_path, capsys):
+    missing = tmp_path / "missing.json"
+    assert run_all.main(["--from-json", str(missing), "--out", str(tmp_path / "x.md")]) == 2
+    assert "cannot read results" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        run_all.main(["--smoke", "--from-json", str(missing)])
 
 
 def test_modes_and_arguments(run_all, tmp_path):
