@@ -7,6 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from independent import assert_valid
 
 from scara_traj.cell import Workcell
 from scara_traj.planner import make_leg, place_of, plan_jobs
@@ -136,8 +137,8 @@ def test_seed_pieces_are_rest_to_rest_lines(work):
         np.testing.assert_allclose(q, q0 + np.outer(s, d), atol=1e-12)
         assert np.all(np.diff(s) >= -1e-12)
     # The most restrictive joint reaches its bound (time-optimal trapezoid).
+    assert_valid(traj, work, lim)
     rep = validate(traj, work, lim)
-    assert rep.ok
     assert max(rep.ratios[f"acceleration J{j}"].ratio for j in range(1, 5)) == pytest.approx(1.0)
 
 
@@ -154,14 +155,14 @@ def test_scurve_never_faster_than_trapezoid(work, game_plan):
     for lbl, a, b in zip(seed.labels, seed.segments, scurve.segments, strict=True):
         assert b.duration_s >= a.duration_s - 1e-12, lbl
     assert scurve.duration_s > seed.duration_s
-    assert validate(scurve, work, lim).ok
+    assert_valid(scurve, work, lim)
 
 
 def test_scurve_piece_limits_jerk(work):
     lim = limit_set(work)
     traj = time_leg(leg(work, "c1", "s2,5", True, True), work, "seed-scurve", lim)
+    assert_valid(traj, work, lim)
     rep = validate(traj, work, lim)
-    assert rep.ok
     assert "jerk J1" in rep.ratios
     assert max(rep.ratios[f"jerk J{j}"].ratio for j in range(1, 5)) == pytest.approx(1.0)
 
@@ -186,8 +187,8 @@ def test_carrying_piece_slowed_for_retention(work):
         transit_empty.duration_s * math.sqrt(peak) / 0.999, rel=2e-3
     )
     assert t_carry.duration_s > t_empty.duration_s
+    assert_valid(t_carry, work, lim)
     rep = validate(t_carry, work, lim)
-    assert rep.ok
     assert 0.98 <= rep.ratios["retention"].ratio <= 1.0 + 1e-6
     assert [e.kind for e in t_carry.events] == ["magnet_on", "magnet_off"]
 
@@ -203,8 +204,8 @@ def test_heavy_payload_slowed_for_torque(work):
     a_ok = 80.0 / (work.robot.quill.mass_kg + work.robot.tool.mass_kg + 5.0) - 9.81
     assert a_ok < 20.0
     assert t_heavy.segments[0].duration_s >= 2 * math.sqrt(0.02 / a_ok) * (1 - 1e-6)
+    assert_valid(t_heavy, work, heavy)
     rep = validate(t_heavy, work, heavy)
-    assert rep.ok
     assert rep.ratios["torque J3"].ratio == pytest.approx(1.0, abs=0.01)
 
 
@@ -212,8 +213,7 @@ def test_heavy_payload_slowed_for_torque(work):
 def test_full_game_valid_at_every_speed(work, game_plan, speed):
     lim = limit_set(work, speed)
     traj = time_plan(game_plan, work, "seed", lim)
-    rep = validate(traj, work, lim)
-    assert rep.ok, rep.violations
+    assert_valid(traj, work, lim)
     assert [e.kind for e in traj.events] == ["magnet_on", "magnet_off"] * 5
     assert [e.location for e in traj.events[0::2]] == [j.pick for j in GAME]
     assert [e.location for e in traj.events[1::2]] == [j.place for j in GAME]
@@ -245,4 +245,4 @@ def test_settle_adds_exactly_settle_per_piece(robot, cell, work, game_plan, meth
             assert seg.duration_s == pytest.approx(settle)
             _, qd, _, _ = seg.sample(np.linspace(0, settle, 5))
             np.testing.assert_allclose(qd, 0.0)
-    assert validate(settled, slow_cell, limit_set(slow_cell)).ok
+    assert_valid(settled, slow_cell, limit_set(slow_cell))

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from independent import assert_valid
 
 from scara_traj.kinematics import forward
 from scara_traj.planner import make_leg, place_of
 from scara_traj.timing import time_leg
 from scara_traj.timing.paths import leg_path
-from scara_traj.validate import limit_set, validate
+from scara_traj.validate import limit_set
 
 PAIRS = [("s1,1", "c5"), ("s2,5", "c1"), ("s1,5", "c3"), ("s2,1", "c9")]
 
@@ -36,7 +37,7 @@ def test_arm_moves_below_clearance_within_drift(work, lim, method, src, dst):
         place_of(work, src), place_of(work, dst), src_down=True, dst_down=True, carrying=True
     )
     traj = time_leg(leg, work, method, lim)
-    assert validate(traj, work, lim).ok
+    assert_valid(traj, work, lim)
     drift, moving = _drift_below_clearance(work, traj, src, dst)
     # The blend is real: J1/J2 move while the tool is still below clearance height ...
     assert moving.any()

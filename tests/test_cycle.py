@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from independent import assert_valid
 
-from scara_traj.cycle import plan_cycle, time_cycle
-from scara_traj.errors import InvalidMoveError, ScaraTrajError
+from scara_traj.cycle import ORDERS, POLICIES, plan_cycle, time_cycle
+from scara_traj.errors import InvalidMoveError, ParameterError, ScaraTrajError
+from scara_traj.tasks import SLOT_POLICIES
 from scara_traj.timing import LegCache
-from scara_traj.validate import limit_set, validate
+from scara_traj.validate import limit_set
 
 SHORT = (5, 1, 9, 3, 7)
 DRAW = (5, 1, 9, 3, 2, 8, 4, 6, 7)
@@ -41,9 +43,7 @@ def test_game_and_sort_valid(cycles, work, limits, method, moves):
     c = cycles(method, moves)
     assert c.sort is not None
     assert c.game.method == c.sort.method == method
-    assert validate(c.game, work, limits).ok
-    assert validate(c.sort, work, limits).ok
-    assert validate(c.part("both"), work, limits).ok
+    assert_valid(c.part("both"), work, limits)
     assert len(c.plan.game_jobs) == len(moves)
     assert [j.place for j in c.plan.game_jobs] == [f"c{m}" for m in moves]
 
@@ -123,7 +123,7 @@ def test_optimal_not_slower_than_seed_toppra_draw(work, limits):
     assert opt.game_s <= seed.game_s + tol
     assert sort_only.game_s == pytest.approx(seed.game_s, rel=1e-12)
     assert sort_only.sort_s <= seed.sort_s + tol
-    assert validate(opt.part("both"), work, limits).ok
+    assert_valid(opt.part("both"), work, limits)
     # Optimal choices still place each move's pawn of the right player on the right circle.
     assert [j.place for j in opt.plan.game_jobs] == [f"c{m}" for m in DRAW]
     for i, job in enumerate(opt.plan.game_jobs):
@@ -134,25 +134,36 @@ def test_optimal_not_slower_than_seed_toppra_draw(work, limits):
 def test_unknown_part_raises(cycles):
     c = cycles("seed", SHORT)
     for bad in ("all", "", "Game"):
-        with pytest.raises(InvalidMoveError):
+        with pytest.raises(ParameterError, match="part must be one of game, sort, both") as err:
             c.part(bad)
+        assert err.value.value == bad and err.value.choices == ("game", "sort", "both")
 
 
 def test_unknown_order_raises(work, limits):
-    with pytest.raises(InvalidMoveError):
+    with pytest.raises(ParameterError, match="sort order"):
         time_cycle(work, SHORT, "seed", limits, order="random")
-    with pytest.raises(InvalidMoveError):
+    with pytest.raises(ParameterError, match="sort order") as err:
         plan_cycle(work, SHORT, LegCache(work, "seed", limits), order="best")
+    assert err.value.choices == ORDERS
 
 
-def test_unknown_policy_raises_scara_error(work, limits):
-    with pytest.raises(ScaraTrajError):
+def test_unknown_policy_is_a_parameter_error(work, limits):
+    with pytest.raises(ParameterError, match="slot policy") as err:
         time_cycle(work, SHORT, "seed", limits, policy="random")
+    assert isinstance(err.value, ScaraTrajError)
+    assert not isinstance(err.value, InvalidMoveError)
+    assert err.value.choices == POLICIES
 
 
-def test_unknown_policy_raises_invalid_move(work, limits):
-    with pytest.raises(InvalidMoveError):
-        time_cycle(work, SHORT, "seed", limits, policy="random")
+def test_policies_are_the_slot_policies_and_optimal():
+    """The policy check uses the slot policies of tasks (plus ``optimal``), not the orders."""
+    assert POLICIES == (*SLOT_POLICIES, "optimal")
+    assert set(SLOT_POLICIES) <= set(POLICIES)
+
+
+def test_unknown_method_is_a_parameter_error(work, limits):
+    with pytest.raises(ParameterError, match="timing method must be one of seed, seed-scurve"):
+        time_cycle(work, SHORT, "fast", limits)
 
 
 def test_illegal_transcript_raises(work, limits):
