@@ -18,6 +18,8 @@ from scara_traj.cell import (
     cell_to_robot,
     circle_name,
     location_table,
+    parse_circle_name,
+    parse_slot_name,
     robot_to_cell,
     slot_name,
 )
@@ -320,3 +322,19 @@ def test_yawed_base_keeps_radii_and_rotates_j1(robot, cell, work):
         )
         assert w.q_pick[name][0] == pytest.approx(work.q_pick[name][0] - yaw, abs=1e-12)
         assert w.q_pick[name][1] == pytest.approx(work.q_pick[name][1], abs=1e-12)
+
+
+def test_location_names_parse_back():
+    for n in range(1, 26):
+        assert parse_circle_name(circle_name(n)) == n
+    for p in (1, 2):
+        for k in range(1, 14):
+            assert parse_slot_name(slot_name(p, k)) == (p, k)
+    assert parse_circle_name("c9", 9) == 9 and parse_circle_name("c10", 9) == 0
+    assert parse_slot_name("s2,5", 5) == (2, 5) and parse_slot_name("s2,6", 5) == (0, 0)
+    for bad in ("c0", "c", "c1x", " c1", "s1,1", "start", "c²", 5, None):
+        assert parse_circle_name(bad) == 0, bad
+    for bad in ("s3,1", "s0,1", "s1,0", "s1", "s1,2,3", "c5", "s1, 2", "s١,1", 3, None):
+        assert parse_slot_name(bad) == (0, 0), bad
+    names = ["s2,1", "s1,10", "s1,2"]
+    assert sorted(names, key=parse_slot_name) == ["s1,2", "s1,10", "s2,1"]
