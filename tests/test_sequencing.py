@@ -341,3 +341,19 @@ def test_game_slot_errors(work, cache):
     policy = sq.optimise_game_slots(work, (5, 1), cache).policy()
     with pytest.raises(InvalidMoveError, match="no slot was planned"):
         policy.choose(("s1,1",), "c9", 1, None)
+
+# -------------------------------------------------------------------------- the package
+
+
+def test_package_exports_and_stays_light():
+    import subprocess
+    import sys
+
+    for name in sq.__all__:
+        obj = getattr(sq, name)
+        assert obj is not None, name
+        if callable(obj):
+            assert obj.__module__.startswith("scara_traj.sequencing."), name
+    code = "import sys, scara_traj.sequencing; print('casadi' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
