@@ -1,4 +1,5 @@
-"""The minimum-time bound (issue 7): below every timing method, valid, and its error paths."""
+"""The minimum-time bound: below every timing method, valid, its build/solve pieces, and its
+error paths."""
 
 from __future__ import annotations
 
@@ -6,15 +7,24 @@ import numpy as np
 import pytest
 
 from scara_traj.bound import (
+    CONSTRAINTS,
     BoundResult,
     MoveBound,
-    _corrected_controls,
-    _end_map,
-    _propagate,
+    WarmStart,
+    build_bound_problem,
     carry_leg,
+    check_solution,
+    corrected_controls,
+    default_restarts,
+    end_map,
     minimum_time_bound,
     move_time_bound,
+    propagate,
+    solve_bound,
+    start_from,
+    stop_and_go,
 )
+from scara_traj.bound.constraints import drift
 from scara_traj.errors import InfeasibleError, InvalidMoveError
 from scara_traj.kinematics import forward
 from scara_traj.planner import make_leg, place_of
@@ -119,13 +129,13 @@ def test_exact_integration_helpers():
     for order in (2, 3):
         x0 = rng.normal(size=order)
         u = rng.normal(size=7)
-        end = _propagate(x0, u, dt)[-1]
+        end = propagate(x0, u, dt)[-1]
         # the end state is affine in the controls
-        zero = _propagate(x0, np.zeros(7), dt)[-1]
-        np.testing.assert_allclose(end - zero, _end_map(dt, order) @ u, atol=1e-12)
+        zero = propagate(x0, np.zeros(7), dt)[-1]
+        np.testing.assert_allclose(end - zero, end_map(dt, order) @ u, atol=1e-12)
         target = rng.normal(size=order)
-        fixed = _corrected_controls(x0, target, u, dt, np.ones(7, dtype=bool))
-        np.testing.assert_allclose(_propagate(x0, fixed, dt)[-1], target, atol=1e-10)
+        fixed = corrected_controls(x0, target, u, dt, np.ones(7, dtype=bool))
+        np.testing.assert_allclose(propagate(x0, fixed, dt)[-1], target, atol=1e-10)
 
 
 def test_bound_errors(work, limits):
@@ -140,3 +150,104 @@ def test_bound_errors(work, limits):
     with pytest.raises(InfeasibleError, match="no solution") as info:
         minimum_time_bound(leg, work, limits, n=12, max_iter=1)
     assert isinstance(info.value.__cause__, RuntimeError)
+
+
+@pytest.fixture(scope="module")
+def small(work, limits):
+    """A carrying leg's acceleration-limited problem on 36 intervals, solved with the default
+    restarts, and its checked result."""
+    leg = carry_leg(work, "s1,1", "c5")
+    problem = build_bound_problem(leg, work, limits, n=36)
+    solution = solve_bound(problem, default_restarts(problem))
+    return problem, solution, check_solution(solution)
+
+
+def test_build_solve_check_is_the_bound(work, limits, small):
+    problem, sol, result = small
+    # the same operations in the same order as minimum_time_bound: the same numbers
+    same = minimum_time_bound(problem.leg, work, limits, n=36)
+    assert result.duration_s == same.duration_s and result.phase_s == same.phase_s
+    assert result.iterations == sol.iterations == same.iterations
+    k = problem.intervals
+    assert sol.q.shape == sol.qd.shape == (k + 1, 3) and sol.controls.shape == (k, 3)
+    assert sol.qdd is None and len(sol.phase_s) == len(problem.nodes)
+    assert sol.duration_s == pytest.approx(result.duration_s, rel=1e-12)
+    # the exact polynomials pass through the collocated knots
+    traj = sol.trajectory()
+    t = np.concatenate([[0.0], np.cumsum(sol.interval_s)])
+    s = traj.sample(np.minimum(t, traj.duration_s))
+    np.testing.assert_allclose(s.q[:, :3], sol.q, atol=1e-9)
+    np.testing.assert_allclose(s.qd[:, :3], sol.qd, atol=1e-9)
+    amax = np.asarray(limits.joints.acceleration[:3])
+    assert np.all(np.abs(sol.controls) <= amax * (1 + 1e-6))
+    assert sol.trajectory("ocp").method == "ocp"
+
+
+def test_restarts_are_tried_in_order_until_one_converges(work, limits, small):
+    problem = small[0]
+    guess = time_leg(problem.leg, work, "toppra", limits)
+    calls = []
+
+    def recorded(i, restart):
+        def run(p):
+            calls.append(i)
+            return restart(p)
+
+        return run
+
+    sol = solve_bound(problem, [recorded(0, start_from(guess, 1e-8)), recorded(1, stop_and_go())])
+    assert calls == [0] and sol.status == "Solve_Succeeded"
+    # the same optimum as from the default (ruckig) start
+    assert sol.duration_s == pytest.approx(small[1].duration_s, rel=1e-6)
+    calls.clear()
+    restarts = [recorded(i, r) for i, r in enumerate((start_from(None, None), stop_and_go()))]
+    with pytest.raises(InfeasibleError, match="no solution"):
+        solve_bound(problem, restarts, max_iter=1)
+    assert calls == [0, 1]
+    # the stop-and-go start alone finds the same optimum
+    alone = solve_bound(problem, [stop_and_go(1e-6)])
+    assert alone.duration_s == pytest.approx(small[1].duration_s, rel=1e-6)
+
+
+def test_warm_start_resamples_any_timing(work, limits, small):
+    problem = small[0]
+    traj = time_leg(problem.leg, work, "toppra", limits)
+    ws = problem.warm_start(traj, bound_push=1e-8)
+    k = problem.intervals
+    assert ws.q.shape == (k + 1, 4) and ws.u.shape == (k, 4) and ws.bound_push == 1e-8
+    assert np.sum(ws.phase_s) == pytest.approx(traj.duration_s)
+    np.testing.assert_allclose(ws.q[[0, -1]], problem.leg.waypoints[[0, -1]], atol=1e-9)
+    assert np.all(np.abs(ws.u) <= np.asarray(limits.joints.acceleration) + 1e-12)
+    # without a trajectory: a smooth 0.5 s straight line between the rest points
+    line = problem.warm_start(None)
+    assert np.sum(line.phase_s) == pytest.approx(0.5)
+    np.testing.assert_allclose(line.q[[0, -1]], problem.leg.waypoints[[0, -1]], atol=1e-12)
+
+
+def test_dropping_the_drift_family_relaxes_the_bound(work, limits, small):
+    problem, sol, _ = small
+    families = tuple(c for c in CONSTRAINTS if c is not drift)
+    assert len(families) == len(CONSTRAINTS) - 1
+    relaxed = build_bound_problem(problem.leg, work, limits, n=36, constraints=families)
+    free = solve_bound(relaxed, default_restarts(relaxed))
+    # J1 and J2 may move freely below clearance height: strictly faster
+    assert free.duration_s < sol.duration_s * (1 - 1e-3)
+
+
+def test_problem_errors(work, limits, small):
+    problem = small[0]
+    leg = problem.leg
+    with pytest.raises(InvalidMoveError, match="regularisation"):
+        build_bound_problem(leg, work, limits, regularisation=-1.0)
+    with pytest.raises(InvalidMoveError, match="at least one restart"):
+        solve_bound(problem, [])
+    with pytest.raises(InvalidMoveError, match="iteration limit"):
+        solve_bound(problem, [start_from(None)], max_iter=0)
+    other = build_bound_problem(leg, work, limits, n=12)
+    with pytest.raises(InvalidMoveError, match="intervals"):
+        problem.set_initial(other.warm_start(None))
+    ws = problem.warm_start(None)
+    with pytest.raises(InvalidMoveError, match="bound_push"):
+        WarmStart(ws.phase_s, ws.q, ws.qd, ws.qdd, ws.u, bound_push=0.0)
+    with pytest.raises(InvalidMoveError, match="qd must have shape"):
+        WarmStart(ws.phase_s, ws.q, ws.qd[:-1], ws.qdd, ws.u)

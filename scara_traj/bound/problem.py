@@ -1,0 +1,447 @@
+"""The minimum-time collocation problem of one leg, built but not solved.
+
+:func:`build_bound_problem` turns a :class:`~scara_traj.planner.Leg` and its limits into a
+:class:`BoundProblem`: a ``casadi.Opti`` with its decision variables (phase durations, knot
+states, piecewise-constant controls), the objective, and the constraint families of
+:mod:`scara_traj.bound.constraints` added in order. :meth:`BoundProblem.warm_start` resamples
+any timed trajectory of the same leg onto the knots (a :class:`WarmStart`), and
+:meth:`BoundProblem.set_initial` hands one to ipopt; :func:`~scara_traj.bound.solve.solve_bound`
+solves it. The model itself is described in :mod:`scara_traj.bound`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from scara_traj.cell import Workcell
+from scara_traj.config import readonly_array
+from scara_traj.errors import InvalidMoveError
+from scara_traj.kinematics import forward_xy
+from scara_traj.planner import Leg
+from scara_traj.trajectory import DOF, Trajectory
+from scara_traj.validate import LimitSet
+
+DEFAULT_NODES = 60
+"""Default number of collocation intervals over the whole leg."""
+MIN_NODES = 12
+"""Fewest collocation intervals over a leg."""
+CLEAR_MARGIN_M = 1e-7
+"""The transit keeps J3 this far above the clearance height [m] (validation resolves 1e-9)."""
+DRIFT_MARGIN = 1e-5
+"""Rise and descent keep the drift this fraction inside ``vertical_drift_m``."""
+MIN_PHASE_S = 1e-4
+"""Lower bound on each phase duration [s]."""
+MOVING = 3
+"""Joints that move: J1, J2, J3 (J4 stays still)."""
+DEFAULT_REGULARISATION = 1e-4
+"""Default weight of the relative control penalty (T_raw is at most this fraction high)."""
+
+
+def tile(column: Sequence[float] | np.ndarray, n_cols: int) -> ca.DM:
+    """``column`` repeated as ``n_cols`` columns (a CasADi constant, shape (len, n_cols))."""
+    return ca.repmat(ca.DM(column), 1, n_cols)
+
+
+def phase_nodes(kinds: tuple[str, ...], n: int) -> tuple[int, ...]:
+    """Intervals per phase: rise and descent a sixth each (at least 3), the rest to transit.
+
+    Args:
+        kinds: The leg's phases (``rise``, ``transit``, ``descend``), in order.
+        n: Intervals over the whole leg.
+
+    Returns:
+        Intervals of each phase, in ``kinds`` order.
+    """
+    if "transit" not in kinds:
+        per = max(3, n // len(kinds))
+        return tuple(per for _ in kinds)
+    side = max(3, round(n / 6))
+    rest = max(6, n - side * (len(kinds) - 1))
+    return tuple(rest if k == "transit" else side for k in kinds)
+
+
+@dataclass(frozen=True)
+class BoundData:
+    """The numbers of one leg's problem (the moving joints J1–J3 unless said otherwise).
+
+    Attributes:
+        q_start: Rest position at the start, all four joints [rad, rad, m, rad].
+        q_end: Rest position at the end, all four joints.
+        position_min: Lower joint range [rad, rad, m].
+        position_max: Upper joint range, J3 (positive down) capped at the lower of the two
+            pick heights so that the tool never goes below them [rad, rad, m].
+        velocity: Velocity limits [rad/s, rad/s, m/s].
+        acceleration: Acceleration limits [rad/s², rad/s², m/s²].
+        control: Limits of the control: the jerk limits [rad/s³, rad/s³, m/s³] when
+            jerk-limited, else the acceleration limits.
+        effort: Torque and force limits of all four joints [N·m, N·m, N, N·m].
+        payload_kg: The payload while carrying, else 0 [kg].
+        retention2_m2_s4: Square of the payload-retention bound on the tool's horizontal
+            acceleration [m²/s⁴].
+        drift2_m2: Square of the drift radius allowed below clearance height, with
+            ``DRIFT_MARGIN`` [m²].
+        j3_clear_m: Largest J3 in the transit: clearance height less ``CLEAR_MARGIN_M`` [m].
+        xy_src_m: Tool x, y at the start [m].
+        xy_dst_m: Tool x, y at the end [m].
+        phase_of: Phase index of each collocation interval, shape (K,).
+    """
+
+    q_start: np.ndarray
+    q_end: np.ndarray
+    position_min: np.ndarray
+    position_max: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    control: np.ndarray
+    effort: np.ndarray
+    payload_kg: float
+    retention2_m2_s4: float
+    drift2_m2: float
+    j3_clear_m: float
+    xy_src_m: tuple[float, float]
+    xy_dst_m: tuple[float, float]
+    phase_of: np.ndarray
+
+    @classmethod
+    def of(
+        cls, leg: Leg, work: Workcell, limits: LimitSet, jerk: bool, nodes: tuple[int, ...]
+    ) -> BoundData:
+        """The numbers of ``leg`` under ``limits`` with ``nodes`` intervals per phase."""
+        lim = limits.joints
+        geo = work.robot.geometry
+        w = leg.waypoints
+        q_start, q_end = np.array(w[0], dtype=float), np.array(w[-1], dtype=float)
+        j3_low = float(max(leg.src.q_pick[2], leg.dst.q_pick[2]))  # not below the pick height
+        pmax = np.array(lim.position_max[:MOVING], dtype=float)
+        pmax[2] = min(pmax[2], j3_low)
+        amax = lim.acceleration[:MOVING]
+        jmax = lim.jerk[:MOVING]
+        return cls(
+            q_start=readonly_array(q_start),
+            q_end=readonly_array(q_end),
+            position_min=readonly_array(lim.position_min[:MOVING]),
+            position_max=readonly_array(pmax),
+            velocity=readonly_array(lim.velocity[:MOVING]),
+            acceleration=readonly_array(amax),
+            control=readonly_array(jmax if jerk else amax),
+            effort=readonly_array(lim.effort),
+            payload_kg=limits.payload_kg if leg.carrying else 0.0,
+            retention2_m2_s4=limits.retention_accel_m_s2**2,
+            drift2_m2=(work.cell.vertical_drift_m * (1.0 - DRIFT_MARGIN)) ** 2,
+            j3_clear_m=float(max(leg.src.q_clear[2], leg.dst.q_clear[2])) - CLEAR_MARGIN_M,
+            xy_src_m=_xy(forward_xy(geo, q_start[0], q_start[1])),
+            xy_dst_m=_xy(forward_xy(geo, q_end[0], q_end[1])),
+            phase_of=np.repeat(np.arange(len(nodes)), nodes),
+        )
+
+
+def _xy(point: tuple) -> tuple[float, float]:
+    return float(point[0]), float(point[1])
+
+
+@dataclass(frozen=True)
+class BoundVariables:
+    """The decision variables of the problem and the expressions built on them.
+
+    Velocities, accelerations and controls are optimised scaled by their limits (values in
+    [-1, 1]), which keeps ipopt's problem well conditioned; ``v``, ``a`` and ``u`` are the
+    same in physical units. Knot arrays have one column per knot (K + 1), interval arrays
+    one per interval (K); rows are J1, J2, J3.
+
+    Attributes:
+        phase_s: Phase durations [s], shape (P, 1).
+        q: Knot positions [rad, rad, m].
+        v_scaled: Knot velocities / velocity limits.
+        a_scaled: Knot accelerations / acceleration limits (jerk-limited only, else None).
+        u_scaled: Control per interval / its limit.
+        v: Knot velocities [rad/s, rad/s, m/s].
+        a: Knot accelerations (jerk-limited only, else None) [rad/s², rad/s², m/s²].
+        u: Control per interval: acceleration, or jerk when jerk-limited.
+        h: Interval durations (phase duration / its node count) repeated per joint [s].
+        ctrl: Interior Bernstein control points of the position pieces, one (MOVING, K)
+            expression each: one for the quadratic pieces, two for the cubic ones.
+    """
+
+    phase_s: ca.MX
+    q: ca.MX
+    v_scaled: ca.MX
+    a_scaled: ca.MX | None
+    u_scaled: ca.MX
+    v: ca.MX
+    a: ca.MX | None
+    u: ca.MX
+    h: ca.MX
+    ctrl: tuple[ca.MX, ...]
+
+    @property
+    def q0(self) -> ca.MX:
+        """Positions at the start of each interval."""
+        return self.q[:, :-1]
+
+    @property
+    def q1(self) -> ca.MX:
+        """Positions at the end of each interval."""
+        return self.q[:, 1:]
+
+    @property
+    def v0(self) -> ca.MX:
+        """Velocities at the start of each interval."""
+        return self.v[:, :-1]
+
+    @property
+    def v1(self) -> ca.MX:
+        """Velocities at the end of each interval."""
+        return self.v[:, 1:]
+
+
+def _variables(
+    opti: ca.Opti, data: BoundData, nodes: tuple[int, ...], jerk: bool
+) -> BoundVariables:
+    """The decision variables, in this order (which fixes ipopt's problem layout)."""
+    k_total = sum(nodes)
+    tp = opti.variable(len(nodes))
+    q = opti.variable(MOVING, k_total + 1)
+    vs = opti.variable(MOVING, k_total + 1)
+    as_ = opti.variable(MOVING, k_total + 1) if jerk else None
+    us = opti.variable(MOVING, k_total)
+    v = vs * tile(data.velocity, k_total + 1)
+    u = us * tile(data.control, k_total)
+    # interval durations: phase duration / its node count, as one row
+    share = np.zeros((k_total, len(nodes)))
+    share[np.arange(k_total), data.phase_of] = 1.0 / np.asarray(nodes, dtype=float)[data.phase_of]
+    h = ca.repmat(ca.mtimes(ca.DM(share), tp).T, MOVING, 1)
+    q0, q1, v0, v1 = q[:, :-1], q[:, 1:], v[:, :-1], v[:, 1:]
+    if jerk:
+        a = as_ * tile(data.acceleration, k_total + 1)
+        ctrl = (q0 + h * v0 / 3, q1 - h * v1 / 3)
+    else:
+        a = None
+        ctrl = (q0 + h * v0 / 2,)
+    return BoundVariables(tp, q, vs, as_, us, v, a, u, h, ctrl)
+
+
+@dataclass(frozen=True)
+class WarmStart:
+    """An initial guess for ipopt on the problem's knots.
+
+    Attributes:
+        phase_s: Phase durations [s], shape (P,).
+        q: Knot positions of all four joints, shape (K + 1, 4) [rad, rad, m, rad].
+        qd: Knot velocities, shape (K + 1, 4).
+        qdd: Knot accelerations, shape (K + 1, 4).
+        u: Control per interval (acceleration, or jerk when jerk-limited), within its limits,
+            shape (K, 4).
+        bound_push: ipopt starts close to the guess (small barrier, bounds pushed in by this
+            fraction) when given; None for ipopt's default start.
+    """
+
+    phase_s: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    u: np.ndarray
+    bound_push: float | None = 1e-6
+
+    def __post_init__(self) -> None:
+        if self.bound_push is not None and not 0.0 < self.bound_push < 0.5:
+            raise InvalidMoveError(
+                f"a warm start's bound_push must be in (0, 0.5) (got {self.bound_push})"
+            )
+        k = len(self.u)
+        for name in ("q", "qd", "qdd"):
+            shape = np.shape(getattr(self, name))
+            if shape != (k + 1, DOF):
+                raise InvalidMoveError(
+                    f"a warm start's {name} must have shape ({k + 1}, {DOF}) (got {shape})"
+                )
+        if np.shape(self.u) != (k, DOF):
+            raise InvalidMoveError(
+                f"a warm start's u must have shape ({k}, {DOF}) (got {np.shape(self.u)})"
+            )
+
+
+def phase_split(traj: Trajectory, leg: Leg) -> list[float]:
+    """Phase boundary times of a timed leg: first and last time at clearance height [s].
+
+    Each phase is kept at least ``2 * MIN_PHASE_S`` long.
+    """
+    t = np.linspace(0.0, traj.duration_s, 2001)
+    j3 = traj.sample(t).q[:, 2]
+    clear = leg.waypoints[1][2] if leg.src_down else leg.waypoints[0][2]
+    up = np.flatnonzero(j3 <= clear + 1e-9)
+    times = [0.0]
+    if "rise" in leg.kinds and "transit" in leg.kinds:
+        times.append(float(t[up[0]]) if len(up) else traj.duration_s / 6)
+    if "descend" in leg.kinds and "transit" in leg.kinds:
+        times.append(float(t[up[-1]]) if len(up) else traj.duration_s * 5 / 6)
+    if "transit" not in leg.kinds:
+        times.extend(traj.duration_s * (i + 1) / len(leg.kinds) for i in range(len(leg.kinds) - 1))
+    times.append(traj.duration_s)
+    # keep every phase a little positive
+    for i in range(1, len(times)):
+        times[i] = max(times[i], times[i - 1] + 2 * MIN_PHASE_S)
+    return times
+
+
+@dataclass(frozen=True)
+class BoundProblem:
+    """The collocation problem of one leg: an ``Opti`` with its variables and constraints.
+
+    Attributes:
+        leg: The leg, rest to rest.
+        work: Robot and cell.
+        limits: Limits at the chosen speed and payload.
+        jerk: Whether the controls are jerks (cubic pieces) rather than accelerations.
+        nodes: Collocation intervals per phase, in ``leg.kinds`` order.
+        regularisation: Weight of the relative control penalty in the objective.
+        data: The numbers of the problem.
+        opti: The CasADi problem (mutable: warm starts and solver options are set on it).
+        x: Its decision variables and expressions.
+    """
+
+    leg: Leg
+    work: Workcell
+    limits: LimitSet
+    jerk: bool
+    nodes: tuple[int, ...]
+    regularisation: float
+    data: BoundData
+    opti: ca.Opti
+    x: BoundVariables
+
+    @property
+    def intervals(self) -> int:
+        """K, the number of collocation intervals over the leg."""
+        return sum(self.nodes)
+
+    def warm_start(self, traj: Trajectory | None, bound_push: float | None = 1e-6) -> WarmStart:
+        """``traj`` (a timed trajectory of the same leg) resampled onto the knots.
+
+        The phase boundaries are its first and last times at clearance height; the controls
+        are its finite differences, clipped to their limits. Without a trajectory, a smooth
+        straight joint-space motion of 0.5 s.
+        """
+        nodes, limits = self.nodes, self.limits
+        if traj is None:
+            bounds = np.linspace(0.0, 0.5, len(nodes) + 1)
+        else:
+            bounds = np.array(phase_split(traj, self.leg))
+        t = np.concatenate(
+            [np.linspace(bounds[i], bounds[i + 1], nodes[i] + 1)[:-1] for i in range(len(nodes))]
+            + [[bounds[-1]]]
+        )
+        if traj is None:
+            s = t / t[-1]
+            h = 3 * s * s - 2 * s**3
+            w = self.leg.waypoints
+            q = w[0] + np.outer(h, w[-1] - w[0])
+            qd = np.gradient(q, t, axis=0)
+            qdd = np.gradient(qd, t, axis=0)
+        else:
+            smp = traj.sample(t)
+            q, qd, qdd = smp.q, smp.qd, smp.qdd
+        dt = np.diff(t)
+        if self.jerk:
+            u = np.diff(qdd, axis=0) / dt[:, None]
+            u = np.clip(u, -limits.joints.jerk, limits.joints.jerk)
+        else:
+            u = np.diff(qd, axis=0) / dt[:, None]
+            u = np.clip(u, -limits.joints.acceleration, limits.joints.acceleration)
+        return WarmStart(np.diff(bounds), q, qd, qdd, u, bound_push)
+
+    def set_initial(self, start: WarmStart) -> None:
+        """Give ``start`` to ipopt as its initial point (scaled, clipped to the limits).
+
+        Raises:
+            InvalidMoveError: when ``start`` has another number of phases or knots.
+        """
+        if len(start.phase_s) != len(self.nodes) or len(start.u) != self.intervals:
+            raise InvalidMoveError(
+                f"the warm start has {len(start.phase_s)} phases and {len(start.u)} intervals, "
+                f"the problem {len(self.nodes)} and {self.intervals}"
+            )
+        opti, x, d = self.opti, self.x, self.data
+        opti.set_initial(x.phase_s, np.maximum(start.phase_s, 2 * MIN_PHASE_S))
+        opti.set_initial(x.q, start.q[:, :MOVING].T)
+        opti.set_initial(x.v_scaled, np.clip(start.qd[:, :MOVING] / d.velocity, -1, 1).T)
+        if self.jerk:
+            opti.set_initial(x.a_scaled, np.clip(start.qdd[:, :MOVING] / d.acceleration, -1, 1).T)
+        opti.set_initial(x.u_scaled, (start.u[:, :MOVING] / d.control).T)
+
+
+Constraint = Callable[[BoundProblem], None]
+"""A constraint family: adds its constraints to ``problem.opti``."""
+
+
+def build_bound_problem(
+    leg: Leg,
+    work: Workcell,
+    limits: LimitSet,
+    jerk: bool = False,
+    n: int = DEFAULT_NODES,
+    regularisation: float = DEFAULT_REGULARISATION,
+    constraints: Sequence[Constraint] | None = None,
+) -> BoundProblem:
+    """The minimum-time collocation problem of ``leg``, ready for warm starts and ipopt.
+
+    Args:
+        leg: A rest-to-rest leg from :func:`~scara_traj.planner.make_leg`.
+        work: Robot and cell.
+        limits: Limits at the chosen speed and payload (the payload counts while carrying).
+        jerk: Jerks as controls (the jerk-limited problem) instead of accelerations.
+        n: Collocation intervals over the whole leg (≥ 12), split over its phases.
+        regularisation: Weight of the relative control penalty that breaks ties between
+            equally fast motions (0 for none); the optimum is at most this fraction slower.
+        constraints: The constraint families, added in this order (default:
+            :data:`scara_traj.bound.constraints.CONSTRAINTS`, every rule of the leg).
+
+    Raises:
+        InvalidMoveError: for ``n`` < 12 or a negative or non-finite ``regularisation``.
+    """
+    # The constraint families build on the types above, hence the late import.
+    from scara_traj.bound.constraints import CONSTRAINTS
+
+    if n < MIN_NODES:
+        raise InvalidMoveError(
+            f"the bound needs at least {MIN_NODES} collocation intervals (got {n})"
+        )
+    if not (math.isfinite(regularisation) and regularisation >= 0.0):
+        raise InvalidMoveError(f"the bound's regularisation must be ≥ 0 (got {regularisation})")
+    nodes = phase_nodes(leg.kinds, n)
+    data = BoundData.of(leg, work, limits, jerk, nodes)
+    opti = ca.Opti()
+    x = _variables(opti, data, nodes, jerk)
+    problem = BoundProblem(leg, work, limits, jerk, nodes, regularisation, data, opti, x)
+    # A tiny penalty on the controls picks one of the many equally fast motions (J3 above
+    # clearance, singular arcs of the jerk-limited problem) and speeds ipopt up; it cannot
+    # raise T by more than ``regularisation`` × T (the penalty's bound).
+    us = x.u_scaled
+    opti.minimize(ca.sum1(x.phase_s) * (1.0 + regularisation * ca.sumsqr(us) / us.numel()))
+    for family in CONSTRAINTS if constraints is None else constraints:
+        family(problem)
+    return problem
+
+
+__all__ = [
+    "CLEAR_MARGIN_M",
+    "DEFAULT_NODES",
+    "DEFAULT_REGULARISATION",
+    "DRIFT_MARGIN",
+    "MIN_NODES",
+    "MIN_PHASE_S",
+    "MOVING",
+    "BoundData",
+    "BoundProblem",
+    "BoundVariables",
+    "Constraint",
+    "WarmStart",
+    "build_bound_problem",
+    "phase_nodes",
+    "phase_split",
+    "tile",
+]
