@@ -248,9 +248,9 @@ class WarmStart:
     bound_push: float | None = 1e-6
 
     def __post_init__(self) -> None:
-        if self.bound_push is not None and not 0.0 < self.bound_push < 0.5:
+        if self.bound_push is not None and not 0.0 < self.bound_push <= 0.5:
             raise InvalidMoveError(
-                f"a warm start's bound_push must be in (0, 0.5) (got {self.bound_push})"
+                f"a warm start's bound_push must be in (0, 0.5] (got {self.bound_push})"
             )
         k = len(self.u)
         for name in ("q", "qd", "qdd"):
