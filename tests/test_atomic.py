@@ -15,6 +15,9 @@ import io
 import json
 import os
 import stat
+import subprocess
+import sys
+import threading
 from pathlib import Path
 
 import pytest
@@ -183,19 +186,18 @@ def test_missing_folder_is_an_output_error(tmp_path: Path) -> None:
     assert _listing(tmp_path) == []
 
 
-def test_read_only_folder_is_an_output_error(tmp_path: Path) -> None:
-    folder = tmp_path / "ro"
-    folder.mkdir()
-    (folder / "out.csv").write_text(OLD)
-    folder.chmod(stat.S_IRUSR | stat.S_IXUSR)
-    try:
-        if os.access(folder, os.W_OK):
-            pytest.skip("running as a user who can write anywhere (root)")
-        with pytest.raises(OutputError, match="cannot write"):
-            write_atomic(folder / "out.csv", lambda f: f.write("new"))
-        assert (folder / "out.csv").read_text() == OLD
-    finally:
-        folder.chmod(stat.S_IRWXU)
+def test_unwritable_folder_is_an_output_error(tmp_path: Path, monkeypatch) -> None:
+    """A read-only folder refuses the temporary file (patched: root may write anywhere)."""
+    (tmp_path / "out.csv").write_text(OLD)
+
+    def mkstemp(*args, **kwargs):
+        raise PermissionError(errno.EACCES, "Permission denied")
+
+    monkeypatch.setattr(common.tempfile, "mkstemp", mkstemp)
+    with pytest.raises(OutputError, match="cannot write .*out.csv: Permission denied"):
+        write_atomic(tmp_path / "out.csv", lambda f: f.write("new"))
+    assert (tmp_path / "out.csv").read_text() == OLD
+    assert _listing(tmp_path) == ["out.csv"]
 
 
 def test_written_file_follows_the_umask(tmp_path: Path) -> None:
@@ -204,6 +206,179 @@ def test_written_file_follows_the_umask(tmp_path: Path) -> None:
     target = tmp_path / "out.csv"
     write_atomic(target, lambda f: f.write("x"))
     assert stat.S_IMODE(target.stat().st_mode) == 0o666 & ~umask
+
+
+def test_a_replaced_file_keeps_its_permissions(tmp_path: Path) -> None:
+    target = tmp_path / "out.csv"
+    target.write_text(OLD)
+    target.chmod(0o640)
+    write_atomic(target, lambda f: f.write("x"))
+    assert stat.S_IMODE(target.stat().st_mode) == 0o640
+
+
+# --- what the output path names (docs/errors.md, output files) ------------------------------
+
+
+@pytest.mark.parametrize("name", ["out/newdir/", "out/newdir/.", "out/", "out", "out/.."])
+def test_a_folder_is_refused(tmp_path: Path, monkeypatch, name: str) -> None:
+    """A trailing slash names a folder even when it does not exist: no file ``newdir``."""
+    (tmp_path / "out").mkdir()
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(OutputError, match="names a folder; give a file name"):
+        write_atomic(name, lambda f: f.write("x"))
+    assert _listing(tmp_path) == ["out"] and _listing(tmp_path / "out") == []
+
+
+def _temporary_names(monkeypatch: pytest.MonkeyPatch) -> list[str]:
+    names: list[str] = []
+    real = common.tempfile.mkstemp
+
+    def mkstemp(*args, **kwargs):
+        fd, tmp = real(*args, **kwargs)
+        names.append(os.path.basename(tmp))
+        return fd, tmp
+
+    monkeypatch.setattr(common.tempfile, "mkstemp", mkstemp)
+    return names
+
+
+@pytest.mark.parametrize("size", [1, 241, 242, 250, 252, 255])
+def test_long_names_up_to_the_limit(tmp_path: Path, monkeypatch, size: int) -> None:
+    names = _temporary_names(monkeypatch)
+    target = tmp_path / ("n" * size)
+    write_atomic(target, lambda f: f.write("x"))
+    assert target.read_text() == "x"
+    assert _listing(tmp_path) == [target.name]
+    assert len(names) == 1 and len(os.fsencode(names[0])) <= 255
+    assert names[0].startswith(".n") and names[0].endswith(".tmp")
+
+
+def test_a_long_name_of_multibyte_characters(tmp_path: Path, monkeypatch) -> None:
+    names = _temporary_names(monkeypatch)
+    target = tmp_path / ("é" * 127 + "x")  # 255 bytes in UTF-8
+    write_atomic(target, lambda f: f.write("x"))
+    assert _listing(tmp_path) == [target.name]
+    assert len(os.fsencode(names[0])) <= 255
+    names[0].encode("utf-8")  # no character cut in half
+
+
+@pytest.mark.parametrize("name", ["n" * 256, "é" * 128, "n" * 1000])
+def test_a_name_over_the_limit_is_an_output_error(tmp_path: Path, name: str) -> None:
+    with pytest.raises(OutputError, match=r"its name is \d+ bytes, over the 255") as err:
+        write_atomic(tmp_path / name, lambda f: f.write("x"))
+    assert "\n" not in str(err.value) and len(str(err.value)) < 200
+    assert _listing(tmp_path) == []
+
+
+def test_a_folder_name_over_the_limit_is_an_output_error(tmp_path: Path) -> None:
+    with pytest.raises(OutputError, match="File name too long"):
+        write_atomic(tmp_path / ("d" * 300) / "out.csv", lambda f: f.write("x"))
+
+
+def test_a_missing_folder_is_not_created(tmp_path: Path) -> None:
+    with pytest.raises(OutputError, match=r"folder .*no/such does not exist"):
+        write_atomic(tmp_path / "no" / "such" / "out.csv", lambda f: f.write("x"))
+    assert _listing(tmp_path) == []
+
+
+def test_a_parent_that_is_a_file_is_an_output_error(tmp_path: Path) -> None:
+    (tmp_path / "file").write_text(OLD)
+    with pytest.raises(OutputError, match="Not a directory"):
+        write_atomic(tmp_path / "file" / "out.csv", lambda f: f.write("x"))
+    assert _listing(tmp_path) == ["file"]
+
+
+def test_a_symlink_is_followed_and_kept(tmp_path: Path) -> None:
+    (tmp_path / "real").mkdir()
+    real = tmp_path / "real" / "out.csv"
+    real.write_text(OLD)
+    link = tmp_path / "link.csv"
+    link.symlink_to(real)
+    write_atomic(link, lambda f: f.write("new"))
+    assert link.is_symlink() and Path(os.readlink(link)) == real
+    assert real.read_text() == "new"
+    assert _listing(tmp_path) == ["link.csv", "real"] and _listing(tmp_path / "real") == ["out.csv"]
+
+
+def test_a_dangling_symlink_creates_its_target(tmp_path: Path) -> None:
+    link = tmp_path / "link.csv"
+    link.symlink_to("target.csv")
+    write_atomic(link, lambda f: f.write("new"))
+    assert link.is_symlink() and (tmp_path / "target.csv").read_text() == "new"
+
+
+def test_a_symlink_loop_is_an_output_error(tmp_path: Path) -> None:
+    (tmp_path / "loop").symlink_to("loop")
+    with pytest.raises(OutputError, match="symbolic links"):
+        write_atomic(tmp_path / "loop", lambda f: f.write("x"))
+    assert _listing(tmp_path) == ["loop"]
+
+
+def test_a_fifo_is_written_through(tmp_path: Path) -> None:
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    got: list[bytes] = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_bytes()))
+    reader.start()
+    write_atomic(fifo, lambda f: f.write("through the pipe\n"))
+    reader.join(timeout=60)
+    assert got == [b"through the pipe\n"]
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
+    assert _listing(tmp_path) == ["pipe"]
+
+
+@pytest.mark.parametrize("binary", [False, True])
+def test_dev_null_stays_a_device(binary: bool) -> None:
+    before = os.lstat("/dev/null")
+    data = b"x" * 100_000 if binary else "x" * 100_000
+    assert write_atomic("/dev/null", lambda f: f.write(data), binary=binary) == Path("/dev/null")
+    after = os.lstat("/dev/null")
+    assert stat.S_ISCHR(after.st_mode) and after.st_ino == before.st_ino
+    assert not [n for n in os.listdir("/dev") if n.startswith(".null.")]
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
+def test_a_device_refusing_the_write_is_an_output_error() -> None:
+    with pytest.raises(OutputError, match="No space left on device"):
+        write_atomic("/dev/full", lambda f: f.write("x" * 100_000))
+    assert stat.S_ISCHR(os.lstat("/dev/full").st_mode)
+
+
+def test_dev_stdout_writes_to_the_process_stdout(tmp_path: Path) -> None:
+    """``-o /dev/stdout`` with stdout redirected to a file: appended to the stream, which the
+    process keeps writing to (the file is not replaced behind its back)."""
+    code = (
+        "import sys; from scara_traj.cli.common import write_atomic; "
+        "print('before', flush=True); write_atomic('/dev/stdout', lambda f: f.write('data\\n')); "
+        "print('after')"
+    )
+    out = tmp_path / "out.txt"
+    with open(out, "w") as fh:
+        subprocess.run([sys.executable, "-c", code], stdout=fh, check=True)
+    assert out.read_text() == "before\ndata\nafter\n"
+    assert _listing(tmp_path) == ["out.txt"]
+
+
+@pytest.mark.parametrize(
+    ("output", "message"),
+    [
+        ("out/newdir/", "cannot write out/newdir/: it names a folder; give a file name"),
+        ("n" * 256, "over the 255 the file system allows"),
+        ("no/such/robot.urdf", "cannot write no/such/robot.urdf: folder no/such does not exist"),
+    ],
+)
+def test_cli_refuses_bad_output_paths(tmp_path: Path, monkeypatch, output: str, message: str):
+    (tmp_path / "out").mkdir()
+    monkeypatch.chdir(tmp_path)
+    rc, err, exc = _run(["urdf", "-o", output])
+    assert (rc, exc) == (2, None) and err.count("\n") == 1 and message in err, err
+    assert _listing(tmp_path) == ["out"] and _listing(tmp_path / "out") == []
+
+
+def test_cli_writes_to_dev_null() -> None:
+    rc, err, exc = _run(["urdf", "-o", "/dev/null"])
+    assert (rc, exc) == (0, None), err
+    assert stat.S_ISCHR(os.lstat("/dev/null").st_mode)
 
 
 # --- interrupted exports, end to end -------------------------------------------------------

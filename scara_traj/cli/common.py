@@ -4,27 +4,59 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
+import stat
+import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
 from scara_traj.cell import Workcell
-from scara_traj.config import CONFIG_DIR, load_cell, load_robot
+from scara_traj.config import load_cell, load_robot
+from scara_traj.data import BUNDLED, bundled_path
 from scara_traj.errors import ScaraTrajError
 
-DEFAULT_ROBOT = CONFIG_DIR / "cobra_s350.yaml"
-DEFAULT_CELL = CONFIG_DIR / "tictactoe.yaml"
+DEFAULT_ROBOT = bundled_path("cobra_s350.yaml")
+DEFAULT_CELL = bundled_path("tictactoe.yaml")
+NAME_MAX = 255
+"""Longest file name most file systems take [bytes] (when ``os.pathconf`` cannot tell)."""
+_TMP_EXTRA = len(".") + len(".") + 8 + len(".tmp")
+"""What the temporary name adds to its stem: a dot, a dot, 8 random characters, ``.tmp``."""
 
 
 class OutputError(ScaraTrajError):
     """An output file cannot be written."""
 
 
+def config_file(text: str) -> str:
+    """A config file argument: a path, or the name of a bundled config.
+
+    ``cobra_s600`` (or ``cobra_s600.yaml``) names the bundled file when no file of that name
+    exists in the working directory; anything else is returned as given, for the loader to
+    read (and to report if it cannot).
+    """
+    if text and os.sep not in text and not os.path.exists(text):
+        name = text if text.endswith(".yaml") else f"{text}.yaml"
+        if name in BUNDLED:
+            return str(bundled_path(name))
+    return text
+
+
 def add_setup_args(p: argparse.ArgumentParser) -> None:
-    """``--robot`` and ``--cell``."""
-    p.add_argument("--robot", default=str(DEFAULT_ROBOT), help="robot config YAML")
-    p.add_argument("--cell", default=str(DEFAULT_CELL), help="cell config YAML")
+    """``--robot`` and ``--cell``: a path, or a bundled config's name (:func:`config_file`)."""
+    p.add_argument(
+        "--robot",
+        type=config_file,
+        default=str(DEFAULT_ROBOT),
+        help="robot config YAML, or a bundled one: cobra_s350 (default), cobra_s600",
+    )
+    p.add_argument(
+        "--cell",
+        type=config_file,
+        default=str(DEFAULT_CELL),
+        help="cell config YAML, or a bundled one: tictactoe (default), grid4x4, grid5x5",
+    )
 
 
 def add_motion_args(p: argparse.ArgumentParser, speeds: bool = False) -> None:
@@ -91,43 +123,156 @@ def load_work(args: argparse.Namespace) -> Workcell:
     return Workcell.build(load_robot(args.robot), load_cell(args.cell))
 
 
+def _name_max(folder: Path) -> int:
+    try:
+        return int(os.pathconf(folder, "PC_NAME_MAX"))
+    except (OSError, ValueError):
+        return NAME_MAX
+
+
+def _short(name: str, keep: int = 100) -> str:
+    """``name``, its middle cut out when it is longer than ``keep`` (one-line messages)."""
+    return name if len(name) <= keep else f"{name[: keep - 30]}…{name[-29:]}"
+
+
+def _tmp_prefix(name: str, name_max: int) -> str:
+    """The temporary file's prefix, ``.<name>.``, its name cut so that the whole temporary
+    name (prefix, 8 random characters, ``.tmp``) fits in ``name_max`` bytes."""
+    stem = name
+    while stem and len(os.fsencode(stem)) > name_max - _TMP_EXTRA:
+        stem = stem[:-1]
+    return f".{stem}."
+
+
+def _is_folder_name(text: str) -> bool:
+    """Does the argument itself name a folder (``out/``, ``out/.``, ``..``)?"""
+    return text.endswith(("/", os.sep)) or os.path.basename(text) in ("", ".", "..")
+
+
+def _open_mode(binary: bool) -> tuple[str, dict]:
+    return ("wb", {}) if binary else ("w", {"encoding": "utf-8", "newline": ""})
+
+
 def write_atomic(path: str | Path, write: Callable[[IO], None], binary: bool = False) -> Path:
     """Write a file atomically: a temporary file in the target folder, then a rename.
 
-    An exception while writing leaves the old file intact (or no file at all). The file gets
-    the usual permissions (0666 less the umask), not the temporary file's 0600.
+    An exception while writing leaves the old file intact (or no file at all) and no temporary
+    file behind. The output path follows these rules (``docs/errors.md``, output files):
+
+    * a regular file (or a new name) is replaced atomically; a new file gets the usual
+      permissions (0666 less the umask), a replaced one keeps its own;
+    * a symbolic link is followed: its target is replaced atomically, the link stays;
+    * a character device or a FIFO (``/dev/null``, a named pipe), and any existing file under
+      ``/dev`` or ``/proc`` (``/dev/stdout``, ``/dev/fd/3``), is written through: opened for
+      writing, never replaced; an error mid-write leaves what was already written;
+    * a folder (an existing one, or a name ending in ``/``), a block device, a socket, a name
+      longer than the file system allows, or a missing parent folder is an
+      :class:`OutputError`: the CLI does not create folders.
+
+    The temporary name, ``.<name>.<8 random>.tmp``, is cut to the file system's name limit.
+
+    Returns:
+        The path as given.
 
     Raises:
-        OutputError: when the path is empty or a folder, the folder is missing or not
-            writable, or the disk refuses the write.
+        OutputError: for the refused paths above, or when the folder is not writable or the
+            disk refuses the write.
     """
-    if not str(path).strip():
+    text = os.fspath(path)
+    if not text.strip():
         raise OutputError("cannot write to an empty file name")
-    target = Path(path)
-    if target.is_dir():
-        raise OutputError(f"cannot write {target}: it is a folder")
-    folder = target.parent if str(target.parent) else Path(".")
+    target = Path(text)
+    folder_error = OutputError(f"cannot write {_short(text)}: it names a folder; give a file name")
+    if _is_folder_name(text):
+        raise folder_error
+    parent = target.parent
+    name_max = _name_max(parent)  # the default when the folder is missing
+    size = len(os.fsencode(target.name))
+    if size > name_max:
+        raise OutputError(
+            f"cannot write {_short(target.name)}: its name is {size} bytes, "
+            f"over the {name_max} the file system allows"
+        )
+    try:
+        st = os.stat(target)  # follows symbolic links
+    except FileNotFoundError:
+        st = None
+    except OSError as err:  # a loop of links, a parent that is a file ...
+        raise OutputError(f"cannot write {_short(text)}: {err.strerror or err}") from None
+    if st is not None and stat.S_ISDIR(st.st_mode):
+        raise folder_error
+    system = Path(os.path.abspath(target)).parts[1:2] in (("dev",), ("proc",))
+    if st is not None and (system or not stat.S_ISREG(st.st_mode)):
+        if stat.S_ISBLK(st.st_mode) or stat.S_ISSOCK(st.st_mode):
+            kind = "a block device" if stat.S_ISBLK(st.st_mode) else "a socket"
+            raise OutputError(f"cannot write {_short(text)}: it is {kind}")
+        return _write_through(target, text, write, binary)
+    real = Path(os.path.realpath(target))  # a symbolic link's target; the link stays
+    folder = real.parent
     if not folder.is_dir():
-        raise OutputError(f"cannot write {target}: folder {folder} does not exist")
+        shown = folder if target.is_symlink() else (parent if str(parent) else Path("."))
+        what = "is not a folder" if folder.exists() else "does not exist"
+        raise OutputError(f"cannot write {_short(text)}: folder {shown} {what}")
+    name_max = _name_max(folder)
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
+        fd, tmp = tempfile.mkstemp(
+            prefix=_tmp_prefix(real.name, name_max), suffix=".tmp", dir=folder
+        )
     except OSError as err:
-        raise OutputError(f"cannot write {target}: {err.strerror}") from None
+        raise OutputError(f"cannot write {_short(text)}: {err.strerror or err}") from None
     try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        with os.fdopen(
-            fd, "wb" if binary else "w", **({} if binary else {"encoding": "utf-8", "newline": ""})
-        ) as f:
+        if st is not None:
+            mode = stat.S_IMODE(st.st_mode)
+        else:
+            umask = os.umask(0)
+            os.umask(umask)
+            mode = 0o666 & ~umask
+        os.chmod(tmp, mode)
+        mode_, kwargs = _open_mode(binary)
+        with os.fdopen(fd, mode_, **kwargs) as f:
             write(f)
             f.flush()
             os.fsync(f.fileno())
-        os.replace(tmp, target)
+        os.replace(tmp, real)
     except OSError as err:
         Path(tmp).unlink(missing_ok=True)
-        raise OutputError(f"cannot write {target}: {err.strerror or err}") from None
+        raise OutputError(f"cannot write {_short(text)}: {err.strerror or err}") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    return target
+
+
+_FD_PATH = re.compile(r"/(?:dev/fd|proc/self/fd)/(\d+)")
+_STD_PATHS = {"/dev/stdin": 0, "/dev/stdout": 1, "/dev/stderr": 2}
+
+
+def _inherited_fd(text: str) -> int | None:
+    """The descriptor that ``/dev/stdout``, ``/dev/fd/N`` or ``/proc/self/fd/N`` names."""
+    path = os.path.abspath(text)
+    if path in _STD_PATHS:
+        return _STD_PATHS[path]
+    match = _FD_PATH.fullmatch(path)
+    return int(match.group(1)) if match else None
+
+
+def _write_through(target: Path, text: str, write: Callable[[IO], None], binary: bool) -> Path:
+    """Write into a device, a FIFO or a system file in place (no temporary file, no rename).
+
+    ``/dev/stdout`` and its kind write through this process's own descriptor, at its offset:
+    reopening it would truncate a file the shell redirected stdout to.
+    """
+    mode, kwargs = _open_mode(binary)
+    fd = _inherited_fd(text)
+    try:
+        if fd is None:
+            f = open(target, mode, **kwargs)  # closed below
+        else:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            f = os.fdopen(os.dup(fd), mode, **kwargs)
+        with f:
+            write(f)
+    except OSError as err:
+        raise OutputError(f"cannot write {_short(text)}: {err.strerror or err}") from None
     return target

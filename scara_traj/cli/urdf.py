@@ -4,14 +4,19 @@ from __future__ import annotations
 
 import argparse
 
-from scara_traj.cli.common import DEFAULT_ROBOT, write_atomic
+from scara_traj.cli.common import DEFAULT_ROBOT, config_file, write_atomic
 from scara_traj.config import load_robot
 from scara_traj.dynamics import model_from_urdf, to_urdf
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("urdf", help="write the robot's URDF")
-    p.add_argument("--robot", default=str(DEFAULT_ROBOT), help="robot config YAML")
+    p.add_argument(
+        "--robot",
+        type=config_file,
+        default=str(DEFAULT_ROBOT),
+        help="robot config YAML, or a bundled one: cobra_s350 (default), cobra_s600",
+    )
     p.add_argument(
         "--payload", type=float, default=0.0, metavar="KG", help="payload at the tool tip [kg]"
     )
