@@ -14,6 +14,7 @@ from scara_traj.errors import (
     InfeasibleError,
     InvalidMoveError,
     LimitViolation,
+    ParameterError,
     ScaraTrajError,
     UnreachableError,
 )
@@ -43,6 +44,7 @@ __all__ = [
     "LimitSet",
     "LimitViolation",
     "Location",
+    "ParameterError",
     "Plan",
     "Robot",
     "ScaraTrajError",

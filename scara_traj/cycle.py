@@ -1,9 +1,9 @@
 """A game and its sort, planned and timed end to end (what the CLI exports, plots, benches).
 
 Game cycle: from the start pose to the final depart after the last placement. Sort cycle:
-from there to the final depart after the last pawn is stored (SPEC §4). The slot policy of
-the game (``seed`` or ``optimal``) and the order of the sort (``seed`` or ``optimal``) are
-parameters; ``optimal`` uses :mod:`scara_traj.sequencing`.
+from there to the final depart after the last pawn is stored (docs/timing.md). The slot
+policy of the game (``seed`` or ``optimal``) and the order of the sort (``seed`` or
+``optimal``) are parameters; ``optimal`` uses :mod:`scara_traj.sequencing`.
 """
 
 from __future__ import annotations
@@ -12,15 +12,20 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from scara_traj.cell import Workcell
-from scara_traj.errors import InvalidMoveError
+from scara_traj.errors import InvalidMoveError, ParameterError
 from scara_traj.planner import Plan, plan_jobs
-from scara_traj.tasks import Job, plan_game, sort_jobs_seed
+from scara_traj.tasks import SLOT_POLICIES, Job, plan_game, sort_jobs_seed
 from scara_traj.timing import LegCache, time_plan
 from scara_traj.trajectory import Trajectory, concatenate
 from scara_traj.validate import LimitSet
 
 PARTS: tuple[str, ...] = ("game", "sort", "both")
+"""What :meth:`CycleTiming.part` returns."""
 ORDERS: tuple[str, ...] = ("seed", "optimal")
+"""Sort orders: the report's, or the one :mod:`scara_traj.sequencing` optimises."""
+POLICIES: tuple[str, ...] = tuple(dict.fromkeys((*SLOT_POLICIES, "optimal")))
+"""Slot policies of the game by name: the named ones of :mod:`scara_traj.tasks`, and
+``optimal`` (chosen per transcript by :mod:`scara_traj.sequencing`)."""
 
 
 @dataclass(frozen=True)
@@ -60,16 +65,18 @@ def plan_cycle(
         moves: Circle numbers in play order.
         cache: Leg timings of the method and limits the cycle will be timed with (the
             ``optimal`` choices are optimised for them).
-        policy: Slot policy of the game: ``seed`` or ``optimal``.
+        policy: Slot policy of the game: one of :data:`POLICIES` (``seed`` or ``optimal``),
+            or a :class:`~scara_traj.tasks.SlotPolicy` object.
         order: Sort order: ``seed`` (the report's) or ``optimal``.
 
     Raises:
-        InvalidMoveError: for an illegal transcript, policy or order.
+        InvalidMoveError: for an illegal transcript.
+        ParameterError: for an unknown policy or order.
     """
     if order not in ORDERS:
-        raise InvalidMoveError(f"sort order must be one of {', '.join(ORDERS)} (got {order!r})")
-    if isinstance(policy, str) and policy not in ORDERS:
-        raise InvalidMoveError(f"slot policy must be one of {', '.join(ORDERS)} (got {policy!r})")
+        raise ParameterError("sort order", order, ORDERS)
+    if isinstance(policy, str) and policy not in POLICIES:
+        raise ParameterError("slot policy", policy, POLICIES)
     if policy == "optimal":
         from scara_traj.sequencing import optimise_game_slots
 
@@ -131,10 +138,11 @@ class CycleTiming:
         """The trajectory of ``game``, ``sort`` or ``both``.
 
         Raises:
-            InvalidMoveError: for the sort of an empty board, or an unknown part.
+            InvalidMoveError: for the sort of an empty board.
+            ParameterError: for an unknown part.
         """
         if part not in PARTS:
-            raise InvalidMoveError(f"part must be one of {', '.join(PARTS)} (got {part!r})")
+            raise ParameterError("part", part, PARTS)
         if part == "game":
             return self.game
         if self.sort is None:
@@ -155,6 +163,7 @@ def time_cycle(
 
     Raises:
         InvalidMoveError: for an illegal transcript.
+        ParameterError: for an unknown method, policy or order.
         InfeasibleError: when a leg has no valid timing under these limits.
     """
     cache = cache or LegCache(work, method, limits)

@@ -7,6 +7,8 @@ explains the failure, so callers can react without parsing messages.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 
 class ScaraTrajError(Exception):
     """Base class of every error raised by scara-traj."""
@@ -26,6 +28,23 @@ class ConfigError(ScaraTrajError):
         self.problem = problem
         where = f"{source}: {key}" if key else source
         super().__init__(f"{where} {problem}")
+
+
+class ParameterError(ScaraTrajError):
+    """A parameter names none of its known choices: a timing method, solver, sort order,
+    cycle part, slot policy … (a programming or command-line mistake, not a bad game or file).
+
+    Attributes:
+        name: What the parameter is, e.g. ``timing method`` or ``sort order``.
+        value: The value given.
+        choices: The known choices, in their documented order.
+    """
+
+    def __init__(self, name: str, value: object, choices: Iterable[str]) -> None:
+        self.name = name
+        self.value = value
+        self.choices = tuple(choices)
+        super().__init__(f"{name} must be one of {', '.join(self.choices)} (got {value!r})")
 
 
 class UnreachableError(ScaraTrajError):
@@ -56,6 +75,26 @@ class InfeasibleError(ScaraTrajError):
     def __init__(self, reason: str) -> None:
         self.reason = reason
         super().__init__(reason)
+
+
+class BudgetError(ScaraTrajError):
+    """A computation would create more samples than the sample budget allows
+    (:data:`scara_traj.budget.MAX_SAMPLES`): it is refused before anything is allocated.
+
+    Attributes:
+        samples: How many samples it would create (may be huge or infinite).
+        budget: The most allowed.
+        what: What was to be sampled, e.g. ``a 3022.6 s trajectory at 1000 Hz``.
+    """
+
+    def __init__(self, samples: float, budget: int, what: str) -> None:
+        self.samples = samples
+        self.budget = budget
+        self.what = what
+        super().__init__(
+            f"sampling {what} needs {samples:,.0f} samples, over the budget of {budget:,}: "
+            "raise the speed or the limits, or lower the rate"
+        )
 
 
 class LimitViolation(ScaraTrajError):

@@ -32,7 +32,7 @@ from scara_traj.cell import (
     slot_name,
 )
 from scara_traj.config import Cell
-from scara_traj.errors import InvalidMoveError, ScaraTrajError
+from scara_traj.errors import InvalidMoveError, ParameterError, ScaraTrajError
 from scara_traj.game import Board, Game, replay
 
 PLAYERS = (1, 2)
@@ -330,14 +330,14 @@ def resolve_policy(policy: str | SlotPolicy) -> SlotPolicy:
     """The slot policy named ``policy``, or ``policy`` itself if it is a policy object.
 
     Raises:
-        ScaraTrajError: For an unknown name or an object without ``name`` and ``choose``.
+        ParameterError: For an unknown name.
+        ScaraTrajError: For an object without ``name`` and ``choose``.
     """
     if isinstance(policy, str):
         try:
             return SLOT_POLICIES[policy]
         except KeyError:
-            known = ", ".join(sorted(SLOT_POLICIES))
-            raise ScaraTrajError(f"unknown slot policy {policy!r} (known: {known})") from None
+            raise ParameterError("slot policy", policy, sorted(SLOT_POLICIES)) from None
     if not isinstance(policy, SlotPolicy):
         raise ScaraTrajError(
             f"a slot policy needs a name and a choose() method, got {type(policy).__name__}"
@@ -379,7 +379,7 @@ def place_job(
     Raises:
         InvalidMoveError: If the circle is unknown or taken, the player has no pawn left in
             storage, or the policy chooses a slot that is not one of the player's full slots.
-        ScaraTrajError: For an unknown policy.
+        ParameterError: For an unknown policy name.
     """
     chooser = resolve_policy(policy)
     player = state.to_play
@@ -416,7 +416,7 @@ def plan_game(
     Raises:
         InvalidMoveError: On an illegal move (see :func:`scara_traj.game.replay`) or a storage
             too small for the game.
-        ScaraTrajError: For an unknown policy.
+        ParameterError: For an unknown policy name.
     """
     chooser = resolve_policy(policy)
     cell = _cell_of(work)
@@ -444,7 +444,7 @@ def game_jobs(
 
     Raises:
         InvalidMoveError: On an illegal move or a storage too small for the game.
-        ScaraTrajError: For an unknown policy.
+        ParameterError: For an unknown policy name.
     """
     return plan_game(work, moves, policy).jobs
 

@@ -13,7 +13,7 @@ import pytest
 from scara_traj import sequencing as sq
 from scara_traj import tasks
 from scara_traj.cell import Workcell, circle_name, slot_name
-from scara_traj.errors import InfeasibleError, InvalidMoveError
+from scara_traj.errors import InfeasibleError, InvalidMoveError, ParameterError
 from scara_traj.game import Board, all_games, replay, terminal_boards
 from scara_traj.planner import make_leg, place_of, plan_jobs
 from scara_traj.tasks import Job
@@ -258,9 +258,9 @@ def test_default_empty_slots_are_the_seed_games(work):
 def test_bad_board_solver_and_start(work, cache, times):
     with pytest.raises(InvalidMoveError, match="does not fit"):
         sq.optimise_sort(work, Board.parse("X" + "." * 15), cache)
-    with pytest.raises(InvalidMoveError, match="solver"):
+    with pytest.raises(ParameterError, match="solver must be one of"):
         sq.optimise_sort(work, Board.parse("XO......."), cache, solver="gurobi")
-    with pytest.raises(InvalidMoveError, match="formulation"):
+    with pytest.raises(ParameterError, match="formulation must be one of"):
         sq.optimise_sort(work, Board.parse("XO......."), cache, formulation="mtz")
     with pytest.raises(InvalidMoveError, match="unknown location"):
         sq.optimise_sort(work, Board.parse("XO......."), cache, start="c12")

@@ -9,7 +9,7 @@ from dataclasses import replace
 import pytest
 
 from scara_traj.cell import Workcell
-from scara_traj.errors import InvalidMoveError, ScaraTrajError, UnreachableError
+from scara_traj.errors import InvalidMoveError, ParameterError, ScaraTrajError, UnreachableError
 from scara_traj.game import Board, replay, terminal_boards
 from scara_traj.tasks import (
     SEED_POLICY,
@@ -260,7 +260,7 @@ def test_a_policy_choosing_an_empty_slot_is_an_error(cell):
 
 
 def test_unknown_policy(cell):
-    with pytest.raises(ScaraTrajError, match=r"unknown slot policy 'optimal' \(known: seed\)"):
+    with pytest.raises(ParameterError, match=r"slot policy must be one of seed \(got 'optimal'\)"):
         game_jobs(cell, WIN_X, "optimal")
     with pytest.raises(ScaraTrajError, match="needs a name and a choose"):
         resolve_policy(42)  # type: ignore[arg-type]

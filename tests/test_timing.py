@@ -374,7 +374,7 @@ def test_toppra_overshoot_between_grid_points_is_caught(work, timings) -> None:
     raw_invalid = []
     for leg in legs:
         seg = toppra_mod.parametrize(leg, work, limits, n_transit=10)
-        raw = leg_trajectory(leg, [seg], [leg.label], "toppra", False)
+        raw = leg_trajectory(leg, [seg], ["leg"], "toppra", False)
         report = validate(raw, work, limits)
         if not report.ok:
             raw_invalid.append(leg.label)

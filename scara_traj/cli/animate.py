@@ -4,11 +4,16 @@ from __future__ import annotations
 
 import argparse
 
-from scara_traj.cli.common import add_cycle_args, load_work, positive_float, write_atomic
+from scara_traj.cli.common import (
+    add_cycle_args,
+    add_method_arg,
+    load_work,
+    positive_float,
+    write_atomic,
+)
 from scara_traj.cli.plot import check_output
 from scara_traj.cycle import PARTS, time_cycle
 from scara_traj.game import parse_transcript
-from scara_traj.timing import METHODS
 from scara_traj.validate import limit_set
 
 MAX_FRAMES = 300
@@ -16,7 +21,7 @@ MAX_FRAMES = 300
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("animate", help="GIF of the top view through a game and its sort")
-    p.add_argument("--method", choices=METHODS, default="toppra", help="timing method")
+    add_method_arg(p)
     p.add_argument("--moves", required=True, help='transcript, e.g. "5 1 9 3 7"')
     p.add_argument("--part", choices=PARTS, default="both", help="game, sort or both")
     p.add_argument(

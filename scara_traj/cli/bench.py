@@ -1,8 +1,10 @@
 """``scara-traj bench``: cycle times of a reference game and its sort, per strategy.
 
-Strategies: ``seed`` (trapezoids, the report's slot order and sort order), ``seed-scurve``
-(the same with S-curves), ``toppra`` and ``ruckig`` (both with the optimal pawn choice and the
-optimal sort). ``--all-games`` adds the distribution over every possible game.
+One strategy per timing method of the registry (:mod:`scara_traj.timing.registry`). A
+family's baseline (``seed``: trapezoids, ``seed-scurve``: S-curves) keeps the report's slot
+order and sort order; every other method gets the optimal pawn choice and the optimal sort,
+and is compared with ``seed`` and with its family's baseline. ``--all-games`` adds the
+distribution over every possible game.
 """
 
 from __future__ import annotations
@@ -12,22 +14,34 @@ import json
 import sys
 import time
 from pathlib import Path
+from types import MappingProxyType
 
 from scara_traj.cli.common import add_motion_args, add_setup_args, load_work, write_atomic
 from scara_traj.config import CONFIG_DIR
 from scara_traj.cycle import time_cycle
 from scara_traj.game import parse_transcript
-from scara_traj.timing import LegCache
+from scara_traj.timing import LegCache, TimingMethod, methods
 from scara_traj.validate import limit_set, validate
 
 REFERENCE_GAME = CONFIG_DIR / "reference_game.txt"
-STRATEGIES: dict[str, tuple[str, str]] = {
-    # name: (slot policy, sort order); the timing method is the name.
-    "seed": ("seed", "seed"),
-    "seed-scurve": ("seed", "seed"),
-    "toppra": ("optimal", "optimal"),
-    "ruckig": ("optimal", "optimal"),
-}
+
+
+def strategy(method: TimingMethod) -> tuple[str, str]:
+    """The (slot policy, sort order) ``method`` is benchmarked with: the report's choices for
+    a family's baseline, the optimal ones for every other method."""
+    return ("seed", "seed") if method.is_baseline else ("optimal", "optimal")
+
+
+def strategies() -> dict[str, tuple[str, str]]:
+    """Every registered method's (slot policy, sort order), in registry order."""
+    return {m.name: strategy(m) for m in methods()}
+
+
+def __getattr__(name: str) -> object:
+    # STRATEGIES: a read-only view of strategies(), rebuilt on access so it follows the registry.
+    if name == "STRATEGIES":
+        return MappingProxyType(strategies())
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -61,7 +75,9 @@ def run(args: argparse.Namespace) -> int:
     moves = parse_transcript(text, work.cell.grid_size)
     rows: dict[str, dict] = {}
     caches: dict[str, LegCache] = {}
-    for name, (policy, order) in STRATEGIES.items():
+    entries = methods()
+    for entry in entries:
+        name, (policy, order) = entry.name, strategy(entry)
         t0 = time.perf_counter()
         cache = LegCache(work, name, limits)
         caches[name] = cache
@@ -96,8 +112,15 @@ def run(args: argparse.Namespace) -> int:
             f"{r['sort_s']:9.3f} {r['total_s']:10.3f} {r['ratio_to_seed']:6.3f}  "
             f"{', '.join(r['active_limits']) or '-'}"
         )
-    ratio = rows["ruckig"]["total_s"] / rows["seed-scurve"]["total_s"]
-    print(f"ruckig / seed-scurve: {ratio:.3f}")
+    # Methods measured against a family baseline other than seed (already in the table).
+    family = {
+        m.name: rows[m.name]["total_s"] / rows[m.baseline]["total_s"]
+        for m in entries
+        if not m.is_baseline and m.baseline != "seed"
+    }
+    baseline_of = {m.name: m.baseline for m in entries}
+    for name, ratio in family.items():
+        print(f"{name} / {baseline_of[name]}: {ratio:.3f}")
     doc = {
         "strategies": rows,
         "robot": work.robot.name,
@@ -105,8 +128,9 @@ def run(args: argparse.Namespace) -> int:
         "speed": limits.speed,
         "payload_kg": limits.payload_kg,
         "moves": list(moves),
-        "ruckig_to_seed_scurve": ratio,
     }
+    for name, ratio in family.items():
+        doc[f"{name}_to_{baseline_of[name]}".replace("-", "_")] = ratio
     if args.all_games:
         doc["all_games"] = _all_games(work, limits, caches)
         print(

@@ -79,12 +79,29 @@ def add_motion_args(p: argparse.ArgumentParser, speeds: bool = False) -> None:
     )
 
 
+def add_method_arg(
+    p: argparse.ArgumentParser, default: str = "toppra", what: str = "timing method"
+) -> None:
+    """``--method``: the choices and their one-line descriptions from the timing registry
+    (:mod:`scara_traj.timing.registry`), as registered when the parser is built."""
+    from scara_traj.timing import methods
+
+    entries = methods()
+    listing = "; ".join(f"{m.name}: {m.description}" for m in entries).replace("%", "%%")
+    p.add_argument(
+        "--method",
+        choices=[m.name for m in entries],
+        default=default,
+        help=f"{what} (default {default}). {listing}",
+    )
+
+
 def add_cycle_args(p: argparse.ArgumentParser, output_help: str) -> None:
     """``--policy``, ``--order``, ``-o``, ``--robot``, ``--cell``, ``--speed``, ``--payload``:
     what every subcommand that times a game and its sort takes."""
-    from scara_traj.cycle import ORDERS
+    from scara_traj.cycle import ORDERS, POLICIES
 
-    p.add_argument("--policy", choices=ORDERS, default="seed", help="game slot policy")
+    p.add_argument("--policy", choices=POLICIES, default="seed", help="game slot policy")
     p.add_argument("--order", choices=ORDERS, default="seed", help="sort order")
     p.add_argument("-o", "--output", required=True, help=output_help)
     add_setup_args(p)

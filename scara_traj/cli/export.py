@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-from scara_traj.cli.common import add_cycle_args, load_work, write_atomic
+from scara_traj.cli.common import add_cycle_args, add_method_arg, load_work, write_atomic
 from scara_traj.cycle import PARTS, time_cycle
 from scara_traj.export import metadata, to_csv, to_json, to_ros, to_vplus
 from scara_traj.game import parse_transcript
-from scara_traj.timing import METHODS
 from scara_traj.trajectory import concatenate
 from scara_traj.validate import limit_set
 
@@ -17,7 +16,7 @@ FORMATS = ("csv", "json", "ros", "vplus")
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("export", help="export the timed trajectory of a game and its sort")
-    p.add_argument("--method", choices=METHODS, default="toppra", help="timing method")
+    add_method_arg(p)
     p.add_argument("--moves", required=True, help='transcript, e.g. "5 1 9 3 7"')
     p.add_argument("--part", choices=PARTS, default="both", help="game, sort or both")
     p.add_argument(

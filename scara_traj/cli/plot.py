@@ -13,6 +13,7 @@ from pathlib import Path
 from scara_traj.cli.common import (
     OutputError,
     add_cycle_args,
+    add_method_arg,
     load_work,
     positive_float,
     speed_list,
@@ -21,7 +22,7 @@ from scara_traj.cli.common import (
 from scara_traj.cycle import PARTS, CycleTiming, plan_cycle, time_cycle
 from scara_traj.errors import ScaraTrajError
 from scara_traj.game import Board, parse_transcript
-from scara_traj.timing import METHODS, LegCache, time_leg
+from scara_traj.timing import LegCache, method_names, time_leg
 from scara_traj.validate import limit_set
 
 KINDS = ("joints", "top", "compare", "speed")
@@ -162,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
             leg = legs[args.job - 1]
             timed_moves = {
                 m: plotting.with_dwells(time_leg(leg, work, m, limits), leg, work.cell.dwell_s)
-                for m in METHODS
+                for m in method_names()
             }
             fig = plotting.compare_figure(timed_moves, work, limits, what)
             summary = ", ".join(f"{m} {t.duration_s:.3f} s" for m, t in timed_moves.items())

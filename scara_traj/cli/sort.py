@@ -12,12 +12,17 @@ import argparse
 import json
 
 from scara_traj.cell import parse_slot_name
-from scara_traj.cli.common import add_motion_args, add_setup_args, load_work, write_atomic
+from scara_traj.cli.common import (
+    add_method_arg,
+    add_motion_args,
+    add_setup_args,
+    load_work,
+    write_atomic,
+)
 from scara_traj.cli.sweep import SweepRow, sort_speed_sweep
 from scara_traj.errors import ConfigError, InvalidMoveError
 from scara_traj.game import PLAYER_1, PLAYER_2, Board
 from scara_traj.sequencing import SOLVERS
-from scara_traj.timing import METHODS
 
 DEFAULT_METHOD = "toppra"
 """Timing method unless ``--method`` says otherwise."""
@@ -35,9 +40,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="BOARD",
         help="the board after the game, one character per circle: X, O or . (e.g. XOX.O.X..)",
     )
-    p.add_argument(
-        "--method", choices=METHODS, default=DEFAULT_METHOD, help="timing method of the legs"
-    )
+    add_method_arg(p, DEFAULT_METHOD, "timing method of the legs")
     add_motion_args(p, speeds=True)
     p.add_argument(
         "--order",

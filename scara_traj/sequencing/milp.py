@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from scara_traj.cell import Workcell, circle_name, parse_slot_name
-from scara_traj.errors import InfeasibleError, InvalidMoveError
+from scara_traj.errors import InfeasibleError, InvalidMoveError, ParameterError
 from scara_traj.game import Board
 from scara_traj.sequencing.problem import (
     SortResult,
@@ -295,18 +295,16 @@ def optimise_sort(
         The optimal order with its predicted cycle, solver status, solve time and gap.
 
     Raises:
-        InvalidMoveError: for inconsistent slots, a board that does not fit the cell, or an
-            unknown solver or formulation.
+        InvalidMoveError: for inconsistent slots or a board that does not fit the cell.
+        ParameterError: for an unknown solver or formulation.
         InfeasibleError: when the solver fails or a leg cannot be timed.
     """
     import casadi as ca
 
     if solver not in SOLVERS:
-        raise InvalidMoveError(f"solver must be one of {', '.join(SOLVERS)} (got {solver!r})")
+        raise ParameterError("solver", solver, SOLVERS)
     if formulation not in FORMULATIONS:
-        raise InvalidMoveError(
-            f"formulation must be one of {', '.join(FORMULATIONS)} (got {formulation!r})"
-        )
+        raise ParameterError("formulation", formulation, FORMULATIONS)
     check_board(work, board)
     slots = check_empty_slots(board, empty_slots)
     check_work_slots(work, slots)

@@ -1,58 +1,78 @@
 """Timing methods behind one interface: every one returns a validated Trajectory.
 
-* ``seed`` — the report's stop-and-go V+ program, trapezoidal velocity (the baseline);
-* ``seed-scurve`` — the same with jerk-limited S-curves;
-* ``toppra`` — time-optimal along a blended path (velocity, acceleration, torque through
-  Pinocchio, payload retention);
-* ``ruckig`` — jerk-limited, chained state-to-state segments with optimised via velocities.
-
-Use :func:`time_plan` for a whole cycle and :func:`time_leg` for one rest-to-rest leg. A
-:class:`LegCache` shares leg timings between cycles (a leg's timing depends only on its
-via-points, the limits and whether it carries).
+The methods are the entries of :mod:`scara_traj.timing.registry`, the one table the API, the
+CLI, ``bench`` and the docs read (built in: ``seed``, ``seed-scurve``, ``toppra``,
+``ruckig``). Use :func:`time_plan` for a whole cycle and :func:`time_leg` for one
+rest-to-rest leg. A :class:`LegCache` shares leg timings between cycles (a leg's timing
+depends only on its via-points, the limits and whether it carries) and owns the
+:class:`TimingContext` its method reuses across legs.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from types import MappingProxyType
 
 from scara_traj.cell import Workcell
-from scara_traj.errors import ConfigError
 from scara_traj.planner import Dwell, Leg, Plan
+from scara_traj.timing.context import TimingContext
+from scara_traj.timing.registry import (
+    REGISTRY,
+    TimingMethod,
+    get_method,
+    method_names,
+    methods,
+    register,
+    unregister,
+)
 from scara_traj.trajectory import Event, PolySegment, SegmentInfo, Trajectory, concatenate
 from scara_traj.validate import LimitSet, check
 
-METHODS: tuple[str, ...] = ("seed", "seed-scurve", "toppra", "ruckig")
-"""Every timing method, baseline first."""
-JERK_LIMITED = {"seed": False, "seed-scurve": True, "toppra": False, "ruckig": True}
+
+def __getattr__(name: str) -> object:
+    # Read-only views derived from the registry, rebuilt on each access so they follow it.
+    if name == "METHODS":
+        return method_names()
+    if name == "JERK_LIMITED":
+        return MappingProxyType({m.name: m.jerk_limited for m in methods()})
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def _check_method(method: str) -> None:
-    if method not in METHODS:
-        raise ConfigError("method", "", f"must be one of {', '.join(METHODS)} (got {method!r})")
+METHODS: tuple[str, ...]
+"""Every timing method's name, in registry order (derived from the registry)."""
+JERK_LIMITED: Mapping[str, bool]
+"""Whether each method is jerk-limited (derived from the registry)."""
 
 
-def time_leg(leg: Leg, work: Workcell, method: str, limits: LimitSet) -> Trajectory:
+def time_leg(
+    leg: Leg,
+    work: Workcell,
+    method: str,
+    limits: LimitSet,
+    context: TimingContext | None = None,
+) -> Trajectory:
     """Time one leg with ``method``; the result has passed dense validation.
 
     The returned trajectory carries check events (magnet on at its start and off at its end
     when carrying), so that validation sees the pawn held throughout.
 
+    Args:
+        leg: The leg.
+        work: Robot and cell.
+        method: A registered method's name (:func:`method_names`).
+        limits: Limits at the chosen speed and payload.
+        context: What the method may reuse across legs of ``work.robot`` (default: a fresh
+            one, used for this leg only).
+
     Raises:
-        ConfigError: for an unknown method.
+        ParameterError: for an unknown method.
         InfeasibleError: when no valid timing exists under these limits.
     """
-    _check_method(method)
-    if method in ("seed", "seed-scurve"):
-        from scara_traj.timing.baseline import time_leg_seed
-
-        return time_leg_seed(leg, work, limits, scurve=method == "seed-scurve")
-    if method == "toppra":
-        from scara_traj.timing.toppra_ import time_leg_toppra
-
-        return time_leg_toppra(leg, work, limits)
-    from scara_traj.timing.ruckig_ import time_leg_ruckig
-
-    return time_leg_ruckig(leg, work, limits)
+    entry = get_method(method)
+    if context is None:
+        context = TimingContext(work.robot)
+    return entry.time_leg(leg, work, limits, context)
 
 
 def _leg_key(leg: Leg) -> tuple:
@@ -72,24 +92,37 @@ class LegCache:
 
     Attributes:
         work: Robot and cell.
-        method: Timing method.
+        method: Timing method (a registered name).
         limits: Limits at the chosen speed and payload.
+        context: What the method reuses across this cache's legs (its own, never shared
+            with another cache).
+
+    Raises:
+        ParameterError: for an unknown method.
     """
 
     work: Workcell
     method: str
     limits: LimitSet
+    context: TimingContext = field(init=False, repr=False)
+    _entry: TimingMethod = field(init=False, repr=False)
     _legs: dict[tuple, Trajectory] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
-        _check_method(self.method)
+        self._entry = get_method(self.method)
+        self.context = TimingContext(self.work.robot)
+
+    @property
+    def timing_method(self) -> TimingMethod:
+        """The registry entry of :attr:`method`."""
+        return self._entry
 
     def leg(self, leg: Leg) -> Trajectory:
         """The timed leg, computed once."""
         key = _leg_key(leg)
         traj = self._legs.get(key)
         if traj is None:
-            traj = time_leg(leg, self.work, self.method, self.limits)
+            traj = self._entry.time_leg(leg, self.work, self.limits, self.context)
             self._legs[key] = traj
         return traj
 
@@ -122,12 +155,13 @@ def time_plan(
     Args:
         plan: The cycle.
         work: Robot and cell.
-        method: One of :data:`METHODS`.
+        method: A registered method's name (:func:`method_names`).
         limits: Limits at the chosen speed and payload.
         cache: Leg timings to reuse (must be for the same work, method and limits).
         validate: Check the whole cycle densely (every leg has been checked already).
 
     Raises:
+        ParameterError: for an unknown method.
         InfeasibleError: when a leg has no valid timing.
         LimitViolation: should the assembled cycle fail validation.
     """
@@ -135,7 +169,7 @@ def time_plan(
         cache = LegCache(work, method, limits)
     elif cache.method != method or cache.limits is not limits or cache.work is not work:
         raise ValueError("time_plan: the cache belongs to another method, limits or workcell")
-    jerk = JERK_LIMITED[method]
+    jerk = cache.timing_method.jerk_limited
     parts: list[Trajectory] = []
     for step in plan.steps:
         if isinstance(step, Leg):
@@ -151,4 +185,18 @@ def time_plan(
     return traj
 
 
-__all__ = ["JERK_LIMITED", "METHODS", "LegCache", "time_leg", "time_plan"]
+__all__ = [
+    "JERK_LIMITED",
+    "METHODS",
+    "REGISTRY",
+    "LegCache",
+    "TimingContext",
+    "TimingMethod",
+    "get_method",
+    "method_names",
+    "methods",
+    "register",
+    "time_leg",
+    "time_plan",
+    "unregister",
+]

@@ -19,17 +19,26 @@ from scara_traj.timing.common import (
     slow_down_factor,
     trapezoid_line,
 )
+from scara_traj.timing.context import TimingContext
 from scara_traj.trajectory import PolySegment, Segment, Trajectory
 from scara_traj.validate import LimitSet
 
 
-def time_leg_seed(leg: Leg, work: Workcell, limits: LimitSet, *, scurve: bool) -> Trajectory:
-    """Time a leg stop-and-go.
+def time_leg_seed(
+    leg: Leg,
+    work: Workcell,
+    limits: LimitSet,
+    context: TimingContext | None = None,
+    *,
+    scurve: bool = False,
+) -> Trajectory:
+    """Time a leg stop-and-go (``seed``, or ``seed-scurve`` with ``scurve``).
 
     Args:
         leg: The leg.
         work: Robot and cell.
         limits: Limits at the chosen speed and payload.
+        context: Unused (the registry's signature).
         scurve: S-curve pieces (``seed-scurve``) instead of trapezoids (``seed``).
     """
     method = "seed-scurve" if scurve else "seed"
@@ -48,3 +57,10 @@ def time_leg_seed(leg: Leg, work: Workcell, limits: LimitSet, *, scurve: bool) -
             kinds.append("settle")
     traj, _ = fit_and_validate(leg, segments, kinds, work, limits, method, scurve)
     return traj
+
+
+def time_leg_seed_scurve(
+    leg: Leg, work: Workcell, limits: LimitSet, context: TimingContext | None = None
+) -> Trajectory:
+    """Time a leg stop-and-go with S-curve pieces (``seed-scurve``)."""
+    return time_leg_seed(leg, work, limits, context, scurve=True)

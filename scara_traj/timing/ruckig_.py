@@ -35,6 +35,7 @@ from scara_traj.timing.common import (
     segment_samples,
     slow_down_factor,
 )
+from scara_traj.timing.context import TimingContext
 from scara_traj.trajectory import PolySegment, Trajectory
 from scara_traj.validate import LimitSet
 
@@ -359,13 +360,16 @@ def _overlapped(
     return [merged], ["blended"]
 
 
-def time_leg_ruckig(leg: Leg, work: Workcell, limits: LimitSet) -> Trajectory:
+def time_leg_ruckig(
+    leg: Leg, work: Workcell, limits: LimitSet, context: TimingContext | None = None
+) -> Trajectory:
     """Jerk-limited timing of ``leg``, densely validated.
 
     Where the transit breaks the torque or payload-retention limit, the arm joints' (J1, J2)
     bounds are lowered as a slow-down of their motion alone would (velocity × λ, acceleration
     × λ², jerk × λ³) until it does not; J3's vertical moves keep their full bounds. What
-    remains is cured by a uniform slow-down of the leg.
+    remains is cured by a uniform slow-down of the leg. ``context`` is unused (the registry's
+    signature).
 
     Raises:
         InfeasibleError: when no chained profile keeps the position rules, or none stays

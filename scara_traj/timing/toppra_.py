@@ -30,6 +30,7 @@ from scara_traj.errors import InfeasibleError
 from scara_traj.kinematics import tool_xy_acceleration
 from scara_traj.planner import Leg
 from scara_traj.timing.common import fit_and_validate
+from scara_traj.timing.context import TimingContext
 from scara_traj.timing.paths import LegPath, leg_grid, leg_path
 from scara_traj.trajectory import PathSegment, Trajectory
 from scara_traj.validate import LimitSet
@@ -121,19 +122,9 @@ class _RetentionConstraint(toppra.constraint.SecondOrderConstraint):
         return canlinear_colloc_to_interpolate(a, b, np.zeros_like(a), F, g, None, None, gridpoints)
 
 
-_DYNAMICS: dict[tuple[int, float], Dynamics] = {}
-
-
-def _dynamics(work: Workcell, payload_kg: float) -> Dynamics:
-    key = (id(work.robot), payload_kg)
-    dyn = _DYNAMICS.get(key)
-    if dyn is None or dyn.robot is not work.robot:
-        dyn = Dynamics(work.robot, payload_kg)
-        _DYNAMICS[key] = dyn
-    return dyn
-
-
-def _constraints(leg: Leg, work: Workcell, limits: LimitSet, margin: float) -> list:
+def _constraints(
+    leg: Leg, work: Workcell, limits: LimitSet, margin: float, context: TimingContext
+) -> list:
     c = toppra.constraint
     lim = limits.joints
     vlim = np.stack([-lim.velocity, lim.velocity], axis=1) * margin
@@ -143,7 +134,7 @@ def _constraints(leg: Leg, work: Workcell, limits: LimitSet, margin: float) -> l
         c.JointVelocityConstraint(vlim),
         c.JointAccelerationConstraint(alim, discretization_scheme=interp),
     ]
-    dyn = _dynamics(work, limits.payload_kg if leg.carrying else 0.0)
+    dyn = context.dynamics(work.robot, limits.payload_kg if leg.carrying else 0.0)
     out.append(
         c.JointTorqueConstraint(
             _rnea(dyn),
@@ -165,8 +156,11 @@ def parametrize(
     n_transit: int = N_TRANSIT,
     margin: float = MARGIN,
     blend: bool = True,
+    context: TimingContext | None = None,
 ) -> PathSegment:
     """toppra's time-optimal parametrisation of the leg's blended path (not yet checked).
+
+    ``context`` holds the Pinocchio models for the torque constraint (default: a fresh one).
 
     Raises:
         InfeasibleError: when toppra finds no parametrisation.
@@ -174,8 +168,9 @@ def parametrize(
     drift = BLEND_DRIFT * work.cell.vertical_drift_m if blend else 0.0
     path = leg_path(leg, lift_m, float(limits.joints.position_min[2]), work.robot.geometry, drift)
     grid = leg_grid(path, n_transit, N_LINE)
+    context = context if context is not None else TimingContext(work.robot)
     instance = toppra.algorithm.TOPPRA(
-        _constraints(leg, work, limits, margin),
+        _constraints(leg, work, limits, margin, context),
         _Path(path),
         gridpoints=grid,
         solver_wrapper="seidel",
@@ -192,11 +187,14 @@ def parametrize(
     return PathSegment.from_velocities(path, grid, sd)
 
 
-def time_leg_toppra(leg: Leg, work: Workcell, limits: LimitSet) -> Trajectory:
+def time_leg_toppra(
+    leg: Leg, work: Workcell, limits: LimitSet, context: TimingContext | None = None
+) -> Trajectory:
     """Time-optimal timing of ``leg``, densely validated.
 
     The blended path is parametrised for each lift of :data:`LIFTS_M`; the fastest one is
     checked densely (and slowed down where toppra overshoots between grid points).
+    ``context`` holds the Pinocchio models reused across legs (default: a fresh one).
 
     Raises:
         InfeasibleError: when toppra finds nothing or no slowed-down result is valid.
@@ -206,7 +204,7 @@ def time_leg_toppra(leg: Leg, work: Workcell, limits: LimitSet) -> Trajectory:
         best: PathSegment | None = None
         for lift in LIFTS_M:
             try:
-                seg = parametrize(leg, work, limits, lift_m=lift, blend=blend)
+                seg = parametrize(leg, work, limits, lift_m=lift, blend=blend, context=context)
             except InfeasibleError as err:
                 error = err
                 continue
