@@ -342,6 +342,7 @@ def test_game_slot_errors(work, cache):
     with pytest.raises(InvalidMoveError, match="no slot was planned"):
         policy.choose(("s1,1",), "c9", 1, None)
 
+
 # -------------------------------------------------------------------------- the package
 
 
