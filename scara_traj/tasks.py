@@ -218,6 +218,13 @@ class CellState:
             return player if self.slots[player - 1][k - 1] else 0
         raise InvalidMoveError(f"unknown location {name!r}: {self._names()}")
 
+    def pawns(self) -> dict[str, int]:
+        """Location name → owner of every pawn, circles first, then each player's full slots
+        (what :func:`scara_traj.pawns.pawn_tracks` follows through a trajectory)."""
+        out = {circle_name(i): owner for i, owner in enumerate(self.grid, 1) if owner}
+        out.update((name, p) for p in PLAYERS for name in self.full_slots(p))
+        return out
+
     def _names(self) -> str:
         return f"circles c1 … c{len(self.grid)}, slots s1,1 … s2,{self.slots_per_player}"
 

@@ -21,6 +21,7 @@ from typing import Protocol
 
 import numpy as np
 
+from scara_traj.budget import sample_count
 from scara_traj.config import readonly_array
 
 DOF = 4
@@ -315,6 +316,8 @@ class Trajectory:
     def __post_init__(self) -> None:
         if len(self.info) != len(self.segments):
             raise ValueError("Trajectory: one SegmentInfo per segment")
+        if not all(isinstance(i, SegmentInfo) for i in self.info):
+            raise TypeError("Trajectory: info must hold SegmentInfo (kind, src, dst), not text")
         durations = [seg.duration_s for seg in self.segments]
         object.__setattr__(
             self, "starts", readonly_array(np.concatenate([[0.0], np.cumsum(durations)]))
@@ -356,8 +359,12 @@ class Trajectory:
         return Samples(t, out[0], out[1], out[2], out[3], self.magnet_on(t))
 
     def sample_uniform(self, rate_hz: float) -> Samples:
-        """Samples on a uniform grid at ``rate_hz`` including both ends."""
-        n = max(2, int(np.ceil(self.duration_s * rate_hz)) + 1)
+        """Samples on a uniform grid at ``rate_hz`` including both ends.
+
+        Raises:
+            BudgetError: when they would exceed the sample budget (:mod:`scara_traj.budget`).
+        """
+        n = sample_count(self.duration_s, rate_hz)
         return self.sample(np.linspace(0.0, self.duration_s, n))
 
     def dense_samples(self, rate_hz: float = 1000.0) -> Samples:
@@ -365,7 +372,12 @@ class Trajectory:
 
         Every junction is sampled from both sides, so jumps of acceleration at segment
         boundaries are seen.
+
+        Raises:
+            BudgetError: when they would exceed the sample budget (:mod:`scara_traj.budget`).
         """
+        knots = sum(2 * len(seg.knot_times()) + 2 for seg in self.segments)
+        sample_count(self.duration_s, rate_hz, knots)  # BudgetError before allocating
         parts: list[Samples] = []
         for i, seg in enumerate(self.segments):
             d = seg.duration_s
@@ -411,8 +423,8 @@ def local_sample_times(seg: Segment, rate_hz: float) -> np.ndarray:
     """Sample times of one segment: uniform at ``rate_hz`` or finer, both ends, and both
     sides of every interior knot (a peak at an acceleration jump is not missed)."""
     d = seg.duration_s
-    n = max(2, int(np.ceil(d * rate_hz)) + 1)
     knots = seg.knot_times()
+    n = sample_count(d, rate_hz, 2 * len(knots))  # BudgetError before allocating
     left = np.clip(knots - 1e-12, 0.0, d)
     return np.unique(np.concatenate([np.linspace(0.0, d, n), knots, left]))
 

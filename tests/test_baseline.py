@@ -123,7 +123,7 @@ def test_seed_pieces_are_rest_to_rest_lines(work):
     the_leg = leg(work, "s2,4", "c6", True, True)
     traj = time_leg(the_leg, work, "seed", lim)
     assert len(traj.segments) == 3
-    assert [lbl.split()[0] for lbl in traj.labels] == ["rise", "transit", "descend"]
+    assert [i.kind for i in traj.info] == ["rise", "transit", "descend"]
     for i, seg in enumerate(traj.segments):
         q0, q1 = the_leg.waypoints[i], the_leg.waypoints[i + 1]
         t = np.linspace(0, seg.duration_s, 101)
@@ -151,7 +151,7 @@ def test_scurve_never_faster_than_trapezoid(work, game_plan):
     seed = time_plan(game_plan, work, "seed", lim)
     scurve = time_plan(game_plan, work, "seed-scurve", lim)
     assert scurve.jerk_limited
-    assert seed.labels == scurve.labels
+    assert seed.info == scurve.info
     for lbl, a, b in zip(seed.labels, seed.segments, scurve.segments, strict=True):
         assert b.duration_s >= a.duration_s - 1e-12, lbl
     assert scurve.duration_s > seed.duration_s
@@ -217,7 +217,7 @@ def test_full_game_valid_at_every_speed(work, game_plan, speed):
     assert [e.kind for e in traj.events] == ["magnet_on", "magnet_off"] * 5
     assert [e.location for e in traj.events[0::2]] == [j.pick for j in GAME]
     assert [e.location for e in traj.events[1::2]] == [j.place for j in GAME]
-    dwells = sum(1 for lbl in traj.labels if lbl.startswith("dwell"))
+    dwells = sum(1 for i in traj.info if i.kind == "dwell")
     assert dwells == 10
 
 
@@ -237,10 +237,10 @@ def test_settle_adds_exactly_settle_per_piece(robot, cell, work, game_plan, meth
     settled = time_plan(plan_s, slow_cell, method, limit_set(slow_cell))
     pieces = sum(len(lg.kinds) for lg in game_plan.legs)
     assert settled.duration_s - base.duration_s == pytest.approx(settle * pieces, abs=1e-9)
-    assert settled.labels.count("settle") == pieces
-    assert "settle" not in base.labels
-    for lbl, seg in zip(settled.labels, settled.segments, strict=True):
-        if lbl == "settle":
+    assert [i.kind for i in settled.info].count("settle") == pieces
+    assert "settle" not in [i.kind for i in base.info]
+    for info, seg in zip(settled.info, settled.segments, strict=True):
+        if info.kind == "settle":
             assert isinstance(seg, PolySegment)
             assert seg.duration_s == pytest.approx(settle)
             _, qd, _, _ = seg.sample(np.linspace(0, settle, 5))

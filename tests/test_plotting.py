@@ -14,7 +14,8 @@ from PIL import Image
 
 from scara_traj import plotting
 from scara_traj.cycle import time_cycle
-from scara_traj.errors import InvalidMoveError
+from scara_traj.moves import with_dwells
+from scara_traj.tasks import CellState
 from scara_traj.timing import METHODS, time_leg
 from scara_traj.validate import limit_set
 
@@ -37,13 +38,22 @@ def _png_size(fig: Figure, dpi: float) -> tuple[int, int]:
 
 
 def test_only_plotting_imports_matplotlib():
-    pkg = Path(plotting.__file__).parent
+    pkg = Path(plotting.__file__).parent.parent
     pattern = re.compile(r"^\s*(import|from)\s+matplotlib", re.M)
-    users = sorted(
-        str(p.relative_to(pkg)) for p in pkg.rglob("*.py") if pattern.search(p.read_text("utf-8"))
-    )
-    assert users == ["plotting.py"]
-    assert "matplotlib.pyplot" not in Path(plotting.__file__).read_text("utf-8")
+    users = {
+        p.relative_to(pkg).parts[0]
+        for p in pkg.rglob("*.py")
+        if pattern.search(p.read_text("utf-8"))
+    }
+    assert users == {"plotting"}
+    for module in (pkg / "plotting").glob("*.py"):
+        assert "matplotlib.pyplot" not in module.read_text("utf-8"), module.name
+
+
+def test_plotting_modules_stay_small():
+    # One module per figure: none grows past a few hundred lines.
+    for module in (Path(plotting.__file__).parent).glob("*.py"):
+        assert len(module.read_text("utf-8").splitlines()) < 400, module.name
 
 
 def test_joints_figure_panels_title_and_size(timed, work, limits):
@@ -83,8 +93,7 @@ def test_top_figure_colorbar_and_aspect(timed, work, limits):
 def test_compare_figure_legend_has_every_method(timed, work, limits):
     leg = next(leg for leg in timed.plan.game.legs if leg.carrying)
     moves = {
-        m: plotting.with_dwells(time_leg(leg, work, m, limits), leg, work.cell.dwell_s)
-        for m in METHODS
+        m: with_dwells(time_leg(leg, work, m, limits), leg, work.cell.dwell_s) for m in METHODS
     }
     for m, traj in moves.items():
         bare = time_leg(leg, work, m, limits).duration_s
@@ -115,39 +124,6 @@ def test_speed_figure_from_points():
     assert _png_size(fig, 20) == (170, 140)
 
 
-def test_job_move_is_one_carry_at_rest(timed, work):
-    both = timed.part("both")
-    n_jobs = len(timed.plan.game_jobs) + len(timed.plan.sort_jobs)
-    for job in (1, n_jobs):
-        move = plotting.job_move(both, job)
-        assert [e.kind for e in move.events] == ["magnet_on", "magnet_off"]
-        assert move.events[0].time_s == pytest.approx(0.0, abs=1e-9)
-        end = move.sample([0.0, move.duration_s])
-        assert np.max(np.abs(end.qd)) < 1e-9
-        assert move.labels[0].startswith("dwell magnet_on")
-        assert move.labels[-1].startswith("dwell magnet_off")
-    with pytest.raises(InvalidMoveError, match="job 11"):
-        plotting.job_move(both, n_jobs + 1)
-    with pytest.raises(InvalidMoveError):
-        plotting.job_move(both, 0)
-
-
-def test_pawns_follow_the_magnet(timed, work):
-    start = plotting.full_storage(work)
-    after_game = plotting.pawns_after(timed.game, start)
-    on_grid = {k: v for k, v in after_game.items() if k.startswith("c")}
-    board = timed.plan.board
-    assert on_grid == {f"c{i + 1}": "XO".index(ch) + 1 for i, ch in enumerate(board) if ch != "."}
-    assert plotting.pawns_after(timed.part("both"), start) == start  # the sort refills storage
-    track = plotting.pawn_tracks(timed.game, start)[0]  # s1,1, the first pawn moved
-    on, off, dst = track.carries[0]
-    assert track.location(on - 1e-6) == "s1,1"
-    assert track.location(0.5 * (on + off)) is None
-    assert track.location(off + 1e-6) == dst == "c5"
-    with pytest.raises(InvalidMoveError, match="no pawn"):
-        plotting.pawn_tracks(timed.game, {})
-
-
 def test_frame_times_cap_and_centiseconds():
     times, dt = plotting.frame_times(8.0, 10.0, 1.0, 300)
     assert dt == 0.1 and times[0] == 0.0 and times[-1] == 8.0 and len(times) == 81
@@ -160,7 +136,7 @@ def test_frame_times_cap_and_centiseconds():
 
 def test_animation_gif_frames(timed, work):
     data = plotting.animation_gif(
-        timed.game, work, plotting.full_storage(work), fps=5, max_frames=12, dpi=30
+        timed.game, work, CellState.start(work).pawns(), fps=5, max_frames=12, dpi=30
     )
     with Image.open(io.BytesIO(data)) as im:
         assert im.format == "GIF"
@@ -176,17 +152,3 @@ def test_figure_bytes_formats(timed, work, limits):
     ElementTree.fromstring(plotting.figure_bytes(fig, "svg"))
     with pytest.raises(ValueError, match="png, svg"):
         plotting.figure_bytes(fig, "jpg")
-
-
-@pytest.mark.parametrize(
-    ("label", "text"),
-    [
-        ("move c7→c7", "depart c7"),
-        ("rise move s1,5→s1,5", "depart s1,5"),
-        ("move c5→s1,1", "move c5→s1,1"),
-        ("carry s1,1→c5", "carry s1,1→c5"),
-        ("dwell magnet_on s1,1", "dwell magnet_on s1,1"),
-    ],
-)
-def test_segment_text(label, text):
-    assert plotting.segment_text(label) == text

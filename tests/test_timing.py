@@ -22,7 +22,7 @@ from scara_traj.planner import Leg, Plan, make_leg, place_of, plan_moves
 from scara_traj.timing import JERK_LIMITED, METHODS, LegCache, time_leg, time_plan
 from scara_traj.timing import toppra_ as toppra_mod
 from scara_traj.timing.common import leg_trajectory
-from scara_traj.trajectory import Trajectory
+from scara_traj.trajectory import SegmentInfo, Trajectory
 from scara_traj.validate import LimitSet, limit_set, validate
 
 GAME = (1, 5, 9, 2, 8, 7, 3, 6, 4)
@@ -176,7 +176,8 @@ def _assert_cycle(traj: Trajectory, plan: Plan, pairs, work: Workcell, limits: L
     for ev in traj.events:
         assert ev.dwell_s == work.cell.dwell_s
         i = int(np.searchsorted(starts, ev.time_s + 1e-12, side="right")) - 1
-        assert traj.labels[i].startswith(f"dwell {ev.kind}")
+        dwell = SegmentInfo("dwell", ev.location, ev.location, ev.kind == "magnet_on")
+        assert traj.info[i] == dwell
         assert traj.segments[i].duration_s == pytest.approx(ev.dwell_s)
         at = traj.sample(np.linspace(ev.time_s, ev.time_s + ev.dwell_s, 5))
         tip = forward(geo, at.q)

@@ -10,15 +10,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from scara_traj.planner import make_leg, place_of, plan_moves
-from scara_traj.timing import time_plan
+from scara_traj.timing import METHODS, time_leg, time_plan
 from scara_traj.timing.common import scurve_line, trapezoid_line
 from scara_traj.timing.paths import leg_path
 from scara_traj.timing.toppra_ import parametrize
 from scara_traj.trajectory import (
     DOF,
+    SEGMENT_KINDS,
     Event,
     PathSegment,
     PolySegment,
+    SegmentInfo,
     Trajectory,
     concatenate,
 )
@@ -70,8 +72,11 @@ def assert_derivatives_match(sample, t: np.ndarray, h: float, rtol: float = 1e-5
         np.testing.assert_allclose(fd, exact, atol=rtol * scale, err_msg=f"order {order}")
 
 
-def hold_traj(q, duration, events=(), method="seed", jerk=False) -> Trajectory:
-    return Trajectory((PolySegment.hold(q, duration),), ("hold",), tuple(events), method, jerk)
+HOLD = SegmentInfo("rest", "s1,1", "s1,1")
+
+
+def hold_traj(q, duration, events=(), method="seed", jerk=False, info=HOLD) -> Trajectory:
+    return Trajectory((PolySegment.hold(q, duration),), (info,), tuple(events), method, jerk)
 
 
 # --------------------------------------------------------------------------------------------
@@ -279,8 +284,8 @@ def test_concatenate_shifts_events_and_sums_durations(work):
 
 def test_concatenate_jerk_flag_and_places(work):
     q = work.q_pick["s1,1"]
-    a = Trajectory((PolySegment.hold(q, 1),), ("h",), (), "x", True, (("s1,1", 0.1, 0.2),))
-    b = Trajectory((PolySegment.hold(q, 1),), ("h",), (), "x", False, (("c5", 0.3, 0.4),))
+    a = Trajectory((PolySegment.hold(q, 1),), (HOLD,), (), "x", True, (("s1,1", 0.1, 0.2),))
+    b = Trajectory((PolySegment.hold(q, 1),), (HOLD,), (), "x", False, (("c5", 0.3, 0.4),))
     cat = concatenate([a, b])
     assert cat.jerk_limited is False
     assert cat.place_xy("s1,1") == (0.1, 0.2)
@@ -288,9 +293,11 @@ def test_concatenate_jerk_flag_and_places(work):
     assert cat.place_xy("c9") is None
 
 
-def test_trajectory_rejects_label_mismatch():
-    with pytest.raises(ValueError):
+def test_trajectory_rejects_info_mismatch():
+    with pytest.raises(ValueError, match="one SegmentInfo per segment"):
         Trajectory((PolySegment.hold(np.zeros(4), 1.0),), (), (), "seed", False)
+    with pytest.raises(TypeError, match="not text"):
+        Trajectory((PolySegment.hold(np.zeros(4), 1.0),), ("rest",), (), "seed", False)
 
 
 def test_sample_continuous_at_segment_boundaries(plan_traj):
@@ -379,11 +386,11 @@ def test_sample_uniform_covers_both_ends(plan_traj):
 
 
 def test_segment_slice(plan_traj):
-    labels = plan_traj.labels
-    i = labels.index("dwell magnet_on s1,1")
+    i = plan_traj.info.index(SegmentInfo("dwell", "s1,1", "s1,1", carrying=True))
     starts = plan_traj.segment_times()
     sl = plan_traj.segment_slice(i, i + 3)
-    assert sl.labels == labels[i : i + 3]
+    assert sl.info == plan_traj.info[i : i + 3]
+    assert sl.labels == plan_traj.labels[i : i + 3]
     assert sl.duration_s == pytest.approx(starts[i + 3] - starts[i])
     assert len(sl.events) == 1
     assert sl.events[0].kind == "magnet_on"
@@ -478,3 +485,82 @@ def test_leg_path_derivatives_match_finite_differences(work, spec):
             exact = path(s, order + 1)
             scale = max(1.0, float(np.max(np.abs(exact))))
             np.testing.assert_allclose(fd, exact, atol=1e-5 * scale, err_msg=f"order {order}")
+
+
+# --------------------------------------------------------------------------------------------
+# SegmentInfo
+
+
+@pytest.mark.parametrize(
+    ("info", "text", "caption"),
+    [
+        (SegmentInfo("rise", "s1,1", "c5", True), "rise carry s1,1→c5", "rise carry s1,1→c5"),
+        (SegmentInfo("transit", "c5", "s2,1"), "transit move c5→s2,1", "transit move c5→s2,1"),
+        (SegmentInfo("leg", "s1,1", "c5", True), "carry s1,1→c5", "carry s1,1→c5"),
+        (SegmentInfo("blended", "c1", "c1"), "blended move c1→c1", "depart c1"),
+        (SegmentInfo("rise", "c7", "c7"), "rise move c7→c7", "depart c7"),
+        (SegmentInfo("leg", "s1,5", "s1,5"), "move s1,5→s1,5", "depart s1,5"),
+        (SegmentInfo("dwell", "c5", "c5", True), "dwell magnet_on c5", "dwell magnet_on c5"),
+        (SegmentInfo("dwell", "c5", "c5"), "dwell magnet_off c5", "dwell magnet_off c5"),
+        (SegmentInfo("settle", "s1,1", "c5", True), "settle", "settle"),
+        (SegmentInfo("rest", "s2,1", "s2,1"), "rest", "rest"),
+    ],
+)
+def test_segment_info_text_and_caption(info, text, caption):
+    assert info.text == text
+    assert info.caption == caption
+    assert info.is_leg == (info.kind in ("rise", "transit", "descend", "leg", "blended"))
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (("descent", "s1,1", "c5"), "segment kind must be one of"),
+        (("rise", "", "c5"), "must name places"),
+        (("rise", "s1,1", ""), "must name places"),
+        (("dwell", "s1,1", "c5"), "a dwell stays on one place"),
+        (("rest", "c1", "c2"), "a rest stays on one place"),
+    ],
+)
+def test_segment_info_rejects(args, match):
+    with pytest.raises(ValueError, match=match):
+        SegmentInfo(*args)
+
+
+def test_concatenate_keeps_every_segments_info(work):
+    q = work.q_pick["s1,1"]
+    infos = [SegmentInfo("dwell", "s1,1", "s1,1", True), SegmentInfo("leg", "s1,1", "c5", True)]
+    parts = [hold_traj(q, 0.1, info=infos[0]), hold_traj(q, 0.2, info=infos[1])]
+    cat = concatenate(parts)
+    assert cat.info == tuple(infos)
+    assert cat.labels == ("dwell magnet_on s1,1", "carry s1,1→c5")
+    assert cat.then(cat).info == tuple(infos) * 2
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_every_method_sets_each_segments_places_and_kind(work, method):
+    # Every method tags its segments with the leg's places and carrying flag; a piece kind
+    # only where the leg has that piece, and whole-leg kinds only for a single segment.
+    leg = make_leg(
+        place_of(work, "s1,1"), place_of(work, "c5"), src_down=True, dst_down=True, carrying=True
+    )
+    traj = time_leg(leg, work, method, limit_set(work))
+    kinds = [i.kind for i in traj.info]
+    assert {(i.src, i.dst, i.carrying) for i in traj.info} == {("s1,1", "c5", True)}
+    assert set(kinds) <= set(leg.kinds) | {"settle", "leg", "blended"}
+    assert set(kinds) <= set(SEGMENT_KINDS)
+    if {"leg", "blended"} & set(kinds):
+        assert len(kinds) == 1
+    else:
+        assert [k for k in kinds if k != "settle"] == list(leg.kinds)
+
+
+def test_cycle_dwells_are_tagged_where_the_magnet_switches(plan_traj):
+    dwells = [i for i, info in enumerate(plan_traj.info) if info.kind == "dwell"]
+    assert len(dwells) == len(plan_traj.events)
+    starts = plan_traj.segment_times()
+    for k, ev in zip(dwells, plan_traj.events, strict=True):
+        info = plan_traj.info[k]
+        assert starts[k] == pytest.approx(ev.time_s, abs=1e-12)
+        assert info.src == info.dst == ev.location
+        assert info.carrying == (ev.kind == "magnet_on")

@@ -14,6 +14,8 @@ from scara_traj.cli.common import (
 from scara_traj.cli.plot import check_output
 from scara_traj.cycle import PARTS, time_cycle
 from scara_traj.game import parse_transcript
+from scara_traj.pawns import pawns_after
+from scara_traj.tasks import CellState
 from scara_traj.validate import limit_set
 
 MAX_FRAMES = 300
@@ -66,9 +68,9 @@ def run(args: argparse.Namespace) -> int:
     moves = parse_transcript(args.moves, work.cell.grid_size)
     timed = time_cycle(work, moves, args.method, limits, args.policy, args.order)
     traj = timed.part(args.part)
-    pawns = plotting.full_storage(work)
+    pawns = CellState.start(work).pawns()
     if args.part == "sort":
-        pawns = plotting.pawns_after(timed.game, pawns)
+        pawns = pawns_after(timed.game, pawns)
     game = " ".join(map(str, moves))
     what = {"game": f"game {game}", "sort": f"sort after {game}", "both": f"game {game} + sort"}
     data = plotting.animation_gif(

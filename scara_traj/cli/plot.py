@@ -22,6 +22,7 @@ from scara_traj.cli.common import (
 from scara_traj.cycle import PARTS, CycleTiming, plan_cycle, time_cycle
 from scara_traj.errors import ScaraTrajError
 from scara_traj.game import Board, parse_transcript
+from scara_traj.moves import job_move, with_dwells
 from scara_traj.timing import LegCache, method_names, time_leg
 from scara_traj.validate import limit_set
 
@@ -162,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
                 legs += [leg for leg in timed.plan.sort.legs if leg.carrying]
             leg = legs[args.job - 1]
             timed_moves = {
-                m: plotting.with_dwells(time_leg(leg, work, m, limits), leg, work.cell.dwell_s)
+                m: with_dwells(time_leg(leg, work, m, limits), leg, work.cell.dwell_s)
                 for m in method_names()
             }
             fig = plotting.compare_figure(timed_moves, work, limits, what)
@@ -170,7 +171,7 @@ def run(args: argparse.Namespace) -> int:
         else:
             if args.part == "move":
                 cycle = timed.part("both") if timed.sort is not None else timed.game
-                traj = plotting.job_move(cycle, args.job)
+                traj = job_move(cycle, args.job)
             else:
                 traj = timed.part(args.part)
                 what = _part_text(args.part, moves)
