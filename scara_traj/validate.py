@@ -1,11 +1,14 @@
-"""Dense validation of a trajectory against every limit and rule of SPEC §4.
+"""Dense validation of a trajectory against every limit and rule (docs/timing.md, "The
+validator").
 
 A trajectory is valid when, sampled at 1 kHz or finer (both sides of every segment junction
-included), no joint leaves its range and no velocity, acceleration, jerk (for jerk-limited
-methods), torque or payload-retention value exceeds its bound by more than 1e-6 relative; the
-tool rests within 0.1 mm of the slot or circle whenever the magnet switches; below the
-clearance height the tool moves vertically only; a carried pawn stays ``pawn_gap_m`` above
-every other pawn.
+and knot included), no joint leaves its range and no velocity, acceleration, jerk (for
+jerk-limited methods), torque or payload-retention value exceeds its bound by more than 1e-6
+relative; the tool rests within 0.1 mm of the slot or circle whenever the magnet switches;
+below the clearance height the tool moves vertically only; a carried pawn's body stays
+``pawn_gap_m`` above every other pawn it overlaps; and the samples agree with each other:
+no jump of position or velocity (nor of acceleration, jerk-limited) and every derivative the
+rate of change of the one below it (:mod:`scara_traj.validate_rules`).
 """
 
 from __future__ import annotations
@@ -22,9 +25,13 @@ from scara_traj.dynamics import closed_form_torques
 from scara_traj.errors import ConfigError, LimitViolation
 from scara_traj.kinematics import forward, tool_xy_acceleration
 from scara_traj.trajectory import Samples, Trajectory
+from scara_traj.validate_rules import (
+    REL_TOL,
+    other_places,
+    pair_violations,
+    pawn_body_violation,
+)
 
-REL_TOL = 1e-6
-"""Relative tolerance on every bound (SPEC §4)."""
 EVENT_POS_TOL_M = 1e-4
 """The tool is within 0.1 mm of the location at every magnet event."""
 REST_TOL = 1e-9
@@ -192,10 +199,18 @@ def _places(traj: Trajectory, work: Workcell) -> np.ndarray:
     return np.array([work.robot_xy(name) for name in work.locations])
 
 
+def _pawn_places(traj: Trajectory, work: Workcell) -> tuple[tuple[str, float, float], ...]:
+    """(name, x, y) in the robot frame [m] of every place a pawn may stand on: the places the
+    trajectory goes down to, or every location of the cell when it names none."""
+    if traj.places:
+        return traj.places
+    return tuple((name, *work.robot_xy(name)) for name in work.locations)
+
+
 def validate(
     traj: Trajectory, work: Workcell, limits: LimitSet, rate_hz: float = RATE_HZ
 ) -> ValidationReport:
-    """Check ``traj`` densely against every limit and rule (SPEC §4).
+    """Check ``traj`` densely against every limit and rule (docs/timing.md).
 
     Args:
         traj: The trajectory.
@@ -283,40 +298,22 @@ def validate(
                 )
             )
 
-    # Pawn clearance: a carried pawn low enough to touch another pawn must be over its own
-    # source or target (where it is picked from or set down on).
+    # Pawn clearance: the carried pawn's disc against the disc of a pawn that may stand on
+    # any other place (every place but its own source and target).
     ons = [ev for ev in traj.events if ev.kind == "magnet_on"]
     offs = [ev for ev in traj.events if ev.kind == "magnet_off"]
-    min_bottom = cell.pawn_height_m + cell.pawn_gap_m
+    candidates = _pawn_places(traj, work) if ons else ()
     for on in ons:
         off_ev = next((e for e in offs if e.time_s > on.time_s), None)
         t_end = off_ev.time_s if off_ev else traj.duration_s
-        m = (
-            (s.t >= on.time_s)
-            & (s.t <= t_end)
-            & (pose[:, 2] - cell.pawn_height_m < min_bottom - 1e-9)
-        )
-        if not np.any(m):
-            continue
-        ends = [_place_xy(traj, work, on.location)]
-        if off_ev:
-            ends.append(_place_xy(traj, work, off_ev.location))
-        e = np.array(ends)
-        d = np.hypot(pose[m, 0, None] - e[None, :, 0], pose[m, 1, None] - e[None, :, 1]).min(axis=1)
-        away = d > cell.vertical_drift_m * (1 + REL_TOL)
-        if np.any(away):
-            gaps = pose[m][:, 2] - 2 * cell.pawn_height_m
-            i = int(np.argmin(np.where(away, gaps, np.inf)))
-            violations.append(
-                LimitViolation(
-                    "pawn-clearance",
-                    None,
-                    float(s.t[m][i]),
-                    float(gaps[i]),
-                    cell.pawn_gap_m,
-                    "m (gap)",
-                )
-            )
+        m = (s.t >= on.time_s) & (s.t <= t_end)
+        ends = [on.location] + ([off_ev.location] if off_ev else [])
+        hit = pawn_body_violation(cell, s.t[m], pose[m, :3], other_places(candidates, ends))
+        if hit is not None:
+            violations.append(hit)
+
+    # Continuity and consistency of the samples themselves.
+    violations += pair_violations(s, limits.joints, traj.jerk_limited)
     return ValidationReport(tuple(violations), MappingProxyType(ratios), len(s.t))
 
 

@@ -35,6 +35,7 @@ class _Piece:
     a: np.ndarray  # start joint vector
     b: np.ndarray  # end joint vector
     lift: float  # J3 lift of a transit [m] (J3 decreases by it)
+    ease: str = "none"  # line only: "out" = dq/ds falls to 0 at its end, "in" = rises from 0
 
 
 @dataclass(frozen=True)
@@ -66,10 +67,7 @@ class LegPath:
             sig = np.clip((s[m] - p.s0) / L, 0.0, 1.0)
             d = p.b - p.a
             if p.kind == "line":
-                if order == 0:
-                    out[m] = p.a + np.outer(sig, d)
-                elif order == 1:
-                    out[m] = d / L
+                out[m] = _line(p, sig, order, d, L)
                 continue
             c = 4.0 * p.lift
             if order == 0:
@@ -83,6 +81,25 @@ class LegPath:
                 v[:, 2] += {1: -c * (1 - 2 * sig), 2: np.full_like(sig, 2 * c), 3: 0 * sig}[order]
                 out[m] = v / L**order
         return out
+
+
+def _line(p: _Piece, sig: np.ndarray, order: int, d: np.ndarray, L: float) -> np.ndarray:
+    """Derivative ``order`` of a straight line at its unit parameters ``sig``.
+
+    Plain lines have u(σ) = σ; an ``out`` line u = 2σ − σ² (dq/ds falls to 0 at its end), an
+    ``in`` line u = σ² (dq/ds rises from 0): where the motion reverses along the same line
+    (a rise straight into a descent), joint velocity q′ṡ then stays continuous at any ṡ.
+    """
+    if p.ease == "none":
+        u = {0: sig, 1: np.ones_like(sig)}.get(order, np.zeros_like(sig))
+    elif p.ease == "out":
+        u = {0: sig * (2 - sig), 1: 2 - 2 * sig, 2: np.full_like(sig, -2.0)}.get(
+            order, np.zeros_like(sig)
+        )
+    else:
+        u = {0: sig * sig, 1: 2 * sig, 2: np.full_like(sig, 2.0)}.get(order, np.zeros_like(sig))
+    v = np.outer(u, d) / L**order
+    return p.a + v if order == 0 else v
 
 
 def _drift_sigma(
@@ -154,18 +171,35 @@ def leg_path(
                     wp[i + 1, 2] += low
     pieces: list[_Piece] = []
     s = 0.0
+    dists = [abs(float(wp[k + 1, 2] - wp[k, 2])) for k in range(len(kinds))]
     for i, kind in enumerate(kinds):
         a, b = wp[i], wp[i + 1]
         if kind == "transit":
             length = TRANSIT_LENGTH
             pieces.append(_Piece(s, s + length, "transit", a, b, lift))
-        else:
-            dist = abs(float(b[2] - a[2]))
-            # dq3/ds matches the transit's ±c/L at the junction (any length if no transit).
-            length = dist * TRANSIT_LENGTH / c if has_transit else 1.0
+        elif has_transit:
+            # dq3/ds matches the transit's ±c/L at the junction.
+            length = dists[i] * TRANSIT_LENGTH / c
             pieces.append(_Piece(s, s + length, "line", a, b, 0.0))
+        else:
+            # No transit (source and target at the same x/y): a rise straight into a
+            # descent reverses J3, so dq/ds falls to 0 at the turn and rises again from 0.
+            # Lengths ∝ √dist make d²q/ds² (2·dist/length²) equal on both sides.
+            ease = "none"
+            if i + 1 < len(kinds) and _reverses(wp, i):
+                ease = "out"
+            elif i > 0 and _reverses(wp, i - 1):
+                ease = "in"
+            length = 1.0 if ease == "none" else float(np.sqrt(dists[i] / max(dists)))
+            pieces.append(_Piece(s, s + length, "line", a, b, 0.0, ease))
         s += length
     return LegPath(tuple(pieces), s, tuple(p.s0 for p in pieces[1:]))
+
+
+def _reverses(wp: np.ndarray, i: int) -> bool:
+    """Whether the line from via-point i + 1 to i + 2 goes back along the line from i to i + 1."""
+    d0, d1 = wp[i + 1] - wp[i], wp[i + 2] - wp[i + 1]
+    return bool(np.dot(d0, d1) < 0)
 
 
 def leg_grid(path: LegPath, n_transit: int, n_line: int) -> np.ndarray:
