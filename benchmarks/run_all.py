@@ -6,14 +6,14 @@ Sections of the report:
     (:mod:`scara_traj.bound`: acceleration-limited for ``seed`` and ``toppra``, jerk-limited
     for ``seed-scurve`` and ``ruckig``), over all 90 (slot, circle) jobs and a seeded sample
     of random workspace moves;
-(b) the reference game (``configs/reference_game.txt``) and its sort per strategy (the
+(b) the reference game (``scara_traj/data/reference_game.txt``) and its sort per strategy (the
     ``scara-traj bench`` strategies), with a sweep over speed factors;
 (c) the distribution over all 255,168 games, and the sort of all 958 terminal boards
     (report's order against the MILP's, per timing method);
 (d) compute times: per move and method, a whole game plus sort planned from scratch, the
     MILP per board;
 (e) growth: the sort MILP and the exact DP on random 4×4 and 5×5 boards
-    (``configs/grid4x4.yaml``, ``configs/grid5x5.yaml``) with more and more pawns.
+    (``scara_traj/data/grid4x4.yaml``, ``grid5x5.yaml``) with more and more pawns.
 
 Computing and rendering are separate: ``run_all_compute.py`` runs the benchmarks (the long
 sweeps in worker processes, :func:`scara_traj.parallel.parallel_map`) and returns plain data;

@@ -248,7 +248,8 @@ def _section_b(cycles: dict) -> list[str]:
     lines = [
         "## (b) Reference game and sort per strategy",
         "",
-        f"Game `{' '.join(map(str, cycles['moves']))}` (`configs/reference_game.txt`) and the "
+        f"Game `{' '.join(map(str, cycles['moves']))}` (`scara_traj/data/reference_game.txt`) "
+        "and the "
         "sort of its board, per strategy of `scara-traj bench` (`scara_traj.cycle.time_cycle`, "
         "every trajectory densely validated), speed 1.",
         "",
@@ -459,8 +460,9 @@ def _section_e(growth: list[dict], s: dict, fig: str) -> list[str]:
         "## (e) Growth: sort MILP and DP on larger boards",
         "",
         "Random boards reached by legal random play (seed "
-        f"{s['growth_seed']}) on `configs/grid4x4.yaml` (8 slots per player) and "
-        "`configs/grid5x5.yaml` (13 slots per player), both reachable by the Cobra s350 "
+        f"{s['growth_seed']}) on `scara_traj/data/grid4x4.yaml` (8 slots per player) "
+        "and `scara_traj/data/grid5x5.yaml` (13 slots per player), both reachable by the "
+        "Cobra s350 "
         "(checked by `Workcell.build`; see the configs for the layouts). Move times from the "
         f"`{s['growth_method']}` method; each player's first slots are the empty ones. MILP: "
         "`optimise_sort` (HiGHS); DP: `dp_sort`, run on the first board of each pawn count, "
@@ -544,7 +546,8 @@ def _head(res: dict) -> list[str]:
         f" --workers {res['workers']}` ({mode} mode), {res['date']}, "
         f"{res['wall_s']:.0f} s wall in all "
         f"({', '.join(f'{k} {v:.0f} s' for k, v in res['section_s'].items())}).  ",
-        "Robot `configs/cobra_s350.yaml`, cell `configs/tictactoe.yaml` unless stated; speed 1, "
+        "Robot `scara_traj/data/cobra_s350.yaml`, cell `scara_traj/data/tictactoe.yaml` "
+        "unless stated; speed 1, "
         "payload the pawn (0.02 kg). Every limit besides the joint ranges is an estimate "
         "(docs/models.md), so read the numbers as a comparison of methods, not of robots.",
         "",

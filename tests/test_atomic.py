@@ -14,6 +14,7 @@ import errno
 import io
 import json
 import os
+import socket
 import stat
 import subprocess
 import sys
@@ -342,6 +343,16 @@ def test_a_device_refusing_the_write_is_an_output_error() -> None:
     with pytest.raises(OutputError, match="No space left on device"):
         write_atomic("/dev/full", lambda f: f.write("x" * 100_000))
     assert stat.S_ISCHR(os.lstat("/dev/full").st_mode)
+
+
+def test_a_socket_is_an_output_error(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)  # a short relative name: AF_UNIX paths are limited to ~100 bytes
+    with socket.socket(socket.AF_UNIX) as sock:
+        sock.bind("sock")
+        with pytest.raises(OutputError, match="cannot write sock: it is a socket"):
+            write_atomic("sock", lambda f: f.write("x"))
+        assert stat.S_ISSOCK(os.lstat("sock").st_mode)
+    assert _listing(tmp_path) == ["sock"]
 
 
 def test_dev_stdout_writes_to_the_process_stdout(tmp_path: Path) -> None:
