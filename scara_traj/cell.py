@@ -120,6 +120,49 @@ def build_locations(cell: Cell) -> tuple[Location, ...]:
     return tuple(out)
 
 
+PAWN_MARGIN_M = 0.002
+"""Smallest gap between two pawns standing on neighbouring locations [m] (docs/models.md, the
+cell): room for placement error and pawn tolerances (estimate)."""
+
+_SPACING_TOLERANCE_M = 1e-9
+"""Rounding allowance of the spacing check [m]: a pitch of exactly the bound passes."""
+
+
+def check_pawn_spacing(cell: Cell) -> None:
+    """Refuse a cell on which two pawns would touch.
+
+    Every pair of locations (circles and slots, cell frame) must be at least
+    ``2 · pawn_radius_m + PAWN_MARGIN_M`` apart, centre to centre; this also refuses a
+    circle on a slot and two rows that overlap. The closest offending pair is named.
+
+    Raises:
+        ConfigError: naming the key that places them (``grid.pitch_m``, ``storage.pitch_m``,
+            ``storage.rows`` or ``grid``), both locations, their distance and the bound.
+    """
+    locs = build_locations(cell)
+    xy = np.array([(loc.x_m, loc.y_m) for loc in locs])
+    dist = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
+    dist[np.tril_indices(len(locs))] = np.inf  # each pair once, no location with itself
+    need = 2.0 * cell.pawn_radius_m + PAWN_MARGIN_M
+    i, j = np.unravel_index(int(np.argmin(dist)), dist.shape)
+    if dist[i, j] >= need - _SPACING_TOLERANCE_M:
+        return
+    a, b = locs[i], locs[j]
+    if a.kind == b.kind == "circle":
+        key = "grid.pitch_m"
+    elif a.kind == b.kind == "slot":
+        key = "storage.pitch_m" if a.player == b.player else "storage.rows"
+    else:
+        key = "grid"
+    raise ConfigError(
+        cell.source or "cell",
+        key,
+        f"places {a.name} and {b.name} {dist[i, j] * 1e3:.1f} mm apart; pawns need "
+        f"{need * 1e3:.1f} mm (2 × {cell.pawn_radius_m * 1e3:g} mm radius + "
+        f"{PAWN_MARGIN_M * 1e3:g} mm margin)",
+    )
+
+
 def cell_to_robot(cell: Cell, x_m: float, y_m: float) -> tuple[float, float]:
     """Cell-frame (x, y) in [m] to the robot frame (origin on J1, rotated by the base yaw)."""
     dx, dy = x_m - cell.base_x_m, y_m - cell.base_y_m

@@ -4,7 +4,7 @@ Two kinds of file: a robot (``cobra_s350.yaml``) and a cell (``tictactoe.yaml``)
 ``scara_traj/data/``.
 Every value is checked for presence, type, sign and range, unknown keys are rejected, and a
 failure raises :class:`~scara_traj.errors.ConfigError` naming the file and the dotted key path,
-e.g. ``cobra_s350.yaml: joints.J2.velocity must be > 0 (got -1.0)``.
+e.g. ``cobra_s350.yaml: joints.J2.velocity must be >= 0.001 (got -1)``.
 
 All quantities are SI: lengths in [m], angles in [rad], times in [s], masses in [kg]. Joint
 quantities are ordered J1..J4; J3 (the quill) is prismatic, so its entries are in [m], [m/s],
@@ -14,6 +14,7 @@ quantities are ordered J1..J4; J3 (the quill) is prismatic, so its entries are i
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -30,6 +31,31 @@ JOINT_NAMES: tuple[str, ...] = ("J1", "J2", "J3", "J4")
 
 ARM_CONFIGS: tuple[str, ...] = ("lefty", "righty")
 """Arm configurations: ``lefty`` has J2 > 0, ``righty`` J2 < 0 (V+ LEFTY/RIGHTY)."""
+
+MIN_SPEED = 0.01
+"""Smallest speed factor (V+ ``SPEED 1``, 1 %; docs/models.md, speed factor). Below it a game
+lasts over a hundred times its full-speed time and only costs samples."""
+
+MIN_RATE_LIMIT = 1e-3
+"""Smallest velocity, acceleration, jerk, effort and payload-retention limit a config may give,
+in the quantity's SI unit (rad/s, m/s², N·m, N ...; docs/models.md, limits). No real robot is
+that slow or weak; a smaller value is a unit mistake, and would make one move last hours."""
+
+
+class ConfigLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading numbers as people write them (YAML 1.2's core schema).
+
+    PyYAML follows YAML 1.1, where ``1e-6``, ``1E300`` and ``2.5e3`` (an exponent without a
+    dot or without a sign) are strings; here they are floats. ``1e400`` overflows to
+    infinity, which the loader then refuses as not finite.
+    """
+
+
+ConfigLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
 
 
 def readonly_array(values: Any) -> np.ndarray:
@@ -106,10 +132,18 @@ class JointLimits:
         are physics and stay as they are.
 
         Args:
-            speed: Speed factor in (0, 1].
+            speed: Speed factor in [MIN_SPEED, 1] (1 % to 100 %).
+
+        Raises:
+            ConfigError: for a speed that is not a number in [MIN_SPEED, 1].
         """
-        if not (isinstance(speed, int | float) and math.isfinite(speed) and 0 < speed <= 1):
-            raise ConfigError("speed", "", f"factor must be in (0, 1] (got {speed!r})")
+        if not (
+            isinstance(speed, int | float)
+            and not isinstance(speed, bool)
+            and math.isfinite(speed)
+            and MIN_SPEED <= speed <= 1
+        ):
+            raise ConfigError("speed", "", f"factor must be in {MIN_SPEED:g}..1 (got {speed!r})")
         return replace(
             self,
             velocity=self.velocity * speed,
@@ -341,7 +375,7 @@ def _read_yaml(path: str | Path) -> tuple[str, Any]:
     except (OSError, UnicodeDecodeError) as err:
         raise ConfigError(str(path), "", f"cannot be read ({err.__class__.__name__})") from err
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=ConfigLoader)  # noqa: S506 (a SafeLoader)
     except RecursionError:
         raise ConfigError(source, "", "is nested too deeply to be a config") from None
     except yaml.YAMLError as err:
@@ -386,7 +420,7 @@ def robot_from_dict(data: Any, source: str = "robot") -> Robot:
         columns["position_min"].append(lo)
         columns["position_max"].append(hi)
         for key in ("velocity", "acceleration", "jerk", "effort"):
-            columns[key].append(j.number(key, gt=0, le=1e7))
+            columns[key].append(j.number(key, ge=MIN_RATE_LIMIT, le=1e7))
         j.finish()
     joints.finish()
     limits = JointLimits(**{k: np.array(v) for k, v in columns.items()})
@@ -480,7 +514,7 @@ def cell_from_dict(data: Any, source: str = "cell") -> Cell:
     output = magnet.integer("output", ge=1, le=4096)
     dwell = magnet.number("dwell_s", ge=0, le=60)
     magnet.finish()
-    retention = top.number("retention_accel_m_s2", gt=0, le=1000)
+    retention = top.number("retention_accel_m_s2", ge=MIN_RATE_LIMIT, le=1000)
     settle = top.number("settle_s", ge=0, le=60)
     start = top.string("start")
     top.finish()
@@ -521,6 +555,9 @@ def cell_from_dict(data: Any, source: str = "cell") -> Cell:
             "clearance_m",
             f"must leave a carried pawn {gap:g} m above the others (>= {gap + ph:g})",
         )
+    from scara_traj.cell import check_pawn_spacing  # cell.py builds on this module
+
+    check_pawn_spacing(cell)
     return cell
 
 

@@ -116,7 +116,7 @@ def test_config_error_is_a_scara_traj_error_with_attributes():
     assert info.value.source == ROBOT
     assert info.value.key == "joints.J2.velocity"
     # The exact example of the module docstring / brief.
-    assert str(info.value) == "cobra_s350.yaml: joints.J2.velocity must be > 0 (got -1)"
+    assert str(info.value) == "cobra_s350.yaml: joints.J2.velocity must be >= 0.001 (got -1)"
 
 
 # --------------------------------------------------------------------------- robot errors
@@ -252,12 +252,17 @@ def test_robot_non_finite(path, value, shown):
 
 @pytest.mark.parametrize("joint", JOINT_NAMES)
 @pytest.mark.parametrize("key", ["velocity", "acceleration", "jerk", "effort"])
-@pytest.mark.parametrize(("value", "shown"), [(-1, "-1"), (0, "0"), (0.0, "0"), (-2.5, "-2.5")])
-def test_robot_nonpositive_limit(joint, key, value, shown):
+@pytest.mark.parametrize(
+    ("value", "shown"),
+    [(-1, "-1"), (0, "0"), (0.0, "0"), (-2.5, "-2.5"), (1e-9, "1e-09"), (9.99e-4, "0.000999")],
+)
+def test_robot_limit_below_the_floor(joint, key, value, shown):
+    """Rate limits below MIN_RATE_LIMIT (1e-3, docs/models.md) are refused; the message
+    says the floor."""
     d = robot_dict()
     d["joints"][joint][key] = value
     path = f"joints.{joint}.{key}"
-    with pytest.raises(ConfigError, match=expect(ROBOT, path, f"must be > 0 (got {shown})")):
+    with pytest.raises(ConfigError, match=expect(ROBOT, path, f"must be >= 0.001 (got {shown})")):
         robot_from_dict(d, ROBOT)
 
 
@@ -500,8 +505,9 @@ def test_cell_wrong_type(path, value, message):
         ("retention_accel_m_s2", math.nan, "must be finite (got nan)"),
         ("base.yaw_rad", math.inf, "must be finite (got inf)"),
         ("pawn.height_m", -math.inf, "must be finite (got -inf)"),
-        ("retention_accel_m_s2", 0, "must be > 0 (got 0)"),
-        ("retention_accel_m_s2", -12, "must be > 0 (got -12)"),
+        ("retention_accel_m_s2", 0, "must be >= 0.001 (got 0)"),
+        ("retention_accel_m_s2", -12, "must be >= 0.001 (got -12)"),
+        ("retention_accel_m_s2", 1e-6, "must be >= 0.001 (got 1e-06)"),
         ("grid.pitch_m", 0.0, "must be > 0 (got 0)"),
         ("storage.pitch_m", -0.035, "must be > 0 (got -0.035)"),
         ("pawn.height_m", 0, "must be > 0 (got 0)"),
@@ -614,7 +620,8 @@ def test_file_error_names_the_file(tmp_path):
     d["joints"]["J2"]["velocity"] = -1
     path = _write(tmp_path, "my_robot.yaml", d)
     with pytest.raises(
-        ConfigError, match=expect("my_robot.yaml", "joints.J2.velocity", "must be > 0 (got -1)")
+        ConfigError,
+        match=expect("my_robot.yaml", "joints.J2.velocity", "must be >= 0.001 (got -1)"),
     ):
         load_robot(path)
 
@@ -688,7 +695,7 @@ def test_file_not_utf8(tmp_path):
 # --------------------------------------------------------------------------- JointLimits
 
 
-@pytest.mark.parametrize("k", [1.0, 0.5, 0.25, 1e-3, 1])
+@pytest.mark.parametrize("k", [1.0, 0.5, 0.25, 0.01, 1])
 def test_scaled_limits(robot, k):
     lim = robot.limits
     s = lim.scaled(k)
@@ -709,10 +716,13 @@ def test_scaled_composes(robot):
 
 
 @pytest.mark.parametrize(
-    "k", [0, 0.0, -0.5, 1.0000001, 2, math.nan, math.inf, -math.inf, "0.5", None]
+    "k",
+    [0, 0.0, -0.5, 1.0000001, 2, math.nan, math.inf, -math.inf, "0.5", None, True]
+    + [1e-300, 1e-6, 0.0099999],
 )
 def test_scaled_out_of_range(robot, k):
-    with pytest.raises(ConfigError, match=re.escape("speed factor must be in (0, 1]")):
+    """Below MIN_SPEED (1 %, V+ SPEED 1) as well as outside (0, 1]; the message says 0.01."""
+    with pytest.raises(ConfigError, match=re.escape("speed factor must be in 0.01..1 (got")):
         robot.limits.scaled(k)
 
 
