@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import IO
 
 from scara_traj.cell import Workcell
-from scara_traj.config import load_cell, load_robot
+from scara_traj.config import MIN_SPEED, load_cell, load_robot
 from scara_traj.data import BUNDLED, bundled_path
 from scara_traj.errors import ScaraTrajError
 
@@ -66,10 +66,15 @@ def add_motion_args(p: argparse.ArgumentParser, speeds: bool = False) -> None:
             "--speed",
             type=speed_list,
             default=[1.0],
-            help="speed factor(s) in (0, 1], comma-separated",
+            help="speed factor(s) in 0.01..1 (1 %% to 100 %%), comma-separated",
         )
     else:
-        p.add_argument("--speed", type=speed_value, default=1.0, help="speed factor in (0, 1]")
+        p.add_argument(
+            "--speed",
+            type=speed_value,
+            default=1.0,
+            help="speed factor in 0.01..1 (1 %% to 100 %%)",
+        )
     p.add_argument(
         "--payload",
         type=float,
@@ -120,13 +125,15 @@ def positive_float(text: str) -> float:
 
 
 def speed_value(text: str) -> float:
-    """Parse one speed factor in (0, 1]."""
+    """Parse one speed factor in [MIN_SPEED, 1] (1 % to 100 %, V+ ``SPEED 1`` to ``100``)."""
     try:
         k = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"speed {text!r} is not a number") from None
-    if not 0 < k <= 1:
-        raise argparse.ArgumentTypeError(f"speed {text!r} must be in (0, 1]")
+    if not MIN_SPEED <= k <= 1:
+        raise argparse.ArgumentTypeError(
+            f"speed {text!r} must be in {MIN_SPEED:g}..1 (1 % to 100 %, V+ SPEED 1 to 100)"
+        )
     return k
 
 
