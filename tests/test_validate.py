@@ -459,3 +459,19 @@ def test_limit_set_rejects_bad_speed(work, speed):
 def test_limit_set_rejects_bad_payload(work, payload):
     with pytest.raises(ConfigError, match="payload"):
         limit_set(work, payload_kg=payload)
+
+
+def test_pawn_clearance_uses_the_pawn_radius_of_the_cell(work, robot, cell):
+    """A carry set down on c5 is valid with 10 mm pawns; with 30 mm pawns its disc overlaps
+    those of c5's neighbours 50 mm away, and the descent breaks the gap."""
+    lim = limit_set(work)
+    plan = plan_moves(
+        [(place_of(work, "s1,1"), place_of(work, "c5"))], place_of(work, "c5"), cell.dwell_s
+    )
+    traj = replace(time_plan(plan, work, "seed", lim), places=())  # every cell location
+    assert validate(traj, work, lim).ok
+    wide = Workcell.build(robot, replace(cell, pawn_radius_m=0.03))
+    report = validate(traj, wide, lim)
+    assert rules(report) == {"pawn-clearance"}
+    (v,) = report.violations
+    assert v.value == pytest.approx(-cell.pawn_height_m, abs=1e-9)
