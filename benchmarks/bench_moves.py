@@ -1,4 +1,4 @@
-"""Per-move benchmark of the timing methods over all (slot, circle) jobs (issue 4).
+"""Per-move benchmark of the timing methods over all (slot, circle) jobs (docs/timing.md).
 
 A move is one job's carrying part: magnet on at the slot (dwell), the carrying leg to the
 circle, magnet off (dwell) — pick at rest to place at rest. For each method: mean and worst

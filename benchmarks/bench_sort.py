@@ -1,4 +1,4 @@
-"""Sort benchmark over every terminal 3×3 board (issue 5): report's order vs the MILP's.
+"""Sort benchmark over every terminal 3×3 board (docs/sequencing.md): report's order vs the MILP's.
 
 For each board: the cycle of the report's sort (c1 … c9, each storage row refilled in slot
 order) and of the optimal one (order and slots by the CasADi MILP), both from one move-time

@@ -217,7 +217,7 @@ class Robot:
 
 @dataclass(frozen=True)
 class Cell:
-    """The pick-and-place cell, positions in the cell frame (SPEC §2).
+    """The pick-and-place cell, positions in the cell frame (docs/models.md, the cell).
 
     Attributes:
         name: Short identifier.

@@ -1,4 +1,4 @@
-"""Via-points of every move (SPEC §3) and the joint-space legs between rests.
+"""Via-points of every move (docs/models.md, the jobs) and the joint-space legs between rests.
 
 A job ``pick → place`` becomes: from the current pose to above the pick place at clearance
 height, vertical descent, magnet on with its dwell, vertical rise, transit, vertical descent,

@@ -1,4 +1,4 @@
-"""The seed strategy (SPEC §4): stop-and-go, joint-interpolated, time-synchronised pieces."""
+"""The seed strategy (docs/models.md): stop-and-go, joint-interpolated, time-synchronised pieces."""
 
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ def trapezoid_time(distance: float, v: float, a: float) -> float:
 
 def line_time(q0, q1, v_max, a_max) -> float:
     """All joints on one joint-space line, the unit path bounded by the most restrictive
-    joint in velocity and, separately, in acceleration (SPEC §4's synchronised MOVE)."""
+    joint in velocity and, separately, in acceleration (V+'s synchronised MOVE)."""
     d = np.abs(np.asarray(q1, dtype=float) - np.asarray(q0, dtype=float))
     moving = d > 1e-15
     vs = np.min(np.asarray(v_max)[moving] / d[moving])

@@ -1,4 +1,4 @@
-"""Cell locations, frames and reachability (SPEC §2)."""
+"""Cell locations, frames and reachability (docs/models.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Config loading and validation (SPEC §1–2): every ConfigError path names file and key."""
+"""Config loading and validation (docs/models.md): every ConfigError path names file and key."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Closed-form SCARA kinematics (SPEC §1, report eq. 5–7)."""
+"""Closed-form SCARA kinematics (docs/models.md, report eq. 5–7)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Dense validation (SPEC §4): a valid cycle passes, and each rule fires on its own."""
+"""Dense validation (docs/models.md): a valid cycle passes, and each rule fires on its own."""
 
 from __future__ import annotations
 
@@ -299,7 +299,7 @@ def test_magnet_rest_rule(work, lim):
 
 def test_magnet_rest_through_the_dwell(work, lim):
     # The magnet switches at rest on c5, but during its 0.2 s dwell the tool goes up 20 mm
-    # and back down, at rest again when the dwell ends (SPEC §2: at rest while it switches).
+    # and back down, at rest again when the dwell ends (docs/models.md: at rest while it switches).
     q = work.q_pick["c5"]
     up = trapezoid_line(q, work.q_clear["c5"], lim)
     down = trapezoid_line(work.q_clear["c5"], q, lim)

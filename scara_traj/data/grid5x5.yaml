@@ -1,4 +1,4 @@
-# A 5x5 grid cell for the sort-growth benchmark (issue 7), derived from tictactoe.yaml.
+# A 5x5 grid cell for the sort-growth benchmark (docs/sequencing.md), derived from tictactoe.yaml.
 # SI units: m, rad, s, kg, m/s^2.
 # Reach: every slot and circle is reachable by the Cobra s350 (cobra_s350.yaml) in the
 # lefty configuration; the 13-slot rows (420 mm) pass on either side of the robot, which is
@@ -24,11 +24,11 @@ pawn:
   radius_m: 0.010      # estimate (20 mm pawn in a 35 mm pitch)
   mass_kg: 0.020       # estimate
 clearance_m: 0.020     # report: DEPART 20 (mm above the pick height)
-pawn_gap_m: 0.005      # a carried pawn passes at least this far above every other pawn; SPEC §2
+pawn_gap_m: 0.005      # a carried pawn passes at least this far above every other pawn; docs/models.md
 vertical_drift_m: 0.0005   # below clearance the tool moves vertically only (x/y drift bound)
 magnet:
   output: 97           # report: SIGNAL 97 on, SIGNAL -97 off
   dwell_s: 0.05        # tool at rest at the pawn while the magnet switches; estimate
 retention_accel_m_s2: 12.0   # max horizontal tool acceleration while carrying; estimate
-settle_s: 0.0          # V+ settling wait at each BREAK of the seed strategy (SPEC §4)
+settle_s: 0.0          # V+ settling wait at each BREAK of the seed strategy (docs/models.md)
 start: c13             # start pose: above this location at clearance height

@@ -1,4 +1,4 @@
-# The tic-tac-toe cell of the report (SPEC §2). SI units: m, rad, s, kg, m/s^2.
+# The tic-tac-toe cell of the report (docs/models.md). SI units: m, rad, s, kg, m/s^2.
 # Cell frame: origin at player 1's first pawn s1,1; x along player 1's storage row;
 # y towards player 2's first pawn; z up from the table.
 name: tictactoe
@@ -13,18 +13,18 @@ storage:
 grid:
   size: 3              # 3x3 circles (report Table 1)
   pitch_m: 0.050       # report §2.1
-  x0_m: 0.020          # the report gives none; centres the grid on the storage rows (SPEC §2)
+  x0_m: 0.020          # the report gives none; centres the grid on the storage rows (docs/models.md)
   y0_m: 0.0735         # report §2.1: 73.5 mm from storage row 1
 pawn:
   height_m: 0.008      # estimate; picked at its top
   radius_m: 0.010      # estimate (20 mm pawn in a 35 mm pitch)
   mass_kg: 0.020       # estimate
 clearance_m: 0.020     # report: DEPART 20 (mm above the pick height)
-pawn_gap_m: 0.005      # a carried pawn passes at least this far above every other pawn; SPEC §2
+pawn_gap_m: 0.005      # a carried pawn passes at least this far above every other pawn; docs/models.md
 vertical_drift_m: 0.0005   # below clearance the tool moves vertically only (x/y drift bound)
 magnet:
   output: 97           # report: SIGNAL 97 on, SIGNAL -97 off
   dwell_s: 0.05        # tool at rest at the pawn while the magnet switches; estimate
 retention_accel_m_s2: 12.0   # max horizontal tool acceleration while carrying; estimate
-settle_s: 0.0          # V+ settling wait at each BREAK of the seed strategy (SPEC §4)
+settle_s: 0.0          # V+ settling wait at each BREAK of the seed strategy (docs/models.md)
 start: c5              # start pose: above this location at clearance height

@@ -1,4 +1,4 @@
-"""The report's stop-and-go strategy (the baseline of every comparison, SPEC §4).
+"""The report's stop-and-go strategy (the baseline of every comparison, docs/models.md).
 
 Every piece of a leg — rise, transit, descent — is a separate V+ ``MOVE`` followed by
 ``BREAK``: rest to rest, joint-interpolated and time-synchronised, with a trapezoidal velocity

@@ -10,7 +10,7 @@ A leg ``rise → transit → descent`` becomes one C¹ path q(s) in joint space:
 
 The lines' parameter lengths are chosen so that dq/ds is continuous at the junctions, so a
 time parametrisation with continuous ṡ has continuous joint velocities. The corner is thereby
-rounded only above the clearance height, as SPEC §2 requires.
+rounded only above the clearance height, as the cell's vertical rule requires (docs/models.md).
 """
 
 from __future__ import annotations
@@ -132,7 +132,7 @@ def leg_path(
 
     With ``geometry`` and a ``drift_m`` > 0 the transit begins (and ends) below clearance
     height, as low as keeps the tool's x/y drift below clearance within ``drift_m``: J1 and
-    J2 start moving while the quill is still rising (SPEC §2 allows that drift).
+    J2 start moving while the quill is still rising (the cell's vertical-drift bound allows that).
 
     Args:
         leg: The leg (its kinds and via-points).
