@@ -2,7 +2,7 @@
 
 Locations are named as in the report: circles ``c1`` … ``c9`` (``c(n(i−1)+j)`` at grid row i,
 column j, Table 1) and storage slots ``s1,1`` … ``s2,5`` (player, slot). The robot frame has its
-origin on the J1 axis at table height; the cell frame is SPEC §2's.
+origin on the J1 axis at table height; the cell frame is that of docs/models.md.
 """
 
 from __future__ import annotations
@@ -144,9 +144,13 @@ def check_pawn_spacing(cell: Cell) -> None:
     dist = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
     dist[np.tril_indices(len(locs))] = np.inf  # each pair once, no location with itself
     need = 2.0 * cell.pawn_radius_m + PAWN_MARGIN_M
-    i, j = np.unravel_index(int(np.argmin(dist)), dist.shape)
-    if dist[i, j] >= need - _SPACING_TOLERANCE_M:
+    closest = float(dist.min())
+    if closest >= need - _SPACING_TOLERANCE_M:
         return
+    # The first pair (in location order) of the closest distance, rounding aside: c1 and c2
+    # rather than whichever pair of a regular row rounds lowest.
+    first = int(np.argmax(dist.ravel() <= closest + _SPACING_TOLERANCE_M))
+    i, j = np.unravel_index(first, dist.shape)
     a, b = locs[i], locs[j]
     if a.kind == b.kind == "circle":
         key = "grid.pitch_m"

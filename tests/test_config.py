@@ -13,6 +13,7 @@ from conftest import CONFIGS, load_config_dict
 
 from scara_traj.config import (
     JOINT_NAMES,
+    ConfigLoader,
     JointLimits,
     cell_from_dict,
     load_cell,
@@ -639,6 +640,87 @@ def test_file_nan_and_inf_literals(tmp_path):
         ConfigError, match=expect("nan.yaml", "joints.J3.acceleration", "must be finite (got inf)")
     ):
         load_robot(bad)
+
+
+# Numbers as people write them (YAML 1.2): PyYAML alone reads 1e-6 and 1E300 as strings.
+
+
+@pytest.mark.parametrize(
+    ("text", "value"),
+    [
+        ("1e-6", 1e-6),
+        ("1E300", 1e300),
+        ("-2.5e+3", -2500.0),
+        ("2.5e3", 2500.0),
+        ("1.0e-9", 1e-9),
+        ("+1e2", 100.0),
+        (".5", 0.5),
+        (".5e1", 5.0),
+        ("1.", 1.0),
+        ("1_000.0", 1000.0),
+        ("1e400", math.inf),
+        ("-1e400", -math.inf),
+    ],
+)
+def test_yaml_numbers_load_as_numbers(text, value):
+    data = yaml.load(f"v: {text}\n", Loader=ConfigLoader)
+    assert isinstance(data["v"], float) and data["v"] == value
+
+
+@pytest.mark.parametrize(
+    ("text", "value"),
+    [("10", 10), ("0x10", 16), ("1e3x", "1e3x"), ("e3", "e3"), ("1e", "1e"), ("'1e-6'", "1e-6")],
+)
+def test_yaml_other_scalars_are_unchanged(text, value):
+    data = yaml.load(f"v: {text}\n", Loader=ConfigLoader)
+    assert data["v"] == value and type(data["v"]) is type(value)
+
+
+def _cell_file_with(tmp_path, key_line: str, replacement: str):
+    text = (CONFIGS / CELL).read_text(encoding="utf-8")
+    assert key_line in text
+    path = tmp_path / "cell.yaml"
+    path.write_text(text.replace(key_line, replacement), encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("written", "message"),
+    [
+        ("1e-6", "must be >= 0.001 (got 1e-06)"),  # the docs' old example: now the range
+        ("1e300", "must be <= 1000 (got 1e+300)"),
+        ("1E300", "must be <= 1000 (got 1e+300)"),
+        ("1e400", "must be finite (got inf)"),
+        ("-1e400", "must be finite (got -inf)"),
+        ("-1e-6", "must be >= 0.001 (got -1e-06)"),
+        ("1e-400", "must be >= 0.001 (got 0)"),
+    ],
+)
+def test_exponent_numbers_in_a_file_get_the_range_message(tmp_path, written, message):
+    path = _cell_file_with(
+        tmp_path, "retention_accel_m_s2: 12.0", f"retention_accel_m_s2: {written}"
+    )
+    with pytest.raises(ConfigError) as info:
+        load_cell(path)
+    assert str(info.value) == f"cell.yaml: retention_accel_m_s2 {message}"
+
+
+@pytest.mark.parametrize("written", ["1.2e1", "12e0", "1.2E+1", "120e-1"])
+def test_exponent_numbers_in_a_file_load(tmp_path, written):
+    path = _cell_file_with(
+        tmp_path, "retention_accel_m_s2: 12.0", f"retention_accel_m_s2: {written}"
+    )
+    assert load_cell(path).retention_accel_m_s2 == pytest.approx(12.0, rel=1e-15)
+
+
+def test_exponent_numbers_in_a_robot_file(tmp_path):
+    text = (CONFIGS / ROBOT).read_text(encoding="utf-8")
+    path = tmp_path / "r.yaml"
+    path.write_text(text.replace("jerk: 2500.0", "jerk: 2.5e3"), encoding="utf-8")
+    assert load_robot(path).limits.jerk[0] == 2500.0
+    path.write_text(text.replace("jerk: 2500.0", "jerk: 1e300"), encoding="utf-8")
+    with pytest.raises(ConfigError, match=expect("r.yaml", "joints.J1.jerk", "must be <= 1e+07")):
+        load_robot(path)
 
 
 def test_file_unknown_key_from_text(tmp_path):
