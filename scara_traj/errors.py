@@ -98,7 +98,7 @@ class BudgetError(ScaraTrajError):
 
 
 class LimitViolation(ScaraTrajError):
-    """A trajectory breaks a limit or a rule of SPEC §4.
+    """A trajectory breaks a limit or a rule of validity (docs/models.md).
 
     Attributes:
         rule: Name of the rule (``position``, ``velocity``, ``torque``, ``retention`` ...).
@@ -121,3 +121,17 @@ class LimitViolation(ScaraTrajError):
             f"{rule}{who} limit broken at t={time_s:.4f} s: {value:.6g} {unit} "
             f"(bound {bound:.6g} {unit})"
         )
+
+
+class ExportError(ScaraTrajError):
+    """An export cannot be read back or written: a file that is not a scara-traj CSV, an
+    output folder that exists already and is not empty.
+
+    Attributes:
+        source: The file or folder concerned, as given.
+    """
+
+    def __init__(self, source: str, problem: str) -> None:
+        self.source = source
+        self.problem = problem
+        super().__init__(f"{source} {problem}")

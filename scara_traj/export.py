@@ -1,7 +1,9 @@
-"""Exports of timed trajectories: CSV, JSON, a ROS JointTrajectory-shaped YAML, a V+ program.
+"""Exports of timed trajectories: CSV, JSON, ROS YAML (a JointTrajectory, a FollowJointTrajectory
+goal), a V+ program.
 
-Every function returns text; the CLI writes it atomically. Sampled formats are uniform in
-time at ``rate_hz`` with the last sample exactly at the duration. SI units: s, rad, m.
+Every ``to_*`` function returns text; the CLI writes it atomically (the rosbag, a folder, is
+:mod:`scara_traj.rosbag`). Sampled formats are uniform in time at ``rate_hz`` with the last
+sample exactly at the duration. SI units: s, rad, m.
 """
 
 from __future__ import annotations
@@ -10,15 +12,19 @@ import csv
 import io
 import json
 import math
-from collections.abc import Mapping
-from typing import Any
+import os
+import re
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, TextIO
 
 import numpy as np
 import yaml
 
 from scara_traj.cell import Workcell
 from scara_traj.config import JOINT_NAMES
-from scara_traj.errors import InvalidMoveError
+from scara_traj.errors import ExportError, InvalidMoveError
 from scara_traj.planner import Dwell, Leg, Plan
 from scara_traj.trajectory import Samples, Trajectory
 from scara_traj.validate import LimitSet
@@ -39,9 +45,36 @@ CSV_COLUMNS: tuple[str, ...] = (
     "qdd4",
     "magnet",
 )
+"""Columns of :func:`to_csv`, in order; ``qN`` is joint JN (J3, the quill, in metres)."""
+
+_JOINT_UNITS = ("rad", "rad", "m", "rad")
+CSV_UNITS: Mapping[str, str] = MappingProxyType(
+    {
+        "t": "s",
+        **{f"q{j + 1}": u for j, u in enumerate(_JOINT_UNITS)},
+        **{f"qd{j + 1}": f"{u}/s" for j, u in enumerate(_JOINT_UNITS)},
+        **{f"qdd{j + 1}": f"{u}/s^2" for j, u in enumerate(_JOINT_UNITS)},
+        "magnet": "1 = on, 0 = off",
+    }
+)
+"""The unit of every column of :data:`CSV_COLUMNS` (the ``units`` of :func:`metadata`)."""
+
+GOAL_POSITION_TOLERANCE: tuple[float, ...] = (0.001, 0.001, 0.0002, 0.002)
+"""Default ``goal_tolerance`` positions of :func:`to_ros_goal`, J1..J4 [rad, rad, m, rad]."""
+
+PATH_POSITION_TOLERANCE: tuple[float, ...] = (0.02, 0.02, 0.002, 0.05)
+"""Default ``path_tolerance`` positions of :func:`to_ros_goal`, J1..J4 [rad, rad, m, rad]."""
+
+_META_LINE = re.compile(r"#\s*([A-Za-z_][A-Za-z0-9_]*):\s?(.*)")
 
 
-def _samples(traj: Trajectory, rate_hz: float) -> Samples:
+def uniform_samples(traj: Trajectory, rate_hz: float) -> Samples:
+    """The samples every sampled export writes: uniform at ``rate_hz``, both ends included.
+
+    Raises:
+        InvalidMoveError: for a rate outside 1..100000 Hz or a zero-duration trajectory.
+        BudgetError: when the samples would exceed the sample budget.
+    """
     if not (math.isfinite(rate_hz) and 1.0 <= rate_hz <= 1e5):
         raise InvalidMoveError(f"rate must be in 1..100000 Hz (got {rate_hz!r})")
     if traj.duration_s <= 0.0:
@@ -50,7 +83,11 @@ def _samples(traj: Trajectory, rate_hz: float) -> Samples:
 
 
 def metadata(traj: Trajectory, work: Workcell, limits: LimitSet) -> dict[str, Any]:
-    """What a reader needs to interpret an export: robot, cell, method, limits, events."""
+    """What a reader needs to interpret an export: robot, cell, method, units, limits, events.
+
+    ``units`` names the unit of every CSV column (:data:`CSV_UNITS`); in JSON, ``q`` row
+    entry ``j`` is column ``q{j+1}``.
+    """
     lim = limits.joints
     return {
         "robot": work.robot.name,
@@ -60,7 +97,7 @@ def metadata(traj: Trajectory, work: Workcell, limits: LimitSet) -> dict[str, An
         "payload_kg": limits.payload_kg,
         "duration_s": traj.duration_s,
         "joint_names": list(JOINT_NAMES),
-        "units": {"t": "s", "q": ["rad", "rad", "m", "rad"]},
+        "units": dict(CSV_UNITS),
         "limits": {
             "position_min": lim.position_min.tolist(),
             "position_max": lim.position_max.tolist(),
@@ -77,41 +114,140 @@ def metadata(traj: Trajectory, work: Workcell, limits: LimitSet) -> dict[str, An
     }
 
 
+# --------------------------------------------------------------------------------------------
+# CSV
+
+
 def to_csv(traj: Trajectory, rate_hz: float = 1000.0, meta: Mapping[str, Any] | None = None) -> str:
     """Uniformly sampled CSV with the columns of :data:`CSV_COLUMNS`.
 
-    ``#`` comment lines with metadata (JSON values) come first when ``meta`` is given.
+    Layout: the column-name line first (so ``numpy.genfromtxt(path, delimiter=",",
+    names=True)`` and ``pandas.read_csv(path, comment="#")`` name the columns), then ``#``
+    lines ``# key: <JSON value>`` — always ``units`` (:data:`CSV_UNITS`), then the other keys
+    of ``meta`` but ``events`` (the magnet column carries them) — then one row per sample.
     """
-    s = _samples(traj, rate_hz)
+    s = uniform_samples(traj, rate_hz)
     buf = io.StringIO()
-    for key, value in (meta or {}).items():
-        if key != "events":
-            buf.write(f"# {key}: {json.dumps(value)}\n")
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(CSV_COLUMNS)
-    data = np.column_stack([s.t, s.q, s.qd, s.qdd, s.magnet.astype(float)])
-    for row in data:
-        w.writerow([repr(float(x)) for x in row[:-1]] + [int(row[-1])])
+    buf.write(f"# units: {json.dumps(dict(CSV_UNITS))}\n")
+    for key, value in (meta or {}).items():
+        if key not in ("events", "units"):
+            buf.write(f"# {key}: {json.dumps(value)}\n")
+    data = np.column_stack([s.t, s.q, s.qd, s.qdd])
+    for row, on in zip(data, s.magnet, strict=True):
+        w.writerow([repr(float(x)) for x in row] + [int(on)])
     return buf.getvalue()
 
 
-def read_csv(text: str) -> Samples:
-    """Read back a CSV written by :func:`to_csv` (comment lines skipped).
+CsvSource = str | os.PathLike[str] | TextIO
+"""What :func:`read_csv` reads: a path, a text file object, or CSV text (a ``str`` with a
+newline in it)."""
+
+
+def _csv_text(source: CsvSource) -> tuple[str, str]:
+    """(name for messages, text) of a CSV source."""
+    if hasattr(source, "read"):
+        name = str(getattr(source, "name", "<file object>"))
+        try:
+            text = source.read()  # type: ignore[union-attr]
+        except (OSError, UnicodeDecodeError) as err:
+            raise ExportError(name, f"cannot be read ({type(err).__name__})") from None
+        if not isinstance(text, str):
+            raise ExportError(name, "is a binary file object: open the CSV in text mode")
+        return name, text
+    if isinstance(source, str) and "\n" in source:
+        return "<CSV text>", source
+    try:
+        path = Path(os.fspath(source))
+    except TypeError:
+        raise ExportError(
+            repr(source), "is neither a path, a text file object nor CSV text"
+        ) from None
+    name = os.fspath(source)
+    if not name.strip():
+        raise ExportError("the CSV file name", "is empty")
+    try:
+        return name, path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ExportError(name, "does not exist") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ExportError(name, f"cannot be read ({type(err).__name__})") from None
+
+
+def read_csv_with_metadata(source: CsvSource) -> tuple[Samples, dict[str, Any]]:
+    """Read back a CSV written by :func:`to_csv`, and its ``#`` metadata lines.
+
+    Args:
+        source: A path (``str`` or path-like), a text file object, or the CSV text itself (a
+            ``str`` containing a newline: how earlier versions were called).
+
+    Returns:
+        The samples (``qddd`` zero: the CSV has no jerk) and the metadata, ``{key: value}``
+        with the JSON values decoded (a value that is not JSON is kept as its text).
 
     Raises:
-        InvalidMoveError: when the header is not the expected one.
+        ExportError: naming the file, when it cannot be read, its first non-comment line is
+            not :data:`CSV_COLUMNS`, or a row is not 14 numbers.
     """
-    lines = [ln for ln in text.splitlines() if ln and not ln.startswith("#")]
-    rows = list(csv.reader(lines))
-    if not rows or tuple(rows[0]) != CSV_COLUMNS:
-        raise InvalidMoveError(f"not a scara-traj CSV: header must be {','.join(CSV_COLUMNS)}")
-    a = np.array(rows[1:], dtype=float)
-    return Samples(a[:, 0], a[:, 1:5], a[:, 5:9], a[:, 9:13], np.zeros((len(a), 4)), a[:, 13] > 0.5)
+    name, text = _csv_text(source)
+    meta: dict[str, Any] = {}
+    header: list[str] | None = None
+    rows: list[list[float]] = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        if not line.strip():
+            continue
+        if line.startswith("#"):
+            m = _META_LINE.fullmatch(line)
+            if m:
+                try:
+                    meta[m.group(1)] = json.loads(m.group(2))
+                except ValueError:
+                    meta[m.group(1)] = m.group(2)
+            continue
+        cells = next(csv.reader([line]))
+        if header is None:
+            header = cells
+            if tuple(cells) != CSV_COLUMNS:
+                raise ExportError(
+                    name,
+                    f"is not a scara-traj CSV: line {number} must be the column names "
+                    f"{','.join(CSV_COLUMNS)} (got {line[:60]!r})",
+                )
+            continue
+        try:
+            values = [float(c) for c in cells]
+        except ValueError:
+            values = []
+        if len(values) != len(CSV_COLUMNS):
+            raise ExportError(
+                name,
+                f"is not a scara-traj CSV: line {number} is not {len(CSV_COLUMNS)} numbers "
+                f"(got {line[:60]!r})",
+            )
+        rows.append(values)
+    if header is None:
+        raise ExportError(name, f"is not a scara-traj CSV: no {','.join(CSV_COLUMNS)} line")
+    a = np.array(rows, dtype=float).reshape(-1, len(CSV_COLUMNS))
+    samples = Samples(
+        a[:, 0], a[:, 1:5], a[:, 5:9], a[:, 9:13], np.zeros((len(a), 4)), a[:, 13] > 0.5
+    )
+    return samples, meta
+
+
+def read_csv(source: CsvSource) -> Samples:
+    """Read back the samples of a CSV written by :func:`to_csv` (see
+    :func:`read_csv_with_metadata` for the sources taken and the errors raised)."""
+    return read_csv_with_metadata(source)[0]
+
+
+# --------------------------------------------------------------------------------------------
+# JSON
 
 
 def to_json(traj: Trajectory, meta: Mapping[str, Any], rate_hz: float = 1000.0) -> str:
     """JSON with the metadata and uniformly sampled ``samples`` (t, q, qd, qdd, magnet)."""
-    s = _samples(traj, rate_hz)
+    s = uniform_samples(traj, rate_hz)
     doc = dict(meta)
     doc["rate_hz"] = rate_hz
     doc["samples"] = {
@@ -124,31 +260,126 @@ def to_json(traj: Trajectory, meta: Mapping[str, Any], rate_hz: float = 1000.0) 
     return json.dumps(doc, indent=1)
 
 
-def to_ros(traj: Trajectory, rate_hz: float = 100.0) -> str:
-    """A ``trajectory_msgs/JointTrajectory``-shaped YAML document.
+# --------------------------------------------------------------------------------------------
+# ROS YAML
 
-    ``points`` carry positions, velocities, accelerations and ``time_from_start`` as
-    ``{sec, nanosec}``; the last point is at the duration.
-    """
-    s = _samples(traj, rate_hz)
-    points = []
-    for i, t in enumerate(s.t):
-        sec = int(math.floor(t))
-        nsec = int(round((t - sec) * 1e9))
-        if nsec >= 1_000_000_000:
-            sec, nsec = sec + 1, nsec - 1_000_000_000
-        points.append(
-            {
-                "positions": [float(v) for v in s.q[i]],
-                "velocities": [float(v) for v in s.qd[i]],
-                "accelerations": [float(v) for v in s.qdd[i]],
-                "effort": [],
-                "time_from_start": {"sec": sec, "nanosec": nsec},
-            }
-        )
-    doc = {"header": {"frame_id": "base_link"}, "joint_names": list(JOINT_NAMES), "points": points}
+
+def ros_duration(t_s: float) -> dict[str, int]:
+    """A ``builtin_interfaces`` Duration/Time ``{sec, nanosec}`` of ``t_s`` >= 0 [s], nanosec
+    rounded and kept in 0..999999999."""
+    sec = int(math.floor(t_s))
+    nsec = int(round((t_s - sec) * 1e9))
+    if nsec >= 1_000_000_000:
+        sec, nsec = sec + 1, nsec - 1_000_000_000
+    return {"sec": sec, "nanosec": nsec}
+
+
+def _trajectory_msg(traj: Trajectory, rate_hz: float) -> dict[str, Any]:
+    """A ``trajectory_msgs/msg/JointTrajectory`` as a plain mapping (stamp zero: start now)."""
+    s = uniform_samples(traj, rate_hz)
+    points = [
+        {
+            "positions": [float(v) for v in s.q[i]],
+            "velocities": [float(v) for v in s.qd[i]],
+            "accelerations": [float(v) for v in s.qdd[i]],
+            "effort": [],
+            "time_from_start": ros_duration(float(t)),
+        }
+        for i, t in enumerate(s.t)
+    ]
+    return {"header": {"frame_id": "base_link"}, "joint_names": list(JOINT_NAMES), "points": points}
+
+
+def _dump(doc: Any) -> str:
     dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
     return yaml.dump(doc, Dumper=dumper, sort_keys=False)
+
+
+def to_ros(traj: Trajectory, rate_hz: float = 100.0) -> str:
+    """A ``trajectory_msgs/JointTrajectory``-shaped YAML document, plus the magnet events.
+
+    ``points`` carry positions, velocities, accelerations and ``time_from_start`` as
+    ``{sec, nanosec}``; the last point is at the duration. ``magnet_events`` (not a field of
+    the message: drop it before filling one) lists every switch as
+    ``{time_from_start, on, location}``.
+    """
+    doc = _trajectory_msg(traj, rate_hz)
+    doc["magnet_events"] = [
+        {
+            "time_from_start": ros_duration(e.time_s),
+            "on": e.kind == "magnet_on",
+            "location": e.location,
+        }
+        for e in traj.events
+    ]
+    return _dump(doc)
+
+
+def _tolerances(name: str, position: Sequence[float]) -> list[dict[str, Any]]:
+    """One ``control_msgs/msg/JointTolerance`` per joint (velocity, acceleration 0: default)."""
+    pos = [float(v) for v in position]
+    if len(pos) != len(JOINT_NAMES):
+        raise InvalidMoveError(f"{name} needs one value per joint J1..J4 (got {len(pos)})")
+    if not all(math.isfinite(v) and v >= 0 for v in pos):
+        raise InvalidMoveError(f"{name} must be finite and >= 0 (got {pos})")
+    return [
+        {"name": j, "position": p, "velocity": 0.0, "acceleration": 0.0}
+        for j, p in zip(JOINT_NAMES, pos, strict=True)
+    ]
+
+
+def to_ros_goal(
+    traj: Trajectory,
+    rate_hz: float = 100.0,
+    goal_position_tolerance: Sequence[float] = GOAL_POSITION_TOLERANCE,
+    path_position_tolerance: Sequence[float] = PATH_POSITION_TOLERANCE,
+    goal_time_tolerance_s: float = 0.1,
+) -> str:
+    """A ``control_msgs/action/FollowJointTrajectory`` goal as YAML, for
+    ``ros2 action send_goal <controller>/follow_joint_trajectory
+    control_msgs/action/FollowJointTrajectory "$(cat goal.yaml)"``.
+
+    The document holds only fields of the goal: ``trajectory`` (as :func:`to_ros`, without
+    the magnet), ``path_tolerance`` and ``goal_tolerance`` (one ``JointTolerance`` per joint;
+    velocity and acceleration tolerances 0, i.e. the controller's defaults) and
+    ``goal_time_tolerance``. The magnet events, which a joint trajectory controller does not
+    drive, are ``#`` comment lines ``# magnet: {"time_s", "on", "location"}`` at the top.
+
+    Args:
+        traj: The timed trajectory.
+        rate_hz: Sampling rate of the trajectory points [Hz].
+        goal_position_tolerance: Final position tolerance, J1..J4 [rad, rad, m, rad].
+        path_position_tolerance: Tracking tolerance along the way, J1..J4 [rad, rad, m, rad].
+        goal_time_tolerance_s: How late the goal may be reached [s].
+
+    Raises:
+        InvalidMoveError: for a bad rate, a zero-duration trajectory or a bad tolerance.
+    """
+    if not (math.isfinite(goal_time_tolerance_s) and goal_time_tolerance_s >= 0):
+        raise InvalidMoveError(
+            f"goal time tolerance must be finite and >= 0 s (got {goal_time_tolerance_s!r})"
+        )
+    doc = {
+        "trajectory": _trajectory_msg(traj, rate_hz),
+        "path_tolerance": _tolerances("path tolerance", path_position_tolerance),
+        "goal_tolerance": _tolerances("goal tolerance", goal_position_tolerance),
+        "goal_time_tolerance": ros_duration(goal_time_tolerance_s),
+    }
+    head = [
+        "# control_msgs/action/FollowJointTrajectory goal generated by scara-traj; SI units.\n",
+        "# The magnet is not part of the goal; switch it at these times from the start:\n",
+    ]
+    head += [
+        "# magnet: "
+        + json.dumps({"time_s": e.time_s, "on": e.kind == "magnet_on", "location": e.location})
+        + "\n"
+        for e in traj.events
+    ]
+    return "".join(head) + _dump(doc)
+
+
+# --------------------------------------------------------------------------------------------
+# V+
 
 
 def _vplus_name(name: str) -> str:

@@ -12,14 +12,19 @@ import yaml
 
 from scara_traj.config import JOINT_NAMES
 from scara_traj.cycle import time_cycle
-from scara_traj.errors import InvalidMoveError
+from scara_traj.errors import ExportError, InvalidMoveError
 from scara_traj.export import (
     CSV_COLUMNS,
+    CSV_UNITS,
+    GOAL_POSITION_TOLERANCE,
+    PATH_POSITION_TOLERANCE,
     metadata,
     read_csv,
+    read_csv_with_metadata,
     to_csv,
     to_json,
     to_ros,
+    to_ros_goal,
     to_vplus,
 )
 from scara_traj.planner import Dwell
@@ -69,9 +74,11 @@ def test_csv_header_metadata_and_last_time(traj, meta):
     lines = text.splitlines()
     comments = [ln for ln in lines if ln.startswith("#")]
     body = [ln for ln in lines if not ln.startswith("#")]
-    # Comment lines come first, then the header row, exactly the columns.
-    assert lines[: len(comments)] == comments
-    assert body[0].split(",") == list(CSV_COLUMNS)
+    # The column names come first (numpy and pandas take the names from the first line),
+    # then the comment lines, then the rows.
+    assert lines[0].split(",") == list(CSV_COLUMNS)
+    assert lines[1 : 1 + len(comments)] == comments
+    assert body[0] == lines[0]
     assert len(body) - 1 == len(traj.sample_uniform(1000).t)
     parsed = {}
     for ln in comments:
@@ -83,9 +90,79 @@ def test_csv_header_metadata_and_last_time(traj, meta):
     assert parsed["method"] == "seed"
     assert parsed["duration_s"] == traj.duration_s
     assert parsed["limits"]["velocity"] == meta["limits"]["velocity"]
+    assert "events" not in parsed
     last_t = float(body[-1].split(",")[0])
     assert last_t == traj.duration_s
     assert float(body[1].split(",")[0]) == 0.0
+
+
+def test_csv_units_cover_every_column(traj, meta):
+    assert list(CSV_UNITS) == list(CSV_COLUMNS)
+    assert meta["units"] == dict(CSV_UNITS)
+    assert CSV_UNITS["q3"] == "m" and CSV_UNITS["qd3"] == "m/s" and CSV_UNITS["qdd3"] == "m/s^2"
+    assert CSV_UNITS["q1"] == "rad" and CSV_UNITS["qd4"] == "rad/s"
+    for text in (to_csv(traj, 50, meta), to_csv(traj, 50)):  # with and without metadata
+        _, back = read_csv_with_metadata(text)
+        assert back["units"] == dict(CSV_UNITS)
+
+
+@pytest.mark.parametrize("with_meta", [True, False])
+def test_csv_loads_in_numpy_with_named_columns(tmp_path, traj, meta, with_meta):
+    path = tmp_path / "run.csv"
+    path.write_text(to_csv(traj, 200, meta if with_meta else None), encoding="utf-8")
+    a = np.genfromtxt(path, delimiter=",", names=True)
+    assert a.dtype.names == CSV_COLUMNS
+    ref = traj.sample_uniform(200)
+    assert a.shape == ref.t.shape
+    np.testing.assert_allclose(a["t"], ref.t, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(a["q3"], ref.q[:, 2], rtol=1e-12, atol=0)
+    np.testing.assert_allclose(a["qdd2"], ref.qdd[:, 1], rtol=1e-12, atol=0)
+    np.testing.assert_array_equal(a["magnet"] == 1, ref.magnet)
+
+
+def test_read_csv_from_path_file_object_and_text(tmp_path, traj, meta):
+    text = to_csv(traj, 100, meta)
+    path = tmp_path / "run.csv"
+    path.write_text(text, encoding="utf-8")
+    ref = traj.sample_uniform(100)
+    with open(path, encoding="utf-8") as f:
+        from_file = read_csv_with_metadata(f)
+    for samples, back in (
+        read_csv_with_metadata(path),
+        read_csv_with_metadata(str(path)),
+        from_file,
+        read_csv_with_metadata(text),
+    ):
+        np.testing.assert_allclose(samples.q, ref.q, rtol=1e-12, atol=0)
+        np.testing.assert_array_equal(samples.magnet, ref.magnet)
+        for key in ("robot", "method", "duration_s", "limits", "joint_names", "units"):
+            assert back[key] == meta[key], key
+    assert read_csv(path).t[-1] == traj.duration_s
+
+
+def test_read_csv_errors_name_the_file(tmp_path, traj):
+    wrong = tmp_path / "other.csv"
+    wrong.write_text("a,b,c\n1,2,3\n", encoding="utf-8")
+    with pytest.raises(ExportError, match=r"other\.csv.*not a scara-traj CSV"):
+        read_csv(wrong)
+    with pytest.raises(ExportError, match="missing.csv does not exist"):
+        read_csv(tmp_path / "missing.csv")
+    with pytest.raises(ExportError, match="folder|cannot be read"):
+        read_csv(tmp_path)
+    ragged = tmp_path / "ragged.csv"
+    ragged.write_text(to_csv(traj, 20) + "1.0,2.0\n", encoding="utf-8")
+    with pytest.raises(
+        ExportError, match=r"ragged\.csv is not a scara-traj CSV: line \d+ is not 14 numbers"
+    ):
+        read_csv(ragged)
+    binary = tmp_path / "bin.csv"
+    binary.write_bytes(b"\xff\xfe\x00")
+    with pytest.raises(ExportError, match="bin.csv cannot be read"):
+        read_csv(binary)
+    with open(wrong, "rb") as f, pytest.raises(ExportError, match="text mode"):
+        read_csv(f)  # type: ignore[arg-type]
+    for err in (ExportError("x", "y"),):
+        assert str(err) == "x y"
 
 
 def test_csv_without_metadata_starts_with_header(traj):
@@ -98,10 +175,12 @@ def test_csv_without_metadata_starts_with_header(traj):
 
 
 def test_read_csv_rejects_other_headers():
-    with pytest.raises(InvalidMoveError):
+    with pytest.raises(ExportError, match="not a scara-traj CSV"):
         read_csv("a,b,c\n1,2,3\n")
-    with pytest.raises(InvalidMoveError):
+    with pytest.raises(ExportError, match="file name is empty"):
         read_csv("")
+    with pytest.raises(ExportError, match="no t,q1"):
+        read_csv("# only: 1\n\n")
 
 
 @pytest.mark.parametrize("rate", [0.0, math.nan, -5.0, math.inf])
@@ -112,6 +191,8 @@ def test_bad_rate_raises(traj, meta, rate):
         to_json(traj, meta, rate)
     with pytest.raises(InvalidMoveError):
         to_ros(traj, rate)
+    with pytest.raises(InvalidMoveError):
+        to_ros_goal(traj, rate)
 
 
 # --------------------------------------------------------------------------- JSON
@@ -166,6 +247,63 @@ def test_ros_yaml(traj, rate):
     assert abs(times[-1] - traj.duration_s) <= 1e-9
     ref = traj.sample_uniform(rate)
     np.testing.assert_allclose(np.array([p["positions"] for p in pts]), ref.q, rtol=1e-12)
+
+
+def _seconds(d) -> float:
+    assert isinstance(d["sec"], int) and isinstance(d["nanosec"], int)
+    assert 0 <= d["nanosec"] < 1_000_000_000
+    return d["sec"] + d["nanosec"] * 1e-9
+
+
+def test_ros_yaml_magnet_events(traj):
+    doc = yaml.safe_load(to_ros(traj, 20.0))
+    events = doc["magnet_events"]
+    assert len(events) == len(traj.events) > 0
+    for got, ev in zip(events, traj.events, strict=True):
+        assert abs(_seconds(got["time_from_start"]) - ev.time_s) <= 1e-9
+        assert got["on"] is (ev.kind == "magnet_on")
+        assert got["location"] == ev.location
+    assert [e["on"] for e in events[:2]] == [True, False]
+
+
+def test_ros_goal(traj):
+    text = to_ros_goal(traj, 20.0, goal_time_tolerance_s=0.25)
+    doc = yaml.safe_load(text)
+    # Only fields of control_msgs/action/FollowJointTrajectory's goal.
+    assert set(doc) == {"trajectory", "path_tolerance", "goal_tolerance", "goal_time_tolerance"}
+    ros = yaml.safe_load(to_ros(traj, 20.0))
+    del ros["magnet_events"]
+    assert doc["trajectory"] == ros
+    assert _seconds(doc["goal_time_tolerance"]) == pytest.approx(0.25, abs=1e-9)
+    for key, ref in (
+        ("goal_tolerance", GOAL_POSITION_TOLERANCE),
+        ("path_tolerance", PATH_POSITION_TOLERANCE),
+    ):
+        tol = doc[key]
+        assert [x["name"] for x in tol] == list(JOINT_NAMES)
+        assert [x["position"] for x in tol] == list(ref)
+        assert set(tol[0]) == {"name", "position", "velocity", "acceleration"}
+    # The magnet events are comment lines, in order, with their times.
+    lines = [ln for ln in text.splitlines() if ln.startswith("# magnet: ")]
+    got = [json.loads(ln[len("# magnet: ") :]) for ln in lines]
+    assert [(g["time_s"], g["on"], g["location"]) for g in got] == [
+        (e.time_s, e.kind == "magnet_on", e.location) for e in traj.events
+    ]
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"goal_position_tolerance": (0.1, 0.1, 0.1)},
+        {"path_position_tolerance": (0.1, -0.1, 0.1, 0.1)},
+        {"goal_position_tolerance": (0.1, math.nan, 0.1, 0.1)},
+        {"goal_time_tolerance_s": -1.0},
+        {"goal_time_tolerance_s": math.inf},
+    ],
+)
+def test_ros_goal_bad_tolerances(traj, kwargs):
+    with pytest.raises(InvalidMoveError, match="tolerance"):
+        to_ros_goal(traj, 20.0, **kwargs)
 
 
 # --------------------------------------------------------------------------- V+
