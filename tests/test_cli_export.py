@@ -5,12 +5,13 @@ from __future__ import annotations
 import json
 import os
 
+import numpy as np
 import pytest
 import yaml
 
 from scara_traj.cli import main
 from scara_traj.cli.common import OutputError, write_atomic
-from scara_traj.export import CSV_COLUMNS, read_csv
+from scara_traj.export import CSV_COLUMNS, CSV_UNITS, read_csv
 
 MOVES = "5 1 9 3 7"
 BASE = ["export", "--method", "seed", "--moves", MOVES]
@@ -23,7 +24,7 @@ def _run(capsys, *args: str) -> tuple[int, str, str]:
 
 
 def _duration(path) -> float:
-    return float(read_csv(path.read_text(encoding="utf-8")).t[-1])
+    return float(read_csv(path).t[-1])
 
 
 def _meta(path) -> dict:
@@ -44,7 +45,7 @@ def both_csv(tmp_path_factory):
 
 
 def test_export_csv_rereads(both_csv):
-    s = read_csv(both_csv.read_text(encoding="utf-8"))
+    s = read_csv(both_csv)
     assert len(s.t) > 1000
     assert s.t[0] == 0.0
     assert s.magnet.any()
@@ -54,6 +55,7 @@ def test_export_csv_rereads(both_csv):
     assert meta["moves"] == [5, 1, 9, 3, 7]
     assert meta["duration_s"] == s.t[-1]
     assert meta["speed"] == 1.0
+    assert meta["units"] == dict(CSV_UNITS)
 
 
 def test_export_prints_one_summary_line(tmp_path, capsys):
@@ -65,12 +67,16 @@ def test_export_prints_one_summary_line(tmp_path, capsys):
 
 
 def _check_format(path, fmt: str) -> None:
+    if fmt == "rosbag":
+        assert sorted(p.suffix for p in path.iterdir()) == [".mcap", ".yaml"]
+        return
     text = path.read_text(encoding="utf-8")
     if fmt == "csv":
-        assert [ln for ln in text.splitlines() if not ln.startswith("#")][0] == ",".join(
-            CSV_COLUMNS
-        )
-        assert len(read_csv(text).t) > 10
+        assert text.splitlines()[0] == ",".join(CSV_COLUMNS)
+        assert len(read_csv(path).t) > 10
+        table = np.genfromtxt(path, delimiter=",", names=True)
+        assert table.dtype.names == CSV_COLUMNS
+        assert len(table) == len(read_csv(path).t)
     elif fmt == "json":
         doc = json.loads(text)
         assert doc["method"] == "seed"
@@ -79,6 +85,13 @@ def _check_format(path, fmt: str) -> None:
         doc = yaml.safe_load(text)
         assert doc["joint_names"] == ["J1", "J2", "J3", "J4"]
         assert len(doc["points"]) > 10
+        assert len(doc["magnet_events"]) == 2 * 2 * 5  # on and off, 5 pawns each way
+    elif fmt == "ros-goal":
+        doc = yaml.safe_load(text)
+        assert doc["trajectory"]["joint_names"] == ["J1", "J2", "J3", "J4"]
+        assert len(doc["trajectory"]["points"]) > 10
+        assert [x["name"] for x in doc["goal_tolerance"]] == ["J1", "J2", "J3", "J4"]
+        assert text.count("# magnet: ") == 2 * 2 * 5
     else:
         assert text.startswith(".PROGRAM game()")
         assert ".PROGRAM sort()" in text
@@ -98,17 +111,18 @@ def _check_format(path, fmt: str) -> None:
         ("a.pg", "vplus"),
         ("a.txt", "csv"),
         ("noext", "csv"),
+        ("bag/", "rosbag"),
     ],
 )
 def test_format_by_extension(tmp_path, capsys, name, fmt):
     path = tmp_path / name
-    code, out, err = _run(capsys, "--rate", "20", "-o", str(path))
+    code, out, err = _run(capsys, "--rate", "20", "-o", f"{tmp_path}/{name}")
     assert code == 0, err
     assert f"({fmt})" in out
     _check_format(path, fmt)
 
 
-@pytest.mark.parametrize("fmt", ["csv", "json", "ros", "vplus"])
+@pytest.mark.parametrize("fmt", ["csv", "json", "ros", "ros-goal", "rosbag", "vplus"])
 def test_format_option_overrides_extension(tmp_path, capsys, fmt):
     path = tmp_path / "out.dat.json"  # the extension says json; --format wins
     code, out, err = _run(capsys, "--rate", "20", "--format", fmt, "-o", str(path))

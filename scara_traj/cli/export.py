@@ -1,17 +1,20 @@
-"""``scara-traj export``: a timed game and/or sort as CSV, JSON, ROS YAML or a V+ program."""
+"""``scara-traj export``: a timed game and/or sort as CSV, JSON, ROS YAML (a JointTrajectory or
+a FollowJointTrajectory goal), a ROS 2 bag or a V+ program."""
 
 from __future__ import annotations
 
 import argparse
+import os
 
 from scara_traj.cli.common import add_cycle_args, add_method_arg, load_work, write_atomic
 from scara_traj.cycle import PARTS, time_cycle
-from scara_traj.export import metadata, to_csv, to_json, to_ros, to_vplus
+from scara_traj.export import metadata, to_csv, to_json, to_ros, to_ros_goal, to_vplus
 from scara_traj.game import parse_transcript
+from scara_traj.rosbag import write_rosbag
 from scara_traj.trajectory import concatenate
 from scara_traj.validate import limit_set
 
-FORMATS = ("csv", "json", "ros", "vplus")
+FORMATS = ("csv", "json", "ros", "ros-goal", "rosbag", "vplus")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -23,7 +26,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--format",
         choices=FORMATS,
         default=None,
-        help="output format (default: from the file extension, else csv)",
+        help="output format (default: from the file extension; a name ending in / is a rosbag "
+        "folder; else csv)",
     )
     p.add_argument("--rate", type=float, default=1000.0, help="sampling rate [Hz]")
     add_cycle_args(p, "file to write")
@@ -33,6 +37,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def _format(args: argparse.Namespace) -> str:
     if args.format:
         return args.format
+    if args.output.endswith(("/", os.sep)):
+        return "rosbag"
     ext = args.output.rsplit(".", 1)[-1].lower() if "." in args.output else ""
     return {"json": "json", "yaml": "ros", "yml": "ros", "v2": "vplus", "pg": "vplus"}.get(
         ext, "csv"
@@ -48,12 +54,17 @@ def run(args: argparse.Namespace) -> int:
     meta = metadata(traj, work, limits)
     meta.update(moves=list(moves), part=args.part, board=timed.plan.board)
     fmt = _format(args)
-    if fmt == "csv":
+    text = ""
+    if fmt == "rosbag":
+        write_rosbag(traj, args.output, args.rate, meta=meta)
+    elif fmt == "csv":
         text = to_csv(traj, args.rate, meta)
     elif fmt == "json":
         text = to_json(traj, meta, args.rate)
     elif fmt == "ros":
         text = to_ros(traj, args.rate)
+    elif fmt == "ros-goal":
+        text = to_ros_goal(traj, args.rate)
     else:
         plans = (
             [timed.plan.game]
@@ -66,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
                 plans, ("game", "sort") if args.part != "sort" else ("sort",), strict=False
             )
         )
-    write_atomic(args.output, lambda f: f.write(text))
+    if fmt != "rosbag":
+        write_atomic(args.output, lambda f: f.write(text))
     print(
         f"wrote {args.output} ({fmt}): {args.method} {args.part}, {traj.duration_s:.4f} s, "
         f"{len(traj.events)} magnet events"
