@@ -19,9 +19,12 @@ import yaml
 from conftest import load_config_dict
 
 from scara_traj.budget import MAX_SAMPLES, sample_count
+from scara_traj.cell import Workcell
 from scara_traj.cli import main
-from scara_traj.config import MIN_RATE_LIMIT, MIN_SPEED, load_robot
+from scara_traj.config import CONFIG_DIR, MIN_RATE_LIMIT, MIN_SPEED, load_cell, load_robot
+from scara_traj.cycle import time_cycle
 from scara_traj.errors import BudgetError, ConfigError, ScaraTrajError
+from scara_traj.game import parse_transcript
 from scara_traj.trajectory import PolySegment, SegmentInfo, Trajectory, local_sample_times
 from scara_traj.validate import limit_set
 
@@ -114,7 +117,10 @@ def test_a_j1_effort_at_the_floor_times_within_the_budget(tmp_path: Path) -> Non
     )
     assert rc == 0, err
     rows = out.read_text().count("\n")
-    assert 30_000 < rows < MAX_SAMPLES  # tens of seconds at 1 kHz, not the 8 s at full torque
+    assert 30_000 < rows < MAX_SAMPLES  # tens of seconds at 1 kHz, not the 1.5 s at 30 N·m
+    work = Workcell.build(load_robot(path), load_cell(CONFIG_DIR / "tictactoe.yaml"))
+    timed = time_cycle(work, parse_transcript("5", 3), "seed", limit_set(work), "seed", "seed")
+    assert timed.part("game").duration_s == pytest.approx(42.8, abs=0.05)  # docs/errors.md
 
 
 # --------------------------------------------------------------------------- the budget
