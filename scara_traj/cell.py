@@ -112,11 +112,11 @@ def build_locations(cell: Cell) -> tuple[Location, ...]:
             )
     for player, (x0, y0) in enumerate(cell.storage_rows, start=1):
         for k in range(1, cell.slots_per_player + 1):
-            out.append(
-                Location(
-                    slot_name(player, k), "slot", k, player, x0 + cell.storage_pitch_m * (k - 1), y0
-                )
-            )
+            if cell.storage_xy:  # listed slot by slot (storage.positions)
+                x, y = cell.storage_xy[player - 1][k - 1]
+            else:
+                x, y = x0 + cell.storage_pitch_m * (k - 1), y0
+            out.append(Location(slot_name(player, k), "slot", k, player, x, y))
     return tuple(out)
 
 

@@ -228,6 +228,9 @@ class Cell:
         slots_per_player: Storage slots of each player.
         storage_pitch_m: Slot pitch along x [m].
         storage_rows: Position (x, y) of slot 1 of each player, player 1 first [m].
+        storage_xy: Every slot's (x, y), player 1's then player 2's, in slot order [m], when
+            the config lists them (``storage.positions``: columns, arcs, any arrangement);
+            empty for rows, whose slots follow from ``storage_rows`` and the pitch.
         grid_size: Circles per grid side (3 for tic-tac-toe).
         grid_pitch_m: Circle pitch [m].
         grid_x0_m: x of the first grid row [m].
@@ -269,6 +272,7 @@ class Cell:
     settle_s: float
     start: str
     source: str = field(default="", compare=False)
+    storage_xy: tuple[tuple[tuple[float, float], ...], ...] = ()
 
     @property
     def pick_z_m(self) -> float:
@@ -469,6 +473,30 @@ def robot_from_dict(data: Any, source: str = "robot") -> Robot:
     )
 
 
+def _slot_positions(
+    source: str, reader: _Reader, slots: int
+) -> tuple[tuple[tuple[float, float], ...], ...]:
+    """``storage.positions``: player → list of ``{x_m, y_m}``, ``slots`` of them each."""
+    out = []
+    for player in ("1", "2"):
+        key = player if player in reader.data else int(player)
+        name = f"{reader.path}.{player}"
+        if key not in reader.data:
+            raise ConfigError(source, name, "is missing")
+        reader.used.add(key)
+        items = reader.data[key]
+        if not isinstance(items, list) or len(items) != slots:
+            raise ConfigError(source, name, f"must list {slots} slots as {{x_m, y_m}} mappings")
+        row = []
+        for k, item in enumerate(items, start=1):
+            r = _Reader(source, item, f"{name}.{k}")
+            row.append((r.number("x_m", ge=-10, le=10), r.number("y_m", ge=-10, le=10)))
+            r.finish()
+        out.append(tuple(row))
+    reader.finish()
+    return tuple(out)
+
+
 def cell_from_dict(data: Any, source: str = "cell") -> Cell:
     """Build a validated :class:`Cell` from a parsed YAML mapping.
 
@@ -484,18 +512,24 @@ def cell_from_dict(data: Any, source: str = "cell") -> Cell:
     arm = top.string("arm", choices=ARM_CONFIGS)
     storage = top.section("storage")
     slots = storage.integer("slots", ge=1, le=64)
-    pitch = storage.number("pitch_m", gt=0, le=1)
-    rows_reader = storage.section("rows")
-    rows = []
-    for player in ("1", "2"):
-        key = player if player in rows_reader.data else int(player)
-        if key not in rows_reader.data:
-            raise ConfigError(source, f"storage.rows.{player}", "is missing")
-        r = _Reader(source, rows_reader.data[key], f"storage.rows.{player}")
-        rows_reader.used.add(key)
-        rows.append((r.number("x_m", ge=-10, le=10), r.number("y_m", ge=-10, le=10)))
-        r.finish()
-    rows_reader.finish()
+    positions: tuple[tuple[tuple[float, float], ...], ...] = ()
+    if "positions" in storage.data:
+        positions = _slot_positions(source, storage.section("positions"), slots)
+        pitch = 0.0
+        rows = [positions[0][0], positions[1][0]]
+    else:
+        pitch = storage.number("pitch_m", gt=0, le=1)
+        rows_reader = storage.section("rows")
+        rows = []
+        for player in ("1", "2"):
+            key = player if player in rows_reader.data else int(player)
+            if key not in rows_reader.data:
+                raise ConfigError(source, f"storage.rows.{player}", "is missing")
+            r = _Reader(source, rows_reader.data[key], f"storage.rows.{player}")
+            rows_reader.used.add(key)
+            rows.append((r.number("x_m", ge=-10, le=10), r.number("y_m", ge=-10, le=10)))
+            r.finish()
+        rows_reader.finish()
     storage.finish()
     grid = top.section("grid")
     size = grid.integer("size", ge=2, le=8)
@@ -543,6 +577,7 @@ def cell_from_dict(data: Any, source: str = "cell") -> Cell:
         settle_s=settle,
         start=start,
         source=source,
+        storage_xy=positions,
     )
     need = max(cell.pawns_per_player)
     if slots < need:

@@ -45,6 +45,7 @@ def parallel_map(
     initializer: Callable[..., Any] | None = None,
     initargs: tuple = (),
     mp_context: BaseContext | None = None,
+    executor: Any | None = None,
 ) -> list[R]:
     """``[fn(x) for x in items]``, computed by a pool of worker processes.
 
@@ -58,6 +59,9 @@ def parallel_map(
             (and once in this process on the serial path).
         initargs: Its arguments (picklable).
         mp_context: A :mod:`multiprocessing` context (default: the platform's).
+        executor: Run the chunks on this :class:`~concurrent.futures.Executor` or Dask
+            ``distributed.Client`` instead of a new pool (:func:`scara_traj.executor.map_ordered`;
+            ``workers`` and ``mp_context`` are then unused).
 
     Returns:
         The results in input order.
@@ -67,6 +71,17 @@ def parallel_map(
         Exception: whatever ``fn`` raised for the first failing item (in input order); the
             remaining work is cancelled.
     """
+    if executor is not None:
+        from scara_traj.executor import map_ordered
+
+        return map_ordered(
+            fn,
+            items,
+            executor,
+            chunksize=chunksize,
+            initializer=initializer,
+            initargs=initargs,
+        )
     items = list(items)
     n = default_workers() if workers is None else int(workers)
     if n < 1:

@@ -1,0 +1,387 @@
+"""One map for every sweep, on any :class:`concurrent.futures.Executor` (docs/layout.md).
+
+:func:`map_ordered` is ``[fn(x) for x in items]`` computed in pieces (chunks of items) on an
+executor: the local process pool by default, this process (:class:`SerialExecutor`), any
+``concurrent.futures`` executor, or a Dask ``distributed.Client`` (or its
+``get_executor()``), so that a sweep runs unchanged on many machines. The results come back
+in input order and are the numbers the serial list comprehension gives: every piece is a pure
+function of its items (and of the per-process state ``initializer`` builds), whichever
+process computes it.
+
+Lost pieces are recomputed, not lost: on Dask the scheduler reruns the tasks of a worker that
+died (``retries=`` on submission, for tasks that raise); on the local pool a
+:class:`~concurrent.futures.process.BrokenProcessPool` (a worker killed by the OOM killer,
+``os._exit`` in a native library …) makes the missing pieces run again in a fresh pool, at
+most ``retries`` times.
+
+:func:`executor_from_args` turns the command-line choice (``--scheduler ADDRESS``,
+``--workers N``) into an executor, as a context manager that shuts it down afterwards.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import math
+import os
+import pickle
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import (
+    CancelledError,
+    Executor,
+    Future,
+    ProcessPoolExecutor,
+    as_completed,
+)
+from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
+from typing import Any, TypeVar
+
+from scara_traj.errors import ScaraTrajError
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+CONNECT_TIMEOUT_S = 5.0
+"""How long :func:`executor_from_args` waits for a Dask scheduler to answer [s]."""
+
+DEFAULT_RETRIES = 2
+"""How many times a lost piece is recomputed before the sweep gives up."""
+
+Progress = Callable[[int, int], None]
+"""``progress(items_done, items_total)``, called as pieces complete."""
+
+
+class SweepError(ScaraTrajError):
+    """A sweep lost pieces it could not recompute (every retry's worker died too)."""
+
+
+class SchedulerError(ScaraTrajError):
+    """The Dask scheduler cannot be used: no ``distributed`` installed, or no answer at the
+    address within :data:`CONNECT_TIMEOUT_S`.
+
+    Attributes:
+        address: The address given.
+    """
+
+    def __init__(self, address: str, problem: str) -> None:
+        self.address = address
+        super().__init__(f"scheduler {address}: {problem}")
+
+
+def default_workers() -> int:
+    """Worker processes by default: ``os.cpu_count()`` (1 if unknown)."""
+    return os.cpu_count() or 1
+
+
+class SerialExecutor(Executor):
+    """An executor that runs every task at once, in this process (``--workers 1``)."""
+
+    def submit(self, fn: Callable[..., R], /, *args: Any, **kwargs: Any) -> Future:  # type: ignore[override]
+        future: Future = Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as err:  # noqa: BLE001 (delivered through the future)
+            future.set_exception(err)
+        return future
+
+
+class LocalPool(Executor):
+    """A process pool that can replace itself after a worker died (:meth:`renew`).
+
+    Args:
+        workers: Worker processes (default :func:`default_workers`).
+    """
+
+    def __init__(self, workers: int | None = None) -> None:
+        self.workers = default_workers() if workers is None else int(workers)
+        if self.workers < 1:
+            raise ValueError(f"workers must be >= 1 (got {workers})")
+        self._pool = ProcessPoolExecutor(max_workers=self.workers)
+
+    def submit(self, fn: Callable[..., R], /, *args: Any, **kwargs: Any) -> Future:  # type: ignore[override]
+        return self._pool.submit(fn, *args, **kwargs)
+
+    def renew(self) -> None:
+        """Replace a broken pool by a fresh one (same size)."""
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        self._pool = ProcessPoolExecutor(max_workers=self.workers)
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        self._pool.shutdown(wait=wait, cancel_futures=cancel_futures)
+
+
+def is_dask_client(executor: object) -> bool:
+    """Whether ``executor`` is a ``distributed.Client`` (not its ``get_executor()``)."""
+    cls = type(executor)
+    return cls.__module__.split(".")[0] == "distributed" and cls.__name__ == "Client"
+
+
+def executor_name(executor: object | None) -> str:
+    """A short description for reports: ``local pool (2 workers)``, ``dask tcp://…`` …"""
+    if executor is None:
+        return f"local pool ({default_workers()} workers)"
+    if isinstance(executor, SerialExecutor):
+        return "serial"
+    if isinstance(executor, LocalPool):
+        return f"local pool ({executor.workers} workers)"
+    if is_dask_client(executor):
+        return f"dask {executor.scheduler.address}"  # type: ignore[attr-defined]
+    return type(executor).__name__
+
+
+def executor_workers(executor: object | None) -> int:
+    """How many pieces the executor runs at once (Dask: its workers' threads), at least 1."""
+    if executor is None:
+        return default_workers()
+    if isinstance(executor, SerialExecutor):
+        return 1
+    if isinstance(executor, LocalPool):
+        return executor.workers
+    if is_dask_client(executor):
+        try:
+            return max(1, sum(executor.nthreads().values()))  # type: ignore[attr-defined]
+        except Exception:  # noqa: BLE001 (a count for chunking only)
+            return 1
+    return max(1, int(getattr(executor, "_max_workers", 1) or 1))
+
+
+_READY: set[tuple[str, str, str]] = set()
+"""Initialisers already run in this process: (module, name, digest of the arguments)."""
+
+
+def _init_key(initializer: Callable[..., Any], initargs: tuple) -> tuple[str, str, str]:
+    digest = hashlib.sha256(pickle.dumps(initargs)).hexdigest()
+    name = getattr(initializer, "__qualname__", repr(initializer))
+    return getattr(initializer, "__module__", ""), name, digest
+
+
+def run_piece(
+    fn: Callable[[T], R],
+    initializer: Callable[..., Any] | None,
+    initargs: tuple,
+    piece: list[T],
+) -> list[R]:
+    """``[fn(x) for x in piece]``, after ``initializer(*initargs)`` if this process has not
+    run it with those arguments yet (what one task of :func:`map_ordered` runs)."""
+    if initializer is not None:
+        key = _init_key(initializer, initargs)
+        if key not in _READY:
+            initializer(*initargs)
+            _READY.add(key)
+    return [fn(x) for x in piece]
+
+
+def piece_size(n_items: int, workers: int, per_worker: int = 4) -> int:
+    """Items per piece: about ``per_worker`` pieces per worker, at least 1."""
+    if n_items <= 0 or workers <= 0:
+        return 1
+    return max(1, math.ceil(n_items / (workers * per_worker)))
+
+
+def map_ordered(
+    fn: Callable[[T], R],
+    items: Iterable[T],
+    executor: Executor | Any | None = None,
+    *,
+    workers: int | None = None,
+    chunksize: int | None = None,
+    initializer: Callable[..., Any] | None = None,
+    initargs: tuple = (),
+    retries: int = DEFAULT_RETRIES,
+    progress: Progress | None = None,
+) -> list[R]:
+    """``[fn(x) for x in items]``, computed in pieces on ``executor``, in input order.
+
+    Args:
+        fn: A picklable (module-level) function of one item.
+        items: The items (consumed once); they and the results must be picklable.
+        executor: Where the pieces run: ``None`` (a local process pool of ``workers``,
+            created and shut down here; serial in this process for ``workers=1`` or a
+            single item), any :class:`~concurrent.futures.Executor`, or a Dask
+            ``distributed.Client``.
+        workers: Pool size when ``executor`` is ``None`` (default :func:`default_workers`).
+        chunksize: Items per piece (default :func:`piece_size` of the executor's width).
+        initializer: Called as ``initializer(*initargs)`` once per process before its first
+            piece (and once in this process on the serial path): costly per-process state.
+        initargs: Its arguments (picklable).
+        retries: How many times pieces lost with a dead worker are recomputed.
+        progress: ``progress(items_done, items_total)`` as pieces complete.
+
+    Returns:
+        The results in input order.
+
+    Raises:
+        ValueError: for ``workers`` or ``chunksize`` < 1, or ``retries`` < 0.
+        SweepError: when pieces are still lost after ``retries`` recomputations.
+        Exception: whatever ``fn`` raised for the first failing piece (in input order).
+    """
+    items = list(items)
+    if chunksize is not None and chunksize < 1:
+        raise ValueError(f"chunksize must be >= 1 (got {chunksize})")
+    if retries < 0:
+        raise ValueError(f"retries must be >= 0 (got {retries})")
+    if executor is None:
+        n = default_workers() if workers is None else int(workers)
+        if n < 1:
+            raise ValueError(f"workers must be >= 1 (got {workers})")
+        n = min(n, max(len(items), 1))
+        if n == 1:
+            if initializer is not None:
+                initializer(*initargs)
+            out = []
+            for k, x in enumerate(items, start=1):
+                out.append(fn(x))
+                if progress is not None:
+                    progress(k, len(items))
+            return out
+        with LocalPool(n) as pool:
+            return map_ordered(
+                fn,
+                items,
+                pool,
+                chunksize=chunksize,
+                initializer=initializer,
+                initargs=initargs,
+                retries=retries,
+                progress=progress,
+            )
+    size = chunksize or piece_size(len(items), executor_workers(executor))
+    pieces = [items[i : i + size] for i in range(0, len(items), size)]
+    task = functools.partial(run_piece, fn, initializer, initargs)
+    if is_dask_client(executor):
+        results = _dask_map(executor, task, pieces, retries, progress, len(items))
+    else:
+        results = _executor_map(executor, task, pieces, retries, progress, len(items))
+    return [r for piece in results for r in piece]
+
+
+def _dask_map(client: Any, task, pieces, retries, progress, total) -> list[list]:
+    from distributed import as_completed as dask_completed
+
+    futures = client.map(task, pieces, retries=retries, pure=False)
+    if progress is not None:
+        index = {f.key: i for i, f in enumerate(futures)}
+        done = 0
+        for f in dask_completed(futures):
+            if f.status == "error":
+                break
+            done += len(pieces[index[f.key]])
+            progress(done, total)
+    try:
+        return client.gather(futures)
+    finally:
+        client.cancel(futures)
+
+
+def _executor_map(executor: Any, task, pieces, retries, progress, total) -> list[list]:
+    results: list[list | None] = [None] * len(pieces)
+    todo = list(range(len(pieces)))
+    done = 0
+    for attempt in range(retries + 1):
+        futures = {executor.submit(task, pieces[i]): i for i in todo}
+        lost: list[int] = []
+        failed: dict[int, BaseException] = {}
+        for f in as_completed(futures):
+            i = futures[f]
+            try:
+                results[i] = f.result()
+            except BrokenProcessPool:
+                lost.append(i)
+                continue
+            except CancelledError:
+                continue
+            except BaseException as err:  # noqa: BLE001 (re-raised below, in input order)
+                failed[i] = err
+                for other in futures:
+                    other.cancel()
+                continue
+            done += len(pieces[i])
+            if progress is not None:
+                progress(done, total)
+        if failed:
+            raise failed[min(failed)]
+        if not lost:
+            return results  # type: ignore[return-value]
+        todo = sorted(lost)
+        if attempt < retries:
+            executor = _fresh(executor)
+    raise SweepError(
+        f"{len(todo)} of {len(pieces)} sweep pieces lost: their worker process died "
+        f"{retries + 1} times"
+    )
+
+
+def _fresh(executor: Any) -> Executor:
+    """The executor to resubmit lost pieces to: the renewed pool, or a fresh local one."""
+    if isinstance(executor, LocalPool):
+        executor.renew()
+        return executor
+    return LocalPool(executor_workers(executor))
+
+
+@contextmanager
+def executor_from_args(
+    scheduler: str | None = None,
+    workers: int | None = None,
+    timeout_s: float = CONNECT_TIMEOUT_S,
+) -> Iterator[Executor | Any]:
+    """The executor of a command line: a Dask client, this process, or a local pool.
+
+    Args:
+        scheduler: A Dask scheduler address (``tcp://host:8786`` or ``host:8786``); needs the
+            ``distributed`` extra (``pip install scara-traj[distributed]``).
+        workers: Local worker processes when no scheduler is given (1: this process; default
+            :func:`default_workers`).
+        timeout_s: How long to wait for the scheduler [s].
+
+    Yields:
+        A ``distributed.Client``, a :class:`SerialExecutor` or a :class:`LocalPool`, shut down
+        when the block ends.
+
+    Raises:
+        SchedulerError: when ``distributed`` is missing or the scheduler does not answer.
+        ValueError: for ``workers`` < 1.
+    """
+    if scheduler is None:
+        n = default_workers() if workers is None else int(workers)
+        if n < 1:
+            raise ValueError(f"workers must be >= 1 (got {workers})")
+        pool: Executor = SerialExecutor() if n == 1 else LocalPool(n)
+        with pool:
+            yield pool
+        return
+    try:
+        from distributed import Client
+    except ImportError:
+        raise SchedulerError(
+            scheduler, "needs dask's distributed: pip install 'scara-traj[distributed]'"
+        ) from None
+    try:
+        client = Client(scheduler, timeout=f"{timeout_s}s", set_as_default=False)
+    except (OSError, TimeoutError, ValueError, TypeError) as err:
+        raise SchedulerError(
+            scheduler, f"no Dask scheduler answered within {timeout_s:g} s ({type(err).__name__})"
+        ) from None
+    try:
+        yield client
+    finally:
+        client.close()
+
+
+__all__ = [
+    "CONNECT_TIMEOUT_S",
+    "DEFAULT_RETRIES",
+    "LocalPool",
+    "SchedulerError",
+    "SerialExecutor",
+    "SweepError",
+    "default_workers",
+    "executor_from_args",
+    "executor_name",
+    "executor_workers",
+    "is_dask_client",
+    "map_ordered",
+    "piece_size",
+    "run_piece",
+]
