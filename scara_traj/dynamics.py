@@ -6,14 +6,17 @@ Joint vectors are ``q = (J1, J2, J3, J4)`` in [rad, rad, m, rad]; generalised fo
 - J1 revolute about z at the robot-frame origin (J1 axis, table height), carrying ``link1``;
 - J2 revolute about z at (l1, 0, 0) in the J1 frame, carrying ``link2``;
 - J3 prismatic along −z at (l2, 0, h2) in the J2 frame (positive J3 moves the quill down, so
-  the tool tip is at z = h2 − J3), carrying the quill mass as a point on the quill axis;
+  the tool tip is at z = h2 − J3), carrying the quill: a solid cylinder on the quill axis above
+  the tool (:func:`quill_cylinder`), its horizontal moments of inertia from its mass and size,
+  its Izz zero (see J4);
 - J4 revolute about z at the J3 origin (the tool tip), carrying the tool and the payload as a
   point mass at the tip, plus the spin inertia of quill and tool (the quill spline turns with
   J4, so its Izz belongs to the J4 body, not to J3);
 - an operational frame ``tool`` at the J4 origin, i.e. the tool tip.
 
-Only the vertical moments of inertia matter, since every rotation axis is vertical; the
-horizontal ones are set equal to Izz to keep the inertia tensors physical. Gravity acts along
+Only the vertical moments of inertia matter, since every rotation axis is vertical (and a
+centre of mass moved along the vertical axis changes nothing either); the links' horizontal
+ones are set equal to Izz to keep the inertia tensors physical. Gravity acts along
 −z and loads J3 only.
 
 The closed form (:func:`closed_form_torques`, :func:`closed_form_mass_matrix`) is the two-link
@@ -44,6 +47,15 @@ URDF_TOOL_FRAME = "tool_tip"
 URDF_LINKS: tuple[str, ...] = ("base_link", "link1", "link2", "quill", "tool")
 """Moving-chain link names of :func:`to_urdf`, base first (the J1..J4 children follow it)."""
 
+QUILL_RADIUS_M = 0.010
+"""Radius of the quill [m] (estimate, docs/models.md): its horizontal inertia and its shape."""
+
+TOOL_RADIUS_M = 0.010
+"""Radius of the tool's shape in the URDF [m]: pawn-sized (the cell's pawn radius)."""
+
+TOOL_LENGTH_M = 0.020
+"""Length of the tool's shape in the URDF [m], from the tip up (a pawn-sized electromagnet)."""
+
 
 # --------------------------------------------------------------------------------------------
 # Inertial parameters shared by the Pinocchio model, the URDF and the closed form
@@ -71,15 +83,39 @@ def _check_payload(payload_kg: float) -> float:
     return value
 
 
+def _link_section_m(robot: Robot) -> tuple[float, float]:
+    """(width, thickness) of the links' box shapes in the URDF [m], sized from l1 + l2."""
+    width = 0.25 * (robot.geometry.l1_m + robot.geometry.l2_m)
+    return width, 0.5 * width
+
+
+def quill_cylinder(robot: Robot) -> tuple[float, float, float]:
+    """The quill as a solid cylinder in the J3 frame (origin at the tool tip).
+
+    It stands on the tool (:data:`TOOL_LENGTH_M`) and is the J3 stroke plus the link thickness
+    long, so that it passes through ``link2`` over the whole stroke.
+
+    Returns:
+        (radius, length, height of its centre above the tool tip), all in [m].
+    """
+    lim = robot.limits
+    stroke = float(lim.position_max[2] - lim.position_min[2])
+    length = stroke + _link_section_m(robot)[1]
+    return QUILL_RADIUS_M, length, TOOL_LENGTH_M + 0.5 * length
+
+
 def _bodies(robot: Robot, payload_kg: float) -> tuple[_Body, _Body, _Body, _Body]:
     """The bodies carried by J1..J4 (see the module docstring)."""
     payload = _check_payload(payload_kg)
     l1, l2 = robot.link1, robot.link2
     spin = robot.quill.izz_kgm2 + robot.tool.izz_kgm2
+    radius, length, centre = quill_cylinder(robot)
+    m_quill = robot.quill.mass_kg
+    i_horizontal = m_quill * (3.0 * radius**2 + length**2) / 12.0  # solid cylinder, transverse
     return (
         _Body(l1.mass_kg, (l1.com_m, 0.0, l1.com_z_m), (l1.izz_kgm2,) * 3),
         _Body(l2.mass_kg, (l2.com_m, 0.0, l2.com_z_m), (l2.izz_kgm2,) * 3),
-        _Body(robot.quill.mass_kg, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)),
+        _Body(m_quill, (0.0, 0.0, centre), (i_horizontal, i_horizontal, 0.0)),
         _Body(robot.tool.mass_kg + payload, (0.0, 0.0, 0.0), (spin,) * 3),
     )
 
@@ -385,14 +421,68 @@ def _vec(values: Any) -> str:
     return " ".join(repr(float(x)) for x in values)
 
 
+_MATERIALS = {"body": "0.85 0.85 0.88 1", "quill": "0.55 0.57 0.6 1", "tool": "0.8 0.25 0.2 1"}
+
+
+def urdf_shapes(robot: Robot) -> dict[str, list[tuple[str, tuple[float, float, float], str]]]:
+    """The simple shapes of :func:`to_urdf`, link by link, in each link's joint frame.
+
+    ``base_link``: a column (cylinder) from the table to ``link1``; ``link1``, ``link2``: boxes
+    from their joint axis to the next one, ``link2`` at the height where the quill passes
+    through it over the whole J3 stroke and ``link1`` just under it; ``quill``: the cylinder of
+    :func:`quill_cylinder`; ``tool``: a pawn-sized cylinder (:data:`TOOL_RADIUS_M`,
+    :data:`TOOL_LENGTH_M`) from the tip up. Sizes come from l1, l2, h2 and the J3 range.
+
+    Returns:
+        ``{link: [(URDF geometry element, origin xyz [m], material name)]}``; the visual and
+        the collision geometry are the same.
+    """
+    g = robot.geometry
+    width, thick = _link_section_m(robot)
+    radius, length, centre = quill_cylinder(robot)
+    # link2's bottom: the quill's bottom at the highest J3 (J3 origin at h2 - J3 in link2).
+    link2_bottom = g.h2_m - float(robot.limits.position_min[2]) + TOOL_LENGTH_M
+    link1_bottom = link2_bottom - thick
+    column = max(link1_bottom, 0.01)
+
+    def box(x: float, y: float, z: float) -> str:
+        return f'<box size="{_vec((x, y, z))}"/>'
+
+    def cylinder(r: float, h: float) -> str:
+        return f'<cylinder radius="{r!r}" length="{h!r}"/>'
+
+    return {
+        "base_link": [
+            (cylinder(0.6 * width, column), (0.0, 0.0, link1_bottom - 0.5 * column), "body")
+        ],
+        "link1": [
+            (
+                box(g.l1_m + width, width, thick),
+                (0.5 * g.l1_m, 0.0, link1_bottom + 0.5 * thick),
+                "body",
+            )
+        ],
+        "link2": [
+            (
+                box(g.l2_m + width, width, thick),
+                (0.5 * g.l2_m, 0.0, link2_bottom + 0.5 * thick),
+                "body",
+            )
+        ],
+        "quill": [(cylinder(radius, length), (0.0, 0.0, centre), "quill")],
+        "tool": [(cylinder(TOOL_RADIUS_M, TOOL_LENGTH_M), (0.0, 0.0, 0.5 * TOOL_LENGTH_M), "tool")],
+    }
+
+
 def to_urdf(robot: Robot, payload_kg: float = 0.0) -> str:
     """The robot as a URDF document, equal to :func:`build_model`'s model.
 
-    Links ``base_link``, ``link1``, ``link2``, ``quill`` (J3 body), ``tool`` (J4 body: tool and
-    payload mass at the tip, quill and tool spin inertia) and ``tool_tip`` (fixed to ``tool`` at
-    the tip, massless). Joints J1..J4 carry the position, velocity and effort limits of
-    ``robot.limits``. Numbers are written with full precision, so the model read back
-    (:func:`model_from_urdf`) gives the same dynamics to rounding.
+    Links ``base_link``, ``link1``, ``link2``, ``quill`` (J3 body: the quill cylinder), ``tool``
+    (J4 body: tool and payload mass at the tip, quill and tool spin inertia) and ``tool_tip``
+    (fixed to ``tool`` at the tip, massless). Every link but ``tool_tip`` has a visual and an
+    identical collision geometry (:func:`urdf_shapes`). Joints J1..J4 carry the position,
+    velocity and effort limits of ``robot.limits``. Numbers are written with full precision,
+    so the model read back (:func:`model_from_urdf`) gives the same dynamics to rounding.
 
     Args:
         robot: Geometry, limits and inertia.
@@ -405,16 +495,37 @@ def to_urdf(robot: Robot, payload_kg: float = 0.0) -> str:
         ConfigError: for a negative payload.
     """
     bodies = _bodies(robot, payload_kg)
+    shapes = urdf_shapes(robot)
     lim = robot.limits
     kinds = ("revolute", "revolute", "prismatic", "revolute")
     axes = ((0.0, 0.0, 1.0), (0.0, 0.0, 1.0), (0.0, 0.0, -1.0), (0.0, 0.0, 1.0))
     lines = [
         '<?xml version="1.0"?>',
         f"<!-- {robot.name}: generated by scara_traj.dynamics.to_urdf; SI units; "
-        f"payload {float(payload_kg)!r} kg at the tool tip -->",
+        f"payload {float(payload_kg)!r} kg at the tool tip; simple shapes, not CAD -->",
         f"<robot name={quoteattr(robot.name)}>",
-        '  <link name="base_link"/>',
     ]
+    for name, rgba in _MATERIALS.items():
+        lines.append(f'  <material name="{name}"><color rgba="{rgba}"/></material>')
+
+    def geometry(link: str) -> list[str]:
+        out = []
+        for shape, xyz, material in shapes[link]:
+            origin = f'<origin xyz="{_vec(xyz)}" rpy="0 0 0"/>'
+            out += [
+                "    <visual>",
+                f"      {origin}",
+                f"      <geometry>{shape}</geometry>",
+                f'      <material name="{material}"/>',
+                "    </visual>",
+                "    <collision>",
+                f"      {origin}",
+                f"      <geometry>{shape}</geometry>",
+                "    </collision>",
+            ]
+        return out
+
+    lines += ['  <link name="base_link">', *geometry("base_link"), "  </link>"]
     for link, body in zip(URDF_LINKS[1:], bodies, strict=True):
         ixx, iyy, izz = body.inertia_kgm2
         lines += [
@@ -424,6 +535,7 @@ def to_urdf(robot: Robot, payload_kg: float = 0.0) -> str:
             f'      <mass value="{body.mass_kg!r}"/>',
             f'      <inertia ixx="{ixx!r}" ixy="0" ixz="0" iyy="{iyy!r}" iyz="0" izz="{izz!r}"/>',
             "    </inertial>",
+            *geometry(link),
             "  </link>",
         ]
     lines.append(f'  <link name="{URDF_TOOL_FRAME}"/>')

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import casadi
@@ -11,13 +12,18 @@ import pytest
 
 from scara_traj.config import JOINT_NAMES, Robot, load_robot
 from scara_traj.dynamics import (
+    QUILL_RADIUS_M,
     TOOL_FRAME,
+    TOOL_LENGTH_M,
+    TOOL_RADIUS_M,
+    URDF_LINKS,
     URDF_TOOL_FRAME,
     Dynamics,
     build_model,
     closed_form_mass_matrix,
     closed_form_torques,
     model_from_urdf,
+    quill_cylinder,
     to_urdf,
 )
 from scara_traj.errors import ConfigError
@@ -292,6 +298,53 @@ def test_urdf_text(s350: Robot) -> None:
     assert '<axis xyz="0.0 0.0 -1.0"/>' in text
     assert text.count('type="revolute"') == 3
     assert '<mass value="2.1"/>' in text  # tool 0.1 kg + payload 2 kg
+
+
+def _links(text: str) -> dict[str, ET.Element]:
+    return {link.get("name"): link for link in ET.fromstring(text).iter("link")}
+
+
+def test_urdf_geometry(robot: Robot) -> None:
+    links = _links(to_urdf(robot))
+    for name in URDF_LINKS:  # the base and every moving link
+        link = links[name]
+        for kind in ("visual", "collision"):
+            element = link.find(kind)
+            assert element is not None, (name, kind)
+            shapes = list(element.find("geometry"))
+            assert len(shapes) == 1 and shapes[0].tag in ("box", "cylinder"), (name, kind)
+        visual, collision = link.find("visual/geometry")[0], link.find("collision/geometry")[0]
+        assert visual.attrib == collision.attrib
+    # The quill: a cylinder of the quill radius at least the J3 stroke long; the tool pawn-sized.
+    quill = links["quill"].find("visual/geometry/cylinder")
+    stroke = robot.limits.position_max[2] - robot.limits.position_min[2]
+    assert float(quill.get("radius")) == QUILL_RADIUS_M
+    assert float(quill.get("length")) >= stroke
+    tool = links["tool"].find("visual/geometry/cylinder")
+    assert float(tool.get("radius")) == TOOL_RADIUS_M
+    assert float(tool.get("length")) == TOOL_LENGTH_M
+    box = links["link2"].find("visual/geometry/box")
+    assert float(box.get("size").split()[0]) > robot.geometry.l2_m
+    assert links[URDF_TOOL_FRAME].find("visual") is None
+    # Pinocchio reads the same shapes as its visual and collision models.
+    model = model_from_urdf(to_urdf(robot))
+    for kind in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION):
+        geom = pin.buildGeomFromUrdfString(model, to_urdf(robot), kind)
+        assert len(geom.geometryObjects) == len(URDF_LINKS)
+
+
+def test_urdf_quill_inertia_is_a_solid_cylinder(robot: Robot) -> None:
+    inertia = _links(to_urdf(robot))["quill"].find("inertial/inertia")
+    radius, length, centre = quill_cylinder(robot)
+    expected = robot.quill.mass_kg * (3 * radius**2 + length**2) / 12
+    assert float(inertia.get("ixx")) == pytest.approx(expected, rel=1e-12)
+    assert float(inertia.get("iyy")) == pytest.approx(expected, rel=1e-12)
+    assert expected > 0
+    # Its spin inertia turns with J4: it is in the tool link, as in the Pinocchio model.
+    assert float(inertia.get("izz")) == 0.0
+    body = build_model(robot).inertias[3]
+    np.testing.assert_allclose(np.diag(body.inertia), [expected, expected, 0.0], rtol=1e-12)
+    np.testing.assert_allclose(body.lever, [0.0, 0.0, centre], rtol=0, atol=1e-15)
 
 
 def test_urdf_errors() -> None:

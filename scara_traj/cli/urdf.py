@@ -1,4 +1,5 @@
-"""``scara-traj urdf -o FILE``: the robot's URDF, loadable by Pinocchio."""
+"""``scara-traj urdf -o FILE`` / ``--moveit DIR``: the robot's URDF, loadable by Pinocchio, and
+for MoveIt a folder with the URDF and a ``joint_limits.yaml``."""
 
 from __future__ import annotations
 
@@ -7,10 +8,11 @@ import argparse
 from scara_traj.cli.common import DEFAULT_ROBOT, config_file, write_atomic
 from scara_traj.config import load_robot
 from scara_traj.dynamics import model_from_urdf, to_urdf
+from scara_traj.moveit import write_moveit
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("urdf", help="write the robot's URDF")
+    p = sub.add_parser("urdf", help="write the robot's URDF (and MoveIt joint limits)")
     p.add_argument(
         "--robot",
         type=config_file,
@@ -20,12 +22,23 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--payload", type=float, default=0.0, metavar="KG", help="payload at the tool tip [kg]"
     )
-    p.add_argument("-o", "--output", required=True, help="URDF file to write")
+    out = p.add_mutually_exclusive_group(required=True)
+    out.add_argument("-o", "--output", help="URDF file to write")
+    out.add_argument(
+        "--moveit",
+        metavar="DIR",
+        help="folder to create with <robot>.urdf and MoveIt's joint_limits.yaml (velocity, "
+        "acceleration, jerk, effort limits)",
+    )
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
+    if args.moveit is not None:
+        urdf, limits = write_moveit(robot, args.moveit, args.payload)
+        print(f"wrote {urdf} and {limits}: {robot.name}, joints J1..J4")
+        return 0
     text = to_urdf(robot, args.payload)
     model = model_from_urdf(text, robot.gravity_m_s2)  # prove it loads before writing
     write_atomic(args.output, lambda f: f.write(text))
