@@ -301,13 +301,13 @@ def to_ros(traj: Trajectory, rate_hz: float = 100.0) -> str:
     ``points`` carry positions, velocities, accelerations and ``time_from_start`` as
     ``{sec, nanosec}``; the last point is at the duration. ``magnet_events`` (not a field of
     the message: drop it before filling one) lists every switch as
-    ``{time_from_start, on, location}``.
+    ``{time_from_start, magnet_on, location}``.
     """
     doc = _trajectory_msg(traj, rate_hz)
     doc["magnet_events"] = [
         {
             "time_from_start": ros_duration(e.time_s),
-            "on": e.kind == "magnet_on",
+            "magnet_on": e.kind == "magnet_on",
             "location": e.location,
         }
         for e in traj.events
@@ -343,7 +343,7 @@ def to_ros_goal(
     the magnet), ``path_tolerance`` and ``goal_tolerance`` (one ``JointTolerance`` per joint;
     velocity and acceleration tolerances 0, i.e. the controller's defaults) and
     ``goal_time_tolerance``. The magnet events, which a joint trajectory controller does not
-    drive, are ``#`` comment lines ``# magnet: {"time_s", "on", "location"}`` at the top.
+    drive, are ``#`` comment lines ``# magnet: {"time_s", "magnet_on", "location"}`` at the top.
 
     Args:
         traj: The timed trajectory.
@@ -371,7 +371,9 @@ def to_ros_goal(
     ]
     head += [
         "# magnet: "
-        + json.dumps({"time_s": e.time_s, "on": e.kind == "magnet_on", "location": e.location})
+        + json.dumps(
+            {"time_s": e.time_s, "magnet_on": e.kind == "magnet_on", "location": e.location}
+        )
         + "\n"
         for e in traj.events
     ]

@@ -261,9 +261,9 @@ def test_ros_yaml_magnet_events(traj):
     assert len(events) == len(traj.events) > 0
     for got, ev in zip(events, traj.events, strict=True):
         assert abs(_seconds(got["time_from_start"]) - ev.time_s) <= 1e-9
-        assert got["on"] is (ev.kind == "magnet_on")
+        assert got["magnet_on"] is (ev.kind == "magnet_on")
         assert got["location"] == ev.location
-    assert [e["on"] for e in events[:2]] == [True, False]
+    assert [e["magnet_on"] for e in events[:2]] == [True, False]
 
 
 def test_ros_goal(traj):
@@ -286,7 +286,7 @@ def test_ros_goal(traj):
     # The magnet events are comment lines, in order, with their times.
     lines = [ln for ln in text.splitlines() if ln.startswith("# magnet: ")]
     got = [json.loads(ln[len("# magnet: ") :]) for ln in lines]
-    assert [(g["time_s"], g["on"], g["location"]) for g in got] == [
+    assert [(g["time_s"], g["magnet_on"], g["location"]) for g in got] == [
         (e.time_s, e.kind == "magnet_on", e.location) for e in traj.events
     ]
 
