@@ -1,4 +1,4 @@
-"""Exports: CSV round trip, JSON, ROS JointTrajectory YAML and the V+ program."""
+"""Exports: CSV round trip, JSON, ROS JointTrajectory YAML (the V+ program: test_vplus.py)."""
 
 from __future__ import annotations
 
@@ -25,9 +25,7 @@ from scara_traj.export import (
     to_json,
     to_ros,
     to_ros_goal,
-    to_vplus,
 )
-from scara_traj.planner import Dwell
 from scara_traj.validate import limit_set
 
 MOVES = (5, 1, 9, 3, 7)
@@ -304,100 +302,6 @@ def test_ros_goal(traj):
 def test_ros_goal_bad_tolerances(traj, kwargs):
     with pytest.raises(InvalidMoveError, match="tolerance"):
         to_ros_goal(traj, 20.0, **kwargs)
-
-
-# --------------------------------------------------------------------------- V+
-
-_MOTION = re.compile(r"^(APPRO|MOVE|DEPART|APPROS|MOVES|DEPARTS)\b")
-
-
-def _code(text: str) -> list[str]:
-    """Program lines without indentation and without full-line comments."""
-    return [ln.strip() for ln in text.splitlines() if ln.strip() and not ln.strip().startswith(";")]
-
-
-def _check_vplus(text: str, plan, work, limits) -> None:
-    lines = _code(text)
-    assert lines[0].startswith(".PROGRAM ")
-    assert lines[-1] == ".END"
-    assert sum(ln == ".END" for ln in lines) == 1
-    out = work.cell.magnet_output
-    dwells = [s for s in plan.steps if isinstance(s, Dwell)]
-    picks = [s.place.name for s in dwells if s.kind == "magnet_on"]
-    places = [s.place.name for s in dwells if s.kind == "magnet_off"]
-    on = [ln for ln in lines if re.match(rf"SIGNAL {out}\b", ln)]
-    off = [ln for ln in lines if re.match(rf"SIGNAL -{out}\b", ln)]
-    magnet_off = [ln for ln in off if "; magnet" in ln]
-    assert len(on) == len(picks) == len(plan.legs) // 2
-    assert len(magnet_off) == len(places) == len(picks)
-    # The only other SIGNAL is the initial reset, before any motion.
-    resets = [i for i, ln in enumerate(lines) if ln.startswith("SIGNAL") and "; magnet" not in ln]
-    assert len(resets) == 1
-    assert lines[resets[0]] == f"SIGNAL -{out}"
-    assert not any(_MOTION.match(ln) for ln in lines[: resets[0]])
-    # Magnet on at every pick, off at every place, in the plan's order.
-    vname = {n: n.replace(",", ".") for n in work.locations}
-    assert [re.search(r"magnet on at (\S+)", ln).group(1) for ln in on] == picks
-    assert [re.search(r"magnet off at (\S+)", ln).group(1) for ln in magnet_off] == places
-    # BREAK right before every magnet switch, and after every motion.
-    for i, ln in enumerate(lines):
-        if ln.startswith("SIGNAL") and "; magnet" in ln:
-            assert lines[i - 1] == "BREAK", (i, ln)
-        if _MOTION.match(ln):
-            assert lines[i + 1] == "BREAK", (i, ln)
-    # Every location used is SET exactly once, before the first motion, at the right offset.
-    sets = {}
-    first_motion = min(i for i, ln in enumerate(lines) if _MOTION.match(ln))
-    for i, ln in enumerate(lines):
-        m = re.match(r"SET (\S+) = SHIFT\(origin BY ([-\d.]+), ([-\d.]+), ([-\d.]+)\)", ln)
-        if m:
-            assert i < first_motion
-            assert m.group(1) not in sets, f"{m.group(1)} SET twice"
-            sets[m.group(1)] = tuple(float(g) for g in m.group(2, 3, 4))
-    used = set()
-    for ln in lines:
-        m = re.match(r"(?:APPRO|MOVE)S? ([^,\s]+)", ln)
-        if m:
-            used.add(m.group(1))
-    assert used, "no motion to a location"
-    assert used == set(sets)
-    assert {vname[n] for n in picks + places} <= used
-    inverse = {v: k for k, v in vname.items()}
-    for v, (x, y, z) in sets.items():
-        loc = work.location(inverse[v])
-        assert x == pytest.approx(loc.x_m * 1000, abs=0.006)
-        assert y == pytest.approx(loc.y_m * 1000, abs=0.006)
-        assert z == 0.0
-    assert f"SPEED {limits.speed * 100:.0f} ALWAYS" in lines
-    # Start pose and approaches at the clearance.
-    assert lines[resets[0] + 1].startswith(f"APPRO {vname[plan.start.name]}, ")
-    d = f"{work.cell.clearance_m * 1000:.2f}"
-    approaches = [ln.split(";")[0].strip() for ln in lines if ln.startswith("APPRO ")]
-    assert approaches and all(ln.split(",")[-1].strip() == d for ln in approaches)
-    assert all(ln == f"DEPART {d}" for ln in lines if ln.startswith("DEPART"))
-
-
-@pytest.mark.parametrize("which", ["game", "sort"])
-def test_vplus_program(timed, work, limits, which):
-    plan = getattr(timed.plan, which)
-    text = to_vplus(plan, work, limits, program=which)
-    assert text.startswith(f".PROGRAM {which}()")
-    jobs = timed.plan.game_jobs if which == "game" else timed.plan.sort_jobs
-    assert len(plan.legs) == 2 * len(jobs) + 1
-    _check_vplus(text, plan, work, limits)
-    on = [
-        ln for ln in text.splitlines() if ln.strip().startswith(f"SIGNAL {work.cell.magnet_output}")
-    ]
-    assert len(on) == len(jobs)
-
-
-def test_vplus_speed_factor(work):
-    slow = limit_set(work, 0.5)
-    timed = time_cycle(work, (5, 1), "seed", slow)
-    text = to_vplus(timed.plan.game, work, slow)
-    assert "SPEED 50 ALWAYS" in text
-    assert "speed factor 0.5" in text
-    _check_vplus(text, timed.plan.game, work, slow)
 
 
 def test_ros_empty_game_times_strictly_increasing(work, limits):

@@ -8,7 +8,8 @@ import os
 
 from scara_traj.cli.common import add_cycle_args, add_method_arg, load_work, write_atomic
 from scara_traj.cycle import PARTS, time_cycle
-from scara_traj.export import metadata, to_csv, to_json, to_ros, to_ros_goal, to_vplus
+from scara_traj.errors import InvalidMoveError
+from scara_traj.export import metadata, to_csv, to_json, to_ros, to_ros_goal
 from scara_traj.game import parse_transcript
 from scara_traj.rosbag import write_rosbag
 from scara_traj.trajectory import concatenate
@@ -20,7 +21,7 @@ FORMATS = ("csv", "json", "ros", "ros-goal", "rosbag", "vplus")
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("export", help="export the timed trajectory of a game and its sort")
     add_method_arg(p)
-    p.add_argument("--moves", required=True, help='transcript, e.g. "5 1 9 3 7"')
+    p.add_argument("--moves", default=None, help='transcript, e.g. "5 1 9 3 7"')
     p.add_argument("--part", choices=PARTS, default="both", help="game, sort or both")
     p.add_argument(
         "--format",
@@ -30,6 +31,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "folder; else csv)",
     )
     p.add_argument("--rate", type=float, default=1000.0, help="sampling rate [Hz]")
+    p.add_argument(
+        "--live",
+        action="store_true",
+        help="V+ only: the live game program (players type circle numbers; no --moves)",
+    )
     add_cycle_args(p, "file to write")
     p.set_defaults(run=run)
 
@@ -48,6 +54,10 @@ def _format(args: argparse.Namespace) -> str:
 def run(args: argparse.Namespace) -> int:
     work = load_work(args)
     limits = limit_set(work, args.speed, args.payload)
+    if args.live or _format(args) == "vplus":
+        return _run_vplus(args, work, limits)
+    if args.moves is None:
+        raise InvalidMoveError('export needs --moves (a transcript, e.g. "5 1 9 3 7")')
     moves = parse_transcript(args.moves, work.cell.grid_size)
     timed = time_cycle(work, moves, args.method, limits, args.policy, args.order)
     traj = timed.part(args.part)
@@ -65,24 +75,39 @@ def run(args: argparse.Namespace) -> int:
         text = to_ros(traj, args.rate)
     elif fmt == "ros-goal":
         text = to_ros_goal(traj, args.rate)
-    else:
-        plans = (
-            [timed.plan.game]
-            if args.part == "game"
-            else ([timed.plan.sort] if args.part == "sort" else [timed.plan.game, timed.plan.sort])
-        )
-        text = "\n".join(
-            to_vplus(p, work, limits, program=f"{name}")
-            for p, name in zip(
-                plans, ("game", "sort") if args.part != "sort" else ("sort",), strict=False
-            )
-        )
     if fmt != "rosbag":
         write_atomic(args.output, lambda f: f.write(text))
     print(
         f"wrote {args.output} ({fmt}): {args.method} {args.part}, {traj.duration_s:.4f} s, "
         f"{len(traj.events)} magnet events"
     )
+    return 0
+
+
+def _run_vplus(args: argparse.Namespace, work, limits) -> int:
+    """The V+ branch: a program of the transcript's cycle, or the live game (docs/vplus.md)."""
+    from scara_traj.vplus import cycle_program, live_program
+
+    if _format(args) != "vplus":
+        raise InvalidMoveError("--live writes a V+ program: use --format vplus or a .v2 file")
+    if args.live:
+        if args.moves is not None:
+            raise InvalidMoveError("--live takes no --moves: the players type them")
+        prog = live_program(work, args.method, limits)
+        what = "live game program ttt()"
+    else:
+        if args.moves is None:
+            raise InvalidMoveError('export needs --moves (a transcript, e.g. "5 1 9 3 7")')
+        moves = parse_transcript(args.moves, work.cell.grid_size)
+        prog = cycle_program(work, moves, args.method, limits, args.policy, args.order, args.part)
+        what = (
+            f"{args.part}, {prog.duration_s:.4f} s, {prog.slowed} of {prog.motions} motions slowed"
+        )
+    write_atomic(args.output, lambda f: f.write(prog.text))
+    print(f"wrote {args.output} (vplus): {prog.family} {what}")
+    note = prog.note(args.order)
+    if note:
+        print(note)
     return 0
 
 
