@@ -197,13 +197,18 @@ class PathSegment:
         )
 
 
+MAGNET_ON_KINDS = frozenset({"magnet_on", "magnet_held"})
+"""Event kinds after which the magnet is on (:meth:`Trajectory.magnet_on`)."""
+
+
 @dataclass(frozen=True)
 class Event:
     """A magnet switch.
 
     Attributes:
         time_s: When the magnet switches, in [s] from the trajectory start.
-        kind: ``magnet_on`` or ``magnet_off``.
+        kind: ``magnet_on`` or ``magnet_off``; or ``magnet_held``: no switch, the pawn held
+            at rest at clearance height above ``location`` (a waiting point, docs/latency.md).
         location: Name of the slot or circle the tool rests on.
         dwell_s: Rest that follows the switch, in [s].
     """
@@ -226,11 +231,13 @@ SEGMENT_KINDS: tuple[str, ...] = (
     "settle",
     "dwell",
     "rest",
+    "wait",
 )
 """Kinds of :class:`SegmentInfo`: one piece of a leg (``rise``, ``transit``, ``descend``), a
 whole leg as one segment (``leg``: toppra's path; ``blended``: ruckig's profile through the
 clearance via-points), the hold after a stop-and-go piece (``settle``), the magnet switching
-at rest (``dwell``) and the zero-length hold of an empty cycle (``rest``)."""
+at rest (``dwell``), the zero-length hold of an empty cycle (``rest``) and the hold at a
+waiting point, or at the last circle, while a player thinks (``wait``, docs/latency.md)."""
 _LEG_KINDS = frozenset({"rise", "transit", "descend", "leg", "blended"})
 
 
@@ -262,7 +269,7 @@ class SegmentInfo:
             )
         if not self.src or not self.dst:
             raise ValueError(f"{self.kind} segment: src and dst must name places")
-        if self.kind in ("dwell", "rest") and self.src != self.dst:
+        if self.kind in ("dwell", "rest", "wait") and self.src != self.dst:
             raise ValueError(f"a {self.kind} stays on one place (got {self.src}→{self.dst})")
 
     @property
@@ -338,11 +345,12 @@ class Trajectory:
         return self.starts
 
     def magnet_on(self, t: np.ndarray) -> np.ndarray:
-        """Whether the magnet is on at times ``t`` [s] (on from a ``magnet_on`` event on)."""
+        """Whether the magnet is on at times ``t`` [s] (on from a ``magnet_on`` or
+        ``magnet_held`` event on, off from a ``magnet_off`` event on)."""
         t = np.asarray(t, dtype=float)
         state = np.zeros(t.shape, dtype=bool)
         for ev in self.events:
-            state = np.where(t >= ev.time_s, ev.kind == "magnet_on", state)
+            state = np.where(t >= ev.time_s, ev.kind in MAGNET_ON_KINDS, state)
         return state
 
     def sample(self, t: Sequence[float] | np.ndarray) -> Samples:

@@ -24,7 +24,7 @@ from scara_traj.config import JOINT_NAMES, JointLimits
 from scara_traj.dynamics import closed_form_torques
 from scara_traj.errors import ConfigError, LimitViolation
 from scara_traj.kinematics import forward, tool_xy_acceleration
-from scara_traj.trajectory import Samples, Trajectory
+from scara_traj.trajectory import MAGNET_ON_KINDS, Samples, Trajectory
 from scara_traj.validate_rules import (
     REL_TOL,
     other_places,
@@ -258,14 +258,16 @@ def validate(
             violations.append(LimitViolation(rule, joint or None, r.time_s, r.value, r.bound, unit))
 
     pose = forward(geo, s.q)
-    # Magnet events: at rest, on the location, at pick height, through the dwell.
+    # Magnet events: at rest, on the location, at pick height (clearance height for a pawn
+    # held above it), through the dwell.
     for ev in traj.events:
         xr, yr = _place_xy(traj, work, ev.location)
         inside = (s.t >= ev.time_s - 1e-12) & (s.t <= ev.time_s + ev.dwell_s + 1e-12)
         at = traj.sample(np.concatenate([[ev.time_s, ev.time_s + ev.dwell_s], s.t[inside]]))
         p = forward(geo, at.q)
         off = np.hypot(p[:, 0] - xr, p[:, 1] - yr)
-        dz = np.abs(p[:, 2] - cell.pick_z_m)
+        z = cell.clear_z_m if ev.kind == "magnet_held" else cell.pick_z_m
+        dz = np.abs(p[:, 2] - z)
         err = np.maximum(off, dz)
         if np.max(err) > EVENT_POS_TOL_M:
             violations.append(
@@ -300,7 +302,7 @@ def validate(
 
     # Pawn clearance: the carried pawn's disc against the disc of a pawn that may stand on
     # any other place (every place but its own source and target).
-    ons = [ev for ev in traj.events if ev.kind == "magnet_on"]
+    ons = [ev for ev in traj.events if ev.kind in MAGNET_ON_KINDS]
     offs = [ev for ev in traj.events if ev.kind == "magnet_off"]
     candidates = _pawn_places(traj, work) if ons else ()
     for on in ons:

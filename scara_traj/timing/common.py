@@ -192,14 +192,15 @@ def leg_trajectory(
 
     ``kinds`` gives each segment's :class:`~scara_traj.trajectory.SegmentInfo` kind (``rise``,
     ``settle``, ``leg`` …); its places and ``carrying`` are the leg's. The events check that
-    the leg starts and ends at rest on its places.
+    the leg starts and ends at rest on its places; a carrying leg's end at clearance height
+    (a waiting point, docs/latency.md) gets a ``magnet_held`` event instead.
     """
     duration = sum(s.duration_s for s in segments)
     events: tuple[Event, ...] = ()
     if leg.carrying:
         events = (
-            Event(0.0, "magnet_on", leg.src.name, 0.0),
-            Event(duration, "magnet_off", leg.dst.name, 0.0),
+            Event(0.0, "magnet_on" if leg.src_down else "magnet_held", leg.src.name, 0.0),
+            Event(duration, "magnet_off" if leg.dst_down else "magnet_held", leg.dst.name, 0.0),
         )
     places = {leg.src.name: (leg.src.x_m, leg.src.y_m), leg.dst.name: (leg.dst.x_m, leg.dst.y_m)}
     return Trajectory(
