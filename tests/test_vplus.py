@@ -385,3 +385,41 @@ def test_live_program_heavy_payload_slows_as_the_seed_timing(work):
     got = [e.speed / 100 for e in interp.motions()[1 : 1 + len(want)]]
     assert np.allclose(got, want, atol=1e-5)
     assert min(want) < 0.9
+
+
+# --------------------------------------------------------------------------- CLI
+
+
+def _cli(capsys, *argv: str) -> tuple[int, str, str]:
+    from scara_traj.cli import main
+
+    code = main(["export", *argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_cli_prints_the_programs_duration_and_one_note(tmp_path, capsys, work):
+    path = tmp_path / "g.v2"
+    code, out, err = _cli(capsys, "--method", "ruckig", "--moves", "5 1 9 3 7", "-o", str(path))
+    assert code == 0, err
+    lines = out.splitlines()
+    assert len(lines) == 2 and lines[1].startswith("note: ruckig's profile cannot be expressed")
+    want = cycle_program(work, MOVES, "ruckig", limit_set(work)).duration_s
+    assert f"{want:.4f} s" in lines[0] and f"{want:.3f} s" in lines[1]
+    assert path.read_text().count(".PROGRAM") == 2
+    code, out, _ = _cli(capsys, "--method", "seed", "--moves", "5 1 9 3 7", "-o", str(path))
+    assert code == 0 and "note:" not in out
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ("--live", "-o", "x.csv"),
+        ("--live", "--moves", "5 1", "-o", "x.v2"),
+        ("--format", "vplus", "-o", "x.v2"),
+    ],
+)
+def test_cli_live_misuse_exits_2(tmp_path, capsys, argv):
+    argv = tuple(str(tmp_path / a) if a.startswith("x.") else a for a in argv)
+    code, _, err = _cli(capsys, *argv)
+    assert code == 2 and len(err.strip().splitlines()) == 1

@@ -120,19 +120,19 @@ def frame_comments(work: Workcell) -> list[str]:
         "Locations: world-frame offsets from one taught location, 'origin'.",
         f"  Teach 'origin' = the pick pose of {ORIGIN} (player 1's first pawn): tool tip on",
         f"  the top of that pawn, arm {cell.arm.upper()}, J4 at 0 deg. The cell config puts it",
-        f"  at x = {x0 * MM_PER_M:.3f} mm, y = {y0 * MM_PER_M:.3f} mm in the robot's world frame.",
+        f"  at x = {x0 * MM_PER_M:.3f} mm, y = {y0 * MM_PER_M:.3f} mm in the world frame.",
         "  Every location is SHIFT(origin BY dx, dy, 0): dx, dy in mm along the WORLD axes,",
         f"  the cell-frame offsets rotated by the base yaw ({cell.base_yaw_rad:.6f} rad). If the",
         "  cell is moved or turned, edit the cell config and export again (teaching 'origin'",
         "  anew corrects a shift, not a turn).",
         f"  loc[1..{n}] = circles c1..c{n}; loc[{n + 1}..{n + s}] = s1,1..s1,{s};"
         f" loc[{n + s + 1}..{n + 2 * s}] = s2,1..s2,{s}.",
-        "  Every location keeps origin's tool orientation (pawns are round): V+ turns J4 on",
-        "  the way, which the timing model (J4 still) leaves out; "
-        + (
-            "J4 never paces a motion of this robot."
+        "  Every location keeps origin's tool orientation (pawns are round): V+ turns J4",
+        "  on the way, which the timing model (J4 still) leaves out;",
+        (
+            "  J4 never paces a motion of this robot."
             if j4_never_paces(work)
-            else "on this robot J4 may pace a transit, and the program be slower than predicted."
+            else "  on this robot J4 may pace a transit: the program may be slower than predicted."
         ),
     ]
     return lines

@@ -361,10 +361,9 @@ def live_program(
     for line in header_lines(work, limits, family, "live tic-tac-toe program ttt"):
         w(f"; {line}")
     if table:
-        w(
-            f"; Sort: the order of a table of {len(table)} terminal boards x last circles, "
-            "never longer than the report's."
-        )
+        boards = len({e.board for e in table})
+        w(f"; Sort: a table of {boards} terminal boards, {len(table)} (board, last circle) orders,")
+        w(";   each never longer than the report's order.")
     else:
         w(
             f"; Sort: the report's order (no table of terminal boards for a "
