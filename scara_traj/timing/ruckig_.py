@@ -13,30 +13,47 @@ J1 and J2 are at rest whenever the tool is below clearance height, so the vertic
 by construction. The via speeds ``(v_up, v_dn)`` are chosen by a bounded search that
 minimises the leg's duration; a candidate is rejected when a segment's position extrema
 (from ruckig) leave the joint ranges, overshoot the pick height, or dip below clearance
-height during the transit. Torque and payload retention, which ruckig does not model, are
-enforced afterwards by a uniform slow-down of the leg, and the result is densely validated.
+height during the transit.
+
+Torque and payload retention, which ruckig does not model, are handled by several strategies,
+each a candidate; :func:`time_leg_ruckig` keeps the fastest that passes dense validation
+(docs/timing.md):
+
+* ``grouped``: J3's force depends on its own acceleration alone (docs/models.md), so its
+  exact (asymmetric) acceleration bounds come from the torque model and ruckig enforces them
+  on every piece; the arm joints' (J1, J2) bounds get one scale factor, the largest that
+  keeps the transit inside its torque and retention limits (a short search);
+* ``global``: J3 at its full bounds, the arm joints' bounds lowered until the transit is
+  inside its limits, the rest cured by a uniform slow-down of the leg;
+* ``grouped-blended``, ``global-blended``: either one with J1, J2 overlapping the rise and
+  the descent (:func:`_overlapped`);
+* ``stop-and-go``: the ``seed-scurve`` profile itself, every piece rest to rest (jerk-limited,
+  the same family), which makes ruckig never slower than ``seed-scurve``.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import ruckig
 
 from scara_traj.cell import Workcell
+from scara_traj.dynamics import closed_form_torques
 from scara_traj.errors import InfeasibleError
 from scara_traj.kinematics import forward_xy
 from scara_traj.planner import Leg
 from scara_traj.timing.common import (
     fit_and_validate,
     poly_from_ruckig,
+    scurve_line,
     segment_samples,
     slow_down_factor,
 )
 from scara_traj.timing.context import TimingContext
-from scara_traj.trajectory import PolySegment, Trajectory
+from scara_traj.trajectory import PolySegment, Samples, Segment, Trajectory
 from scara_traj.validate import LimitSet
 
 GRID = 7
@@ -45,6 +62,19 @@ REFINE_STEPS = 6
 """Golden-section steps per via speed."""
 ARM_SCALE_STEPS = 4
 """Rounds of lowering the arm joints' bounds for torque and payload retention."""
+TORQUE_MARGIN = 1.0 - 1e-4
+"""Fraction of J3's force limit its acceleration bounds are derived for (rounding room)."""
+CANDIDATES: tuple[str, ...] = (
+    "split",
+    "split-blended",
+    "grouped",
+    "grouped-blended",
+    "global",
+    "global-blended",
+    "stop-and-go",
+)
+"""The torque strategies :func:`time_leg_ruckig` chooses from, in order of preference on a
+tie (docs/timing.md)."""
 _GOLD = (math.sqrt(5.0) - 1.0) / 2.0
 _TOL = 1e-9
 
@@ -59,7 +89,14 @@ class _Solved:
 class _Chain:
     """Evaluates candidate via speeds of one leg, remembering every ruckig solution."""
 
-    def __init__(self, leg: Leg, limits: LimitSet, arm_scale: float = 1.0) -> None:
+    def __init__(
+        self,
+        leg: Leg,
+        limits: LimitSet,
+        arm_scale: float = 1.0,
+        j3_acc: tuple[float, float] | None = None,
+        u_acc: tuple[float, float] = (1.0, 1.0),
+    ) -> None:
         self.leg = leg
         self.lim = limits.joints
         self.arm_scale = arm_scale
@@ -67,6 +104,8 @@ class _Chain:
         self.vel = self.lim.velocity * scale
         self.acc = self.lim.acceleration * scale**2
         self.jerk = self.lim.jerk * scale**3
+        a3 = float(self.lim.acceleration[2])
+        self.j3_acc = (-a3, a3) if j3_acc is None else (float(j3_acc[0]), float(j3_acc[1]))
         self.kinds = leg.kinds
         self.wp = leg.waypoints
         self._cache: dict[tuple, _Solved | None] = {}
@@ -84,20 +123,29 @@ class _Chain:
                 float(np.min(self.acc[moving] / d)),
                 float(np.min(self.jerk[moving] / d)),
             )
+            # Accelerating and braking along the line may get different bounds.
+            self.u_acc = (-self.u_bounds[1] * u_acc[1], self.u_bounds[1] * u_acc[0])
 
-    def _bounds(self, dofs: tuple) -> tuple[list[float], list[float], list[float]]:
-        v, a, j = [], [], []
+    def _bounds(self, dofs: tuple) -> tuple[list[float], list[float], list[float], list[float]]:
+        """(velocity, max acceleration, min acceleration, jerk) bounds of ``dofs``."""
+        v, a, a_min, j = [], [], [], []
         for d in dofs:
             if d == "u":
-                bu = self.u_bounds
-                v.append(bu[0])
-                a.append(bu[1])
-                j.append(bu[2])
+                v.append(self.u_bounds[0])
+                a.append(self.u_acc[1])
+                a_min.append(self.u_acc[0])
+                j.append(self.u_bounds[2])
+            elif d == 2:
+                v.append(float(self.lim.velocity[d]))
+                a.append(self.j3_acc[1])
+                a_min.append(self.j3_acc[0])
+                j.append(float(self.lim.jerk[d]))
             else:
                 v.append(float(self.lim.velocity[d]))
                 a.append(float(self.lim.acceleration[d]))
+                a_min.append(-float(self.lim.acceleration[d]))
                 j.append(float(self.lim.jerk[d]))
-        return v, a, j
+        return v, a, a_min, j
 
     def _solve(self, key: tuple, dofs: tuple, p0, v0, p1, v1) -> _Solved | None:
         if key in self._cache:
@@ -110,7 +158,8 @@ class _Chain:
         inp.target_position = list(p1)
         inp.target_velocity = list(v1)
         inp.target_acceleration = [0.0] * n
-        inp.max_velocity, inp.max_acceleration, inp.max_jerk = self._bounds(dofs)
+        inp.max_velocity, inp.max_acceleration, a_min, inp.max_jerk = self._bounds(dofs)
+        inp.min_acceleration = a_min
         traj = ruckig.Trajectory(n)
         try:
             result = self._otg[n].calculate(inp, traj)
@@ -273,11 +322,15 @@ def _drift_fraction(chain: _Chain, work: Workcell, i: int, at_start: bool, drift
     return lo
 
 
-def _ruckig_1dof(p0, v0, p1, v1, bounds, minimum_duration=None) -> ruckig.Trajectory | None:
+def _ruckig_1dof(
+    p0, v0, p1, v1, bounds, minimum_duration=None, min_acceleration=None
+) -> ruckig.Trajectory | None:
     inp = ruckig.InputParameter(1)
     inp.current_position, inp.current_velocity = [p0], [v0]
     inp.target_position, inp.target_velocity = [p1], [v1]
     inp.max_velocity, inp.max_acceleration, inp.max_jerk = ([b] for b in bounds)
+    if min_acceleration is not None:
+        inp.min_acceleration = [min_acceleration]
     if minimum_duration is not None:
         inp.minimum_duration = minimum_duration
     traj = ruckig.Trajectory(1)
@@ -293,7 +346,7 @@ def _overlapped(
 ) -> tuple[list[PolySegment], list[str]] | None:
     """The leg with J1, J2 starting before the rise ends and stopping after the descent
     begins, as far as the tool's x/y drift below clearance height stays inside its bound
-    (SPEC §2: vertical below clearance, drift ≤ vertical_drift_m). None if not applicable."""
+    (docs/models.md: vertical below clearance, drift ≤ vertical_drift_m). None if not applicable."""
     kinds = leg.kinds
     if "transit" not in kinds:
         return None
@@ -304,14 +357,11 @@ def _overlapped(
     desc = chain.piece("descend", v_up, v_dn) if "descend" in kinds else None
     t_r = rise.duration if rise else 0.0
     t_d = desc.duration if desc else 0.0
-    u = _ruckig_1dof(0.0, 0.0, 1.0, 0.0, chain.u_bounds)
+    u_bounds = (chain.u_bounds[0], chain.u_acc[1], chain.u_bounds[2])
+    u = _ruckig_1dof(0.0, 0.0, 1.0, 0.0, u_bounds, None, chain.u_acc[0])
     if u is None:
         return None
-    j3_bounds = (
-        float(chain.lim.velocity[2]),
-        float(chain.lim.acceleration[2]),
-        float(chain.lim.jerk[2]),
-    )
+    j3_bounds = (float(chain.lim.velocity[2]), chain.j3_acc[1], float(chain.lim.jerk[2]))
     for _ in range(3):
         t_u = u.duration
         d1 = 0.0
@@ -324,7 +374,9 @@ def _overlapped(
                 0, 1.0 - _drift_fraction(chain, work, i, False, drift)
             )
             d2 = min(t_u - t2 if t2 is not None else 0.0, t_d)
-        j3 = _ruckig_1dof(j3c0, -v_up, j3c1, v_dn, j3_bounds, max(t_u - d1 - d2, 0.0))
+        j3 = _ruckig_1dof(
+            j3c0, -v_up, j3c1, v_dn, j3_bounds, max(t_u - d1 - d2, 0.0), chain.j3_acc[0]
+        )
         if j3 is None:
             return None
         ext = j3.position_extrema[0]
@@ -332,7 +384,7 @@ def _overlapped(
             return None
         if j3.duration <= t_u - d1 - d2 + 1e-12:
             break
-        u = _ruckig_1dof(0.0, 0.0, 1.0, 0.0, chain.u_bounds, j3.duration + d1 + d2)
+        u = _ruckig_1dof(0.0, 0.0, 1.0, 0.0, u_bounds, j3.duration + d1 + d2, chain.u_acc[0])
         if u is None:
             return None
     else:
@@ -360,43 +412,293 @@ def _overlapped(
     return [merged], ["blended"]
 
 
-def time_leg_ruckig(
-    leg: Leg, work: Workcell, limits: LimitSet, context: TimingContext | None = None
-) -> Trajectory:
-    """Jerk-limited timing of ``leg``, densely validated.
+def j3_acceleration_bounds(
+    work: Workcell, limits: LimitSet, carrying: bool, q: np.ndarray | None = None
+) -> tuple[float, float]:
+    """J3's acceleration range [m/s²] inside both its acceleration and its force limit.
 
-    Where the transit breaks the torque or payload-retention limit, the arm joints' (J1, J2)
-    bounds are lowered as a slow-down of their motion alone would (velocity × λ, acceleration
-    × λ², jerk × λ³) until it does not; J3's vertical moves keep their full bounds. What
-    remains is cured by a uniform slow-down of the leg. ``context`` is unused (the registry's
-    signature).
+    J3's force depends on its own acceleration alone (``tau3 = m_t (q̈3 − g)``,
+    docs/models.md), so the force limit is exactly an acceleration range, asymmetric because
+    of gravity: with J3 positive down, an upward acceleration (q̈3 < 0) adds to the weight. It
+    is read off the closed-form torque model at two accelerations, the payload included when
+    ``carrying``, and kept at :data:`TORQUE_MARGIN` of the limit.
+
+    Args:
+        work: Robot and cell.
+        limits: Limits at the chosen speed and payload.
+        carrying: Whether the payload hangs on the tool.
+        q: Pose at which the model is evaluated [rad, rad, m, rad] (default: all zero).
+
+    Returns:
+        (min, max) acceleration of J3 in [m/s²]; min < 0 < max.
 
     Raises:
-        InfeasibleError: when no chained profile keeps the position rules, or none stays
-            valid after slowing down.
+        InfeasibleError: when gravity alone exceeds J3's force limit.
     """
-    v_max = float(limits.joints.velocity[2])
+    payload = limits.payload_kg if carrying else 0.0
+    pose = np.zeros(4) if q is None else np.asarray(q, dtype=float)
+    qs = np.stack([pose, pose])
+    qdd = np.zeros((2, 4))
+    qdd[1, 2] = 1.0
+    tau = closed_form_torques(work.robot, qs, np.zeros((2, 4)), qdd, payload)[:, 2]
+    tau_g, per_acc = float(tau[0]), float(tau[1] - tau[0])
+    effort = float(limits.joints.effort[2])
+    if abs(tau_g) >= effort * TORQUE_MARGIN or per_acc == 0.0:
+        raise InfeasibleError(
+            f"gravity alone needs {abs(tau_g):.3g} N on J3, over its limit {effort:.3g} N: "
+            f"lower the payload ({payload:g} kg)"
+        )
+    room = effort * TORQUE_MARGIN
+    lo, hi = sorted(((-room - tau_g) / per_acc, (room - tau_g) / per_acc))
+    a_max = float(limits.joints.acceleration[2])
+    return max(-a_max, lo), min(a_max, hi)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One torque strategy's timing of a leg.
+
+    Attributes:
+        name: The strategy, one of :data:`CANDIDATES`.
+        trajectory: The leg, densely validated.
+    """
+
+    name: str
+    trajectory: Trajectory
+
+    def __post_init__(self) -> None:
+        if self.name not in CANDIDATES:
+            raise ValueError(f"unknown ruckig candidate {self.name!r}")
+
+    @property
+    def duration_s(self) -> float:
+        """Duration of the leg [s]."""
+        return self.trajectory.duration_s
+
+
+_Timed = tuple[_Chain, list[PolySegment], list[str], tuple[float, float]]
+_Bounds = tuple[float, tuple[float, float] | None, tuple[float, float]]
+"""A chain's bounds: arm scale, J3 acceleration range (None: full), line acceleration scales."""
+
+
+class _Runs:
+    """Chained timings of one leg by their bounds, each computed once (strategies share)."""
+
+    def __init__(self, leg: Leg, work: Workcell, limits: LimitSet) -> None:
+        self.leg, self.work, self.limits = leg, work, limits
+        self._done: dict[_Bounds, _Timed] = {}
+
+    def timed(self, bounds: _Bounds) -> _Timed:
+        if bounds not in self._done:
+            chain = _Chain(self.leg, self.limits, *bounds)
+            v_max = float(self.limits.joints.velocity[2])
+            self._done[bounds] = (chain, *_chained(chain, self.leg, v_max))
+        return self._done[bounds]
+
+    def transit_samples(self, timed: _Timed) -> Samples:
+        k = self.leg.kinds.index("transit")
+        return segment_samples(timed[1][k], self.leg.carrying)
+
+    def factor(self, samples: Samples) -> float:
+        """Uniform slow-down ``samples`` need (1 when inside every limit)."""
+        return slow_down_factor(self.work, self.limits, samples, True)
+
+
+def _lowered(runs: _Runs, j3_acc: tuple[float, float] | None) -> _Timed:
+    """The arm joints' bounds lowered as a slow-down of their motion alone would (velocity
+    × λ, acceleration × λ², jerk × λ³) until the transit is inside its limits, for at most
+    :data:`ARM_SCALE_STEPS` rounds; J3 within ``j3_acc`` (None: its full bounds)."""
     scale = 1.0
-    chain = _Chain(leg, limits)
-    segments, kinds, vias = _chained(chain, leg, v_max)
-    if "transit" in leg.kinds:
-        k = leg.kinds.index("transit")
+    timed = runs.timed((scale, j3_acc, (1.0, 1.0)))
+    if "transit" in runs.leg.kinds:
         for _ in range(ARM_SCALE_STEPS):
-            samples = segment_samples(segments[k], leg.carrying)
-            lam = slow_down_factor(work, limits, samples, True)
+            lam = runs.factor(runs.transit_samples(timed))
             if lam >= 1.0:
                 break
             scale *= lam
-            chain = _Chain(leg, limits, scale)
-            segments, kinds, vias = _chained(chain, leg, v_max)
-    chained_s = sum(seg.duration_s for seg in segments)
-    blended = _overlapped(chain, leg, work, *vias)
-    if blended is not None and sum(seg.duration_s for seg in blended[0]) < chained_s:
+            timed = runs.timed((scale, j3_acc, (1.0, 1.0)))
+    return timed
+
+
+def _phase_factors(runs: _Runs, timed: _Timed) -> tuple[float, float]:
+    """Slow-downs the accelerating and the braking part of the transit need, each alone
+    (1 when inside every limit): the samples where J1, J2 accelerate along their line, and
+    those where they brake."""
+    samples = runs.transit_samples(timed)
+    along = samples.qdd @ timed[0].line
+    factors = []
+    for mask in (along > 0.0, along < 0.0):
+        if not np.any(mask):
+            factors.append(1.0)
+            continue
+        part = Samples(
+            samples.t[mask],
+            samples.q[mask],
+            samples.qd[mask],
+            samples.qdd[mask],
+            samples.qddd[mask],
+            samples.magnet[mask],
+        )
+        factors.append(runs.factor(part))
+    return factors[0], factors[1]
+
+
+def _split(runs: _Runs, j3_acc: tuple[float, float] | None) -> _Timed:
+    """The arm joints keep their velocity and jerk bounds; the line's acceleration bound is
+    lowered separately for accelerating and for braking, each by what that part of the
+    transit needs (torque and retention grow with the acceleration as a slow-down's square),
+    for at most :data:`ARM_SCALE_STEPS` rounds; J3 within ``j3_acc``."""
+    u_acc = (1.0, 1.0)
+    timed = runs.timed((1.0, j3_acc, u_acc))
+    if "transit" not in runs.leg.kinds:
+        return timed
+    for _ in range(ARM_SCALE_STEPS):
+        f_acc, f_brake = _phase_factors(runs, timed)
+        if f_acc >= 1.0 and f_brake >= 1.0:
+            break
+        u_acc = (u_acc[0] * f_acc**2, u_acc[1] * f_brake**2)
+        timed = runs.timed((1.0, j3_acc, u_acc))
+    return timed
+
+
+def _stop_and_go_pieces(leg: Leg, limits: LimitSet) -> list[PolySegment]:
+    """The ``seed-scurve`` pieces before any slow-down: each rest to rest along its
+    joint-space line at the jerk limits."""
+    return [
+        scurve_line(leg.waypoints[i], leg.waypoints[i + 1], limits) for i in range(len(leg.kinds))
+    ]
+
+
+def _stop_and_go(
+    leg: Leg, work: Workcell, limits: LimitSet, pieces: list[PolySegment]
+) -> list[Segment]:
+    """The ``seed-scurve`` timing of ``pieces``: each slowed down alone where it breaks a
+    torque or retention limit, as a lower V+ ``SPEED`` on that motion would (no settling)."""
+    segments: list[Segment] = []
+    for seg in pieces:
+        lam = slow_down_factor(work, limits, segment_samples(seg, leg.carrying), True)
+        segments.append(seg.time_scaled(lam) if lam < 1.0 else seg)
+    return segments
+
+
+_Build = tuple[str, list[Segment], list[str]]
+
+
+def _total_s(segments: list[Segment] | list[PolySegment]) -> float:
+    return sum(seg.duration_s for seg in segments)
+
+
+def _builds(leg: Leg, work: Workcell, limits: LimitSet) -> tuple[list[_Build], list[Exception]]:
+    """Every chained strategy's unvalidated pieces, in :data:`CANDIDATES` order, and the
+    errors of those that found none. A strategy that arrives at the same bounds as an
+    earlier one (no torque or retention limit binding) is the same timing and is listed
+    once, under the earlier name."""
+    builds: list[_Build] = []
+    errors: list[Exception] = []
+    runs = _Runs(leg, work, limits)
+    strategies: list[tuple[str, Callable[[], _Timed]]] = []
+    try:
+        j3_acc = j3_acceleration_bounds(work, limits, leg.carrying, leg.waypoints[0])
+    except InfeasibleError as err:
+        errors.append(err)
+    else:
+        a3 = float(limits.joints.acceleration[2])
+        if j3_acc == (-a3, a3):
+            j3_acc_key = None  # the force limit does not bind: the same chains as global
+        else:
+            j3_acc_key = j3_acc
+        strategies.append(("split", lambda: _split(runs, j3_acc_key)))
+        strategies.append(("grouped", lambda: _lowered(runs, j3_acc_key)))
+    strategies.append(("global", lambda: _lowered(runs, None)))
+    seen: set[int] = set()
+    for name, strategy in strategies:
         try:
-            other, _ = fit_and_validate(leg, blended[0], blended[1], work, limits, "ruckig", True)
-        except InfeasibleError:
-            other = None
-        if other is not None and other.duration_s <= chained_s:
-            return other
-    traj, _ = fit_and_validate(leg, segments, kinds, work, limits, "ruckig", True)
-    return traj
+            timed = strategy()
+        except InfeasibleError as err:
+            errors.append(err)
+            continue
+        if id(timed) in seen:
+            continue
+        seen.add(id(timed))
+        chain, segments, kinds, vias = timed
+        builds.append((name, list(segments), kinds))
+        blended = _overlapped(chain, leg, work, *vias)
+        if blended is not None:
+            builds.append((f"{name}-blended", *blended))
+    return builds, errors
+
+
+def ruckig_candidates(
+    leg: Leg, work: Workcell, limits: LimitSet, exhaustive: bool = True
+) -> tuple[Candidate, ...]:
+    """The valid timings of ``leg`` by the torque strategies of :data:`CANDIDATES`.
+
+    Each strategy's pieces go through dense validation (``fit_and_validate``: a uniform
+    slow-down where a limit is still broken); strategies that find no profile or stay
+    invalid are left out.
+
+    Args:
+        leg: The leg.
+        work: Robot and cell.
+        limits: Limits at the chosen speed and payload.
+        exhaustive: Validate every strategy. Without it, strategies are validated shortest
+            first and one is skipped when its unvalidated duration already reaches the best
+            valid one (validation only slows down), so only the fastest is sure to be there.
+
+    Returns:
+        The valid candidates, in :data:`CANDIDATES` order.
+
+    Raises:
+        InfeasibleError: when no strategy yields a valid timing (the first reason).
+    """
+    builds, errors = _builds(leg, work, limits)
+    order = {name: k for k, name in enumerate(CANDIDATES)}
+    if not exhaustive:
+        builds.sort(key=lambda b: (_total_s(b[1]), order[b[0]]))
+    found: list[Candidate] = []
+    best = math.inf
+
+    def consider(name: str, segments: list[Segment], kinds: list[str]) -> None:
+        nonlocal best
+        if not exhaustive and _total_s(segments) >= best:
+            return
+        try:
+            traj, _ = fit_and_validate(leg, segments, kinds, work, limits, "ruckig", True)
+        except InfeasibleError as err:
+            errors.append(err)
+            return
+        found.append(Candidate(name, traj))
+        best = min(best, traj.duration_s)
+
+    for name, segments, kinds in builds:
+        consider(name, segments, kinds)
+    # Last: its pieces before their slow-downs already bound its duration from below.
+    pieces = _stop_and_go_pieces(leg, limits)
+    if exhaustive or _total_s(pieces) < best:
+        try:
+            consider("stop-and-go", _stop_and_go(leg, work, limits, pieces), list(leg.kinds))
+        except InfeasibleError as err:
+            errors.append(err)
+    if not found:
+        raise errors[0] if errors else InfeasibleError(f"ruckig: no profile for {leg.label}")
+    return tuple(sorted(found, key=lambda c: order[c.name]))
+
+
+def best_candidate(candidates: tuple[Candidate, ...]) -> Candidate:
+    """The fastest candidate; on a tie, the first in :data:`CANDIDATES` order."""
+    return min(candidates, key=lambda c: (c.duration_s, CANDIDATES.index(c.name)))
+
+
+def time_leg_ruckig(
+    leg: Leg, work: Workcell, limits: LimitSet, context: TimingContext | None = None
+) -> Trajectory:
+    """Jerk-limited timing of ``leg``, densely validated: the fastest of the torque
+    strategies (:data:`CANDIDATES`, :func:`ruckig_candidates`).
+
+    The ``stop-and-go`` candidate is the ``seed-scurve`` timing of the leg, so the result is
+    never slower than ``seed-scurve``. ``context`` is unused (the registry's signature).
+
+    Raises:
+        InfeasibleError: when no strategy yields a valid timing.
+    """
+    return best_candidate(ruckig_candidates(leg, work, limits, exhaustive=False)).trajectory
