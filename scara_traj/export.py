@@ -15,6 +15,7 @@ import math
 import os
 import re
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any, TextIO
@@ -25,7 +26,7 @@ import yaml
 from scara_traj.cell import Workcell
 from scara_traj.config import JOINT_NAMES
 from scara_traj.errors import ExportError, InvalidMoveError
-from scara_traj.trajectory import Samples, Trajectory
+from scara_traj.trajectory import MAGNET_ON_KINDS, Samples, Trajectory
 from scara_traj.validate import LimitSet
 
 CSV_COLUMNS: tuple[str, ...] = (
@@ -79,6 +80,35 @@ def uniform_samples(traj: Trajectory, rate_hz: float) -> Samples:
     if traj.duration_s <= 0.0:
         raise InvalidMoveError("nothing to export: the trajectory has zero duration")
     return traj.sample_uniform(rate_hz)
+
+
+@dataclass(frozen=True)
+class MagnetSwitch:
+    """The magnet switching on or off.
+
+    Attributes:
+        time_s: When, in [s] from the trajectory start.
+        on: The state from then on.
+        location: The place the tool rests on.
+    """
+
+    time_s: float
+    on: bool
+    location: str
+
+
+def magnet_switches(traj: Trajectory) -> list[MagnetSwitch]:
+    """The events of ``traj`` where the magnet changes state, in time order (a
+    ``magnet_held`` event, the pawn kept on the magnet, is no switch). The magnet is off at the
+    start."""
+    out: list[MagnetSwitch] = []
+    state = False
+    for e in sorted(traj.events, key=lambda e: e.time_s):
+        on = e.kind in MAGNET_ON_KINDS
+        if on != state:
+            out.append(MagnetSwitch(e.time_s, on, e.location))
+            state = on
+    return out
 
 
 def metadata(traj: Trajectory, work: Workcell, limits: LimitSet) -> dict[str, Any]:
@@ -299,17 +329,13 @@ def to_ros(traj: Trajectory, rate_hz: float = 100.0) -> str:
 
     ``points`` carry positions, velocities, accelerations and ``time_from_start`` as
     ``{sec, nanosec}``; the last point is at the duration. ``magnet_events`` (not a field of
-    the message: drop it before filling one) lists every switch as
+    the message: drop it before filling one) lists every switch (:func:`magnet_switches`) as
     ``{time_from_start, magnet_on, location}``.
     """
     doc = _trajectory_msg(traj, rate_hz)
     doc["magnet_events"] = [
-        {
-            "time_from_start": ros_duration(e.time_s),
-            "magnet_on": e.kind == "magnet_on",
-            "location": e.location,
-        }
-        for e in traj.events
+        {"time_from_start": ros_duration(s.time_s), "magnet_on": s.on, "location": s.location}
+        for s in magnet_switches(traj)
     ]
     return _dump(doc)
 
@@ -370,11 +396,9 @@ def to_ros_goal(
     ]
     head += [
         "# magnet: "
-        + json.dumps(
-            {"time_s": e.time_s, "magnet_on": e.kind == "magnet_on", "location": e.location}
-        )
+        + json.dumps({"time_s": s.time_s, "magnet_on": s.on, "location": s.location})
         + "\n"
-        for e in traj.events
+        for s in magnet_switches(traj)
     ]
     return "".join(head) + _dump(doc)
 

@@ -8,7 +8,7 @@ The bag replays the run in Foxglove, PlotJuggler or rviz (``ros2 bag play BAG --
 - ``/joint_states`` — ``sensor_msgs/msg/JointState`` per sample at the rate (position and
   velocity; no effort), stamped with the sample time;
 - ``/magnet`` — ``std_msgs/msg/Bool``: the state at the start (off), then one message per
-  switch, at the switch time.
+  switch (:func:`scara_traj.export.magnet_switches`), at the switch time.
 
 Times are from ``start_ns`` (default 0, so bag time = trajectory time). Joint names are the
 URDF's (:func:`scara_traj.dynamics.to_urdf`: J1..J4). Message definitions are ROS 2 Jazzy's
@@ -30,7 +30,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from scara_traj.config import JOINT_NAMES
 from scara_traj.errors import ExportError
-from scara_traj.export import uniform_samples
+from scara_traj.export import magnet_switches, uniform_samples
 from scara_traj.folders import write_folder
 from scara_traj.trajectory import Samples, Trajectory
 
@@ -105,14 +105,14 @@ def _write(
         flag = types["std_msgs/msg/Bool"]
         put("/magnet", 0, flag(data=False))
         state = types["sensor_msgs/msg/JointState"]
-        switches = iter(sorted(traj.events, key=lambda e: e.time_s))
+        switches = iter(magnet_switches(traj))
         pending = next(switches, None)
         for i, ns in enumerate(t_ns):
             while pending is not None and int(round(pending.time_s * _NS)) <= ns:
                 put(
                     "/magnet",
                     int(round(pending.time_s * _NS)),
-                    flag(data=pending.kind == "magnet_on"),
+                    flag(data=pending.on),
                 )
                 pending = next(switches, None)
             put(
@@ -127,7 +127,7 @@ def _write(
                 ),
             )
         while pending is not None:
-            put("/magnet", int(round(pending.time_s * _NS)), flag(data=pending.kind == "magnet_on"))
+            put("/magnet", int(round(pending.time_s * _NS)), flag(data=pending.on))
             pending = next(switches, None)
 
 

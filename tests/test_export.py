@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import re
@@ -18,6 +19,7 @@ from scara_traj.export import (
     CSV_UNITS,
     GOAL_POSITION_TOLERANCE,
     PATH_POSITION_TOLERANCE,
+    magnet_switches,
     metadata,
     read_csv,
     read_csv_with_metadata,
@@ -26,6 +28,7 @@ from scara_traj.export import (
     to_ros,
     to_ros_goal,
 )
+from scara_traj.trajectory import Event
 from scara_traj.validate import limit_set
 
 MOVES = (5, 1, 9, 3, 7)
@@ -262,6 +265,20 @@ def test_ros_yaml_magnet_events(traj):
         assert got["magnet_on"] is (ev.kind == "magnet_on")
         assert got["location"] == ev.location
     assert [e["magnet_on"] for e in events[:2]] == [True, False]
+
+
+def test_magnet_switches_skip_held_events(traj):
+    on, off = traj.events[0], traj.events[1]
+    assert (on.kind, off.kind) == ("magnet_on", "magnet_off")
+    held = Event(0.5 * (on.time_s + off.time_s), "magnet_held", on.location, 0.0)
+    with_held = dataclasses.replace(traj, events=(on, held, off, *traj.events[2:]))
+    switches = magnet_switches(with_held)
+    assert switches == magnet_switches(traj)
+    assert [(s.time_s, s.on, s.location) for s in switches] == [
+        (e.time_s, e.kind == "magnet_on", e.location) for e in traj.events
+    ]
+    doc = yaml.safe_load(to_ros(with_held, 20.0))
+    assert len(doc["magnet_events"]) == len(traj.events)
 
 
 def test_ros_goal(traj):
