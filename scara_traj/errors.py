@@ -106,6 +106,7 @@ class LimitViolation(ScaraTrajError):
         time_s: Time of the worst sample in [s].
         value: The offending value, in the rule's unit.
         bound: The bound it exceeds, in the same unit.
+        unit: The unit of value and bound (``rad/s``, ``m`` ...).
     """
 
     def __init__(
@@ -116,6 +117,7 @@ class LimitViolation(ScaraTrajError):
         self.time_s = time_s
         self.value = value
         self.bound = bound
+        self.unit = unit
         who = f" {joint}" if joint else ""
         super().__init__(
             f"{rule}{who} limit broken at t={time_s:.4f} s: {value:.6g} {unit} "

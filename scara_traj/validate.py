@@ -221,8 +221,28 @@ def validate(
     Returns:
         A report; ``report.ok`` tells whether the trajectory is valid.
     """
-    rate_hz = max(rate_hz, RATE_HZ)
-    s = traj.dense_samples(rate_hz)
+    return validate_samples(traj, traj.dense_samples(max(rate_hz, RATE_HZ)), work, limits)
+
+
+def validate_samples(
+    traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet
+) -> ValidationReport:
+    """Check the samples ``s`` of ``traj`` against every rule of :func:`validate`.
+
+    :func:`validate` passes the dense samples of ``traj``; a sampled file's own samples are
+    passed as they are (:mod:`scara_traj.check`). ``traj`` gives the magnet events (sampled
+    through :meth:`Trajectory.sample` over their dwells), the places and whether jerk is
+    limited.
+
+    Args:
+        traj: The trajectory the samples are of.
+        s: Samples in time order; both sides of every junction and knot included.
+        work: Robot and cell.
+        limits: The limits it was timed for (speed, payload).
+
+    Returns:
+        A report; ``report.ok`` tells whether the samples are valid.
+    """
     cell = work.cell
     geo = work.robot.geometry
     violations: list[LimitViolation] = []
@@ -335,4 +355,5 @@ __all__ = [
     "dynamic_ratios",
     "limit_set",
     "validate",
+    "validate_samples",
 ]

@@ -29,6 +29,7 @@ SUBCOMMANDS: tuple[str, ...] = (
     "bench",
     "plot",
     "animate",
+    "check",
 )
 
 
