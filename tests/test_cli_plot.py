@@ -128,3 +128,18 @@ def test_render_failure_leaves_no_partial_file(tmp_path, capsys, monkeypatch):
     assert code == 2 and "render failed" in err
     assert target.read_bytes() == b"old"
     assert [p.name for p in tmp_path.iterdir()] == ["x.png"]
+
+
+@pytest.mark.parametrize(
+    ("cmd", "dpi", "out"),
+    [("plot", "1e6", "x.png"), ("plot", "5", "x.png"), ("animate", "1e5", "x.gif")],
+)
+def test_resolution_out_of_range_is_one_line(tmp_path, capsys, cmd, dpi, out):
+    """A resolution matplotlib cannot render (or that would exhaust memory) is refused
+    before any work, in one line, and no file is written."""
+    from scara_traj.cli import main
+
+    rc = main([cmd, "--moves", "5 1", "--dpi", dpi, "-o", str(tmp_path / out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "--dpi" in err and "10..600" in err
+    assert list(tmp_path.iterdir()) == []

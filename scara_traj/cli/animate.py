@@ -7,6 +7,7 @@ import argparse
 from scara_traj.cli.common import (
     add_cycle_args,
     add_method_arg,
+    dpi_value,
     load_work,
     positive_float,
     write_atomic,
@@ -41,7 +42,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--dpi",
-        type=positive_float,
+        type=dpi_value,
         default=100.0,
         help="frame resolution [dpi] (frames are 6.4 x 5.6 in)",
     )

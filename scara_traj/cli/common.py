@@ -124,6 +124,20 @@ def positive_float(text: str) -> float:
     return v
 
 
+DPI_RANGE = (10.0, 600.0)
+"""Resolutions ``--dpi`` accepts [dpi]: a 6.4 in figure at 600 dpi is 3840 pixels wide."""
+
+
+def dpi_value(text: str) -> float:
+    """Parse a figure resolution in :data:`DPI_RANGE` [dpi] (matplotlib fails or exhausts
+    memory far above it)."""
+    v = positive_float(text)
+    lo, hi = DPI_RANGE
+    if not lo <= v <= hi:
+        raise argparse.ArgumentTypeError(f"{text!r} must be in {lo:g}..{hi:g} dpi")
+    return v
+
+
 def speed_value(text: str) -> float:
     """Parse one speed factor in [MIN_SPEED, 1] (1 % to 100 %, V+ ``SPEED 1`` to ``100``)."""
     try:

@@ -14,8 +14,8 @@ from scara_traj.cli.common import (
     OutputError,
     add_cycle_args,
     add_method_arg,
+    dpi_value,
     load_work,
-    positive_float,
     speed_list,
     write_atomic,
 )
@@ -68,7 +68,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="K,K,...",
         help="speed factors of --kind speed (default 0.1,0.2,...,1.0)",
     )
-    p.add_argument("--dpi", type=positive_float, default=100.0, help="PNG resolution [dpi]")
+    p.add_argument("--dpi", type=dpi_value, default=100.0, help="PNG resolution [dpi]")
     add_cycle_args(p, "file to write (.png or .svg)")
     p.set_defaults(run=run)
 
