@@ -157,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="only the first 50 boards")
     p.add_argument("--solver", choices=SOLVERS, default="highs", help="MILP solver")
     p.add_argument("--formulation", choices=FORMULATIONS, default="flow", help="MILP formulation")
-    p.add_argument("--speed", type=float, default=1.0, help="speed factor in (0, 1]")
+    p.add_argument("--speed", type=float, default=1.0, help="speed factor in [0.01, 1]")
     p.add_argument("--json", metavar="FILE", help="write every board's result as JSON")
     args = p.parse_args(argv)
     out = run(args.method, args.quick, args.solver, args.speed, args.formulation)

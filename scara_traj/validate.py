@@ -71,11 +71,11 @@ def limit_set(work: Workcell, speed: float = 1.0, payload_kg: float | None = Non
 
     Args:
         work: Robot and cell.
-        speed: Speed factor in (0, 1].
+        speed: Speed factor in [0.01, 1] (config.MIN_SPEED … 1).
         payload_kg: Carried mass; defaults to the cell's pawn mass.
 
     Raises:
-        ConfigError: for a speed outside (0, 1] or a payload outside [0, robot max].
+        ConfigError: for a speed outside [0.01, 1] or a payload outside [0, robot max].
     """
     pay = work.cell.pawn_mass_kg if payload_kg is None else payload_kg
     if not (np.isfinite(pay) and 0 <= pay <= work.robot.payload_max_kg):

@@ -69,7 +69,7 @@ def sort_speed_sweep(
         work: Robot and cell.
         board: The board after the game.
         method: Timing method.
-        speeds: Speed factors in (0, 1].
+        speeds: Speed factors in [0.01, 1].
         payload: Carried mass [kg] (default: the pawn's).
         start: Location above which the sort starts (default: the cell's start).
         empty_slots: The empty slots (default: :func:`~scara_traj.tasks.default_empty_slots`).
