@@ -1,0 +1,151 @@
+"""Progress of long work on stderr: a live bar on a terminal, a few plain lines otherwise.
+
+Library code never prints: a long computation takes an optional callback (for example
+:func:`scara_traj.bench_games.game_distribution`'s ``progress``, called with the number of
+games just finished), and the CLI or a benchmark script hands it the ``update`` of a
+:class:`Progress` made here. On a terminal the bar is `tqdm <https://tqdm.github.io>`_'s;
+when stderr is a file or a pipe (a log, CI), at most :data:`PLAIN_LINES` lines per task, each
+ending in a newline and none joined by carriage returns::
+
+    all games: 10 % (153101/1531008)
+    ...
+    all games: 100 % (1531008/1531008)
+
+A disabled progress (``scara-traj --quiet``, or ``enabled=False``) writes nothing.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterable, Iterator
+from typing import IO, TypeVar
+
+T = TypeVar("T")
+
+PLAIN_LINES = 10
+"""Most lines a task writes when its stream is not a terminal (one per tenth of the work)."""
+
+
+def _is_tty(stream: IO[str]) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):  # no isatty, or a closed stream
+        return False
+
+
+class Progress:
+    """Progress of one task of ``total`` steps, written to ``stream`` (default: stderr).
+
+    Use as a context manager, or call :meth:`close` at the end; :meth:`update` is the callback
+    to hand to library code.
+
+    Args:
+        total: Number of steps of the task (> 0 for a percentage; 0 or None when unknown: the
+            plain form then writes one line at the end).
+        desc: What the task is, the start of every line (``all games``).
+        enabled: False writes nothing.
+        stream: Where to write (default: ``sys.stderr`` at creation).
+        lines: Most plain lines of the task (when ``stream`` is not a terminal).
+    """
+
+    def __init__(
+        self,
+        total: int | None,
+        desc: str,
+        enabled: bool = True,
+        stream: IO[str] | None = None,
+        lines: int = PLAIN_LINES,
+    ) -> None:
+        self.total = int(total) if total else 0
+        self.desc = desc
+        self.done = 0
+        self.enabled = bool(enabled)
+        self._stream = sys.stderr if stream is None else stream
+        self._lines = max(1, int(lines))
+        self._written = 0  # plain lines written
+        self._closed = False
+        self._bar = None
+        if self.enabled and _is_tty(self._stream):
+            from tqdm import tqdm
+
+            self._bar = tqdm(
+                total=self.total or None,
+                desc=desc,
+                file=self._stream,
+                leave=False,
+                dynamic_ncols=True,
+                unit_scale=self.total >= 10_000,
+            )
+
+    def update(self, steps: int = 1) -> None:
+        """Count ``steps`` more steps done."""
+        if not self.enabled or self._closed:
+            return
+        self.done += int(steps)
+        if self._bar is not None:
+            self._bar.update(int(steps))
+            return
+        if not self.total:
+            return
+        # One line each time another 1/lines of the work is done, the last at 100 %.
+        due = min(self._lines, self._lines * self.done // self.total)
+        if due > self._written:
+            self._written = due
+            self._line()
+
+    def _line(self) -> None:
+        if self.total:
+            pct = 100 * min(self.done, self.total) // self.total
+            text = f"{self.desc}: {pct} % ({self.done}/{self.total})"
+        else:
+            text = f"{self.desc}: done ({self.done})"
+        self._stream.write(text + "\n")
+        self._stream.flush()
+
+    def close(self) -> None:
+        """End the task: remove the bar, or write the last plain line if it is not written."""
+        if self._closed:
+            return
+        self._closed = True
+        if not self.enabled:
+            return
+        if self._bar is not None:
+            self._bar.close()
+        elif not self.total or self._written < self._lines:
+            self._line()
+
+    def __enter__(self) -> Progress:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def progress(
+    iterable: Iterable[T],
+    total: int | None = None,
+    desc: str = "",
+    enabled: bool = True,
+    stream: IO[str] | None = None,
+) -> Iterator[T]:
+    """The items of ``iterable``, counting each one as a step of a :class:`Progress`.
+
+    Args:
+        iterable: The work items.
+        total: Their number (default: ``len(iterable)`` when it has one).
+        desc: What the task is.
+        enabled: False: the items, and nothing written.
+        stream: Where to write (default: stderr).
+    """
+    if total is None:
+        try:
+            total = len(iterable)  # type: ignore[arg-type]
+        except TypeError:
+            total = None
+    with Progress(total, desc, enabled, stream) as bar:
+        for item in iterable:
+            yield item
+            bar.update()
+
+
+__all__ = ["PLAIN_LINES", "Progress", "progress"]
