@@ -142,8 +142,8 @@ def _values(cmd: str, action: argparse.Action, clean: bool) -> st.SearchStrategy
     if cmd == "export" and dest == "rate":
         return base  # junk rates would be rejected only after the (expensive) timing
     if dest in ("output", "json"):
-        # '' is the '.' folder: a known bug (test_output_onto_a_directory_is_exit_2).
-        return st.one_of(base, base, JUNK.filter(bool))
+        # '' is the '.' folder (test_output_onto_a_directory_is_exit_2 pins that case).
+        return st.one_of(base, base, JUNK)
     return st.one_of(base, base, JUNK)
 
 
@@ -164,8 +164,8 @@ def argvs(draw: st.DrawFn, cmd: str) -> list[str]:
             argv.append(flag)
             continue
         value = draw(_values(cmd, a, clean))
-        # ``--flag=--`` hits a known bug (test_flag_equals_double_dash_is_exit_2).
-        if draw(st.integers(0, 4)) == 0 and flag.startswith("--") and value != "--":
+        # ``--flag=--`` included (test_flag_equals_double_dash_is_exit_2 pins that case).
+        if draw(st.integers(0, 4)) == 0 and flag.startswith("--"):
             argv.append(f"{flag}={value}")
         else:
             argv += [flag, value]
@@ -349,7 +349,7 @@ def test_help_exits_zero(argv: list[str]) -> None:
     assert "usage:" in out.getvalue()
 
 
-# --- Known library bug (reported; strict xfail so a fix is noticed) --------------------------
+# --- Regressions: inputs that once escaped as tracebacks -------------------------------------
 
 
 @pytest.mark.parametrize("target", ["{out}", ""])

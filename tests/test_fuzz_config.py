@@ -47,8 +47,8 @@ CLI_FUZZ = settings(
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
 )
 
-# Values no config field accepts, or accepts only by chance. Integers stay below 2**1023:
-# larger ones hit a known bug (see test_huge_integer_is_a_config_error).
+# Values no config field accepts, or accepts only by chance (integers far beyond a float's
+# range included: test_huge_integer_is_a_config_error pins that case).
 BAD_VALUES = st.one_of(
     st.sampled_from(
         [
@@ -80,7 +80,7 @@ BAD_VALUES = st.one_of(
         ]
     ),
     st.floats(allow_nan=True, allow_infinity=True),
-    st.integers(min_value=-(10**300), max_value=10**300),
+    st.integers(min_value=-(10**400), max_value=10**400),
     st.text(max_size=8),
     st.lists(st.one_of(st.integers(-5, 5), st.floats(-10, 10), st.none()), max_size=4),
     st.dictionaries(st.text(max_size=4), st.integers(-3, 3), max_size=2),
@@ -357,7 +357,7 @@ def test_every_unknown_key_is_named() -> None:
                 loader(data, "add.yaml")
 
 
-# --- Known library bugs (reported; strict xfail so a fix is noticed) -------------------------
+# --- Regressions: inputs that once escaped as tracebacks ---------------------------------------
 
 
 def test_huge_integer_is_a_config_error() -> None:
