@@ -114,12 +114,10 @@ def test_moves_winner_and_sort(play):
     code, out, err = play("--moves", "5 1 9 3 7 4 8")
     assert code == 0 and err == ""
     lines = out.splitlines()
-    assert lines[:4] == [
-        "move 1: player 1 (X) plays circle 5",
-        "robot: s1,1 → c5 (player 1)",
-        "move 2: player 2 (O) plays circle 1",
-        "robot: s2,1 → c1 (player 2)",
-    ]
+    assert lines[0] == "move 1: player 1 (X) plays circle 5"
+    assert lines[1] == "robot: s1,1 → c5 (player 1)"
+    assert lines[2].startswith("latency: ")
+    assert lines[3:5] == ["move 2: player 2 (O) plays circle 1", "robot: s2,1 → c1 (player 2)"]
     assert "robot: s1,4 → c8 (player 1)" in lines
     assert "result: player 1 (X) wins" in lines
     assert lines[-len(WIN_X_SORT) :] == WIN_X_SORT
@@ -178,3 +176,38 @@ def test_bad_arguments_are_one_line(play, args, match):
 def test_policy_option(play):
     code, out, _ = play("--policy", "seed", "--moves", "5")
     assert code == 0 and "robot: s1,1 → c5 (player 1)" in out
+
+
+def _latencies(out: str) -> list[str]:
+    return [line for line in out.splitlines() if line.startswith("latency: ")]
+
+
+def test_each_move_prints_its_latency(play):
+    code, out, _ = play("--moves", "5 1 9 3 7 4 8", "--method", "seed")
+    assert code == 0
+    lines = _latencies(out)
+    assert len(lines) == 7
+    for line in lines:
+        # "latency: A s given time to think, B s answering at once (reactive C s); ..."
+        words = line.replace("(", " ").split()
+        ample, at_once, reactive = (float(words[i]) for i in (1, 7, 13))
+        assert ample < at_once == reactive
+        assert "pawn held above c" in line or "pawn held at (" in line
+    # The first pawn waits above c5, the centre (the best point of the empty board).
+    assert lines[0].endswith("pawn held above c5")
+
+
+def test_no_preposition_prints_the_reactive_latency(play):
+    _, pre, _ = play("--moves", "5 1 9", "--method", "seed")
+    code, out, _ = play("--moves", "5 1 9", "--method", "seed", "--no-preposition")
+    assert code == 0
+    lines = _latencies(out)
+    assert len(lines) == 3 and all("reactive: the pawn fetched after the input" in x for x in lines)
+    reactive = [float(x.split()[1]) for x in lines]
+    at_once = [float(x.split()[7]) for x in _latencies(pre)]
+    assert reactive == at_once
+
+
+def test_piped_game_prints_a_latency_per_move(play):
+    code, out, _ = play("--method", "seed", stdin="5\n1\nq\n")
+    assert code == 0 and len(_latencies(out)) == 2

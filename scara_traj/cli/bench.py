@@ -17,6 +17,7 @@ from pathlib import Path
 from types import MappingProxyType
 
 from scara_traj.cli.common import add_motion_args, add_setup_args, load_work, write_atomic
+from scara_traj.cli.latency_bench import add_latency_args, run_latency
 from scara_traj.config import CONFIG_DIR
 from scara_traj.cycle import time_cycle
 from scara_traj.game import parse_transcript
@@ -55,6 +56,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON")
     add_setup_args(p)
     add_motion_args(p)
+    add_latency_args(p)
     p.set_defaults(run=run)
 
 
@@ -69,6 +71,8 @@ def _all_games(work, limits, caches) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.latency:
+        return run_latency(args, Path(REFERENCE_GAME))
     work = load_work(args)
     limits = limit_set(work, args.speed, args.payload)
     text = args.moves if args.moves is not None else Path(REFERENCE_GAME).read_text()

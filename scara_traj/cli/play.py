@@ -2,20 +2,24 @@
 
 Interactive by default (circle numbers read from stdin, ``q`` quits); ``--moves`` or
 ``--moves-file`` replays a transcript instead; ``--vs-computer`` lets the perfect player take
-one side.
+one side. After each job, the move's response latency (docs/latency.md): pre-positioned by
+default — with ample think time and with none, and, interactively, after the player's real
+think time — or reactive with ``--no-preposition``.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
-from scara_traj.cell import Workcell
+from scara_traj.cell import Workcell, robot_to_cell
 from scara_traj.cli import UsageError
-from scara_traj.cli.common import add_setup_args, load_work
+from scara_traj.cli.common import add_method_arg, add_motion_args, add_setup_args, load_work
 from scara_traj.errors import InvalidMoveError, ScaraTrajError
 from scara_traj.game import Board, best_move, parse_transcript
+from scara_traj.latency import MoveLatency, WaitingPointSearch, game_latency
 from scara_traj.tasks import (
     SLOT_POLICIES,
     CellState,
@@ -43,6 +47,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "job for each move, then the sort that clears the board.",
     )
     add_setup_args(p)
+    add_motion_args(p)
+    add_method_arg(p, default="toppra", what="timing method of the latency")
+    p.add_argument(
+        "--no-preposition",
+        dest="preposition",
+        action="store_false",
+        help="fetch each pawn after the input (the report's behaviour) instead of holding it "
+        "at the waiting point while the player thinks",
+    )
     p.add_argument(
         "--policy",
         choices=sorted(SLOT_POLICIES),
@@ -97,12 +110,51 @@ def _finish(work: Workcell, board: Board, state: CellState) -> None:
         print(_job_line(job))
 
 
-def _replay(work: Workcell, text: str, policy: SlotPolicy) -> int:
+class _Latency:
+    """Each move's response latency, for the moves played so far (docs/latency.md)."""
+
+    def __init__(self, args: argparse.Namespace, work: Workcell, policy: SlotPolicy) -> None:
+        from scara_traj.timing import LegCache
+        from scara_traj.validate import limit_set
+
+        self.work, self.policy, self.preposition = work, policy, args.preposition
+        limits = limit_set(work, args.speed, args.payload)
+        self.cache = LegCache(work, args.method, limits)
+        # Candidates only (above each free circle, their centroid): play answers at once;
+        # bench --latency refines the point.
+        self.search = WaitingPointSearch(work, self.cache, levels=0)
+
+    def of(self, moves: list[int]) -> MoveLatency:
+        """The latency of the last of ``moves``."""
+        return game_latency(self.work, moves, self.cache, self.policy, self.search).moves[-1]
+
+    def line(self, moves: list[int], think_s: float | None = None) -> str:
+        """The latency line of the last of ``moves``; ``think_s``: the player's think time."""
+        m = self.of(moves)
+        if not self.preposition:
+            return f"latency: {m.reactive_s:.3f} s (reactive: the pawn fetched after the input)"
+        x, y = (float(v) for v in robot_to_cell(self.work.cell, m.wait.place.x_m, m.wait.place.y_m))
+        above = [c.name for c in self.work.circles() if abs(c.x_m - x) + abs(c.y_m - y) < 1e-6]
+        where = f"above {above[0]}" if above else f"at ({1e3 * x:.1f}, {1e3 * y:.1f}) mm"
+        now = (
+            ""
+            if think_s is None
+            else (f"{m.prepositioned_s(think_s):.3f} s after {think_s:.1f} s of thought, ")
+        )
+        return (
+            f"latency: {now}{m.prepositioned_s():.3f} s given time to think, "
+            f"{m.prepositioned_s(0.0):.3f} s answering at once (reactive "
+            f"{m.reactive_s:.3f} s); pawn held {where}"
+        )
+
+
+def _replay(work: Workcell, text: str, policy: SlotPolicy, latency: _Latency) -> int:
     moves = parse_transcript(text, work.cell.grid_size)
     plan = plan_game(work, moves, policy)
     for index, (circle, job) in enumerate(zip(plan.game.moves, plan.jobs, strict=True), 1):
         print(f"move {index}: {_who(job.player)} plays circle {circle}")
         print(_job_line(job))
+        print(latency.line(list(plan.game.moves[:index])))
     print(plan.game.final.render())
     _finish(work, plan.game.final, plan.state)
     return 0
@@ -136,22 +188,30 @@ def _read_circle(board: Board) -> int | None:
         return int(text)
 
 
-def _interactive(work: Workcell, policy: SlotPolicy, computer: int | None) -> int:
+def _interactive(
+    work: Workcell, policy: SlotPolicy, computer: int | None, latency: _Latency
+) -> int:
     board = Board.empty(work.cell.grid_size)
     state = CellState.start(work)
+    played: list[int] = []
     print(board.render())
     while not board.is_terminal:
+        think: float | None = None
         if board.to_play == computer:
             circle = best_move(board)
             print(f"computer, {_who(computer)}, plays circle {circle}")
         else:
+            t0 = time.monotonic()
             read = _read_circle(board)
             if read is None:
                 return 0
             circle = read
+            think = time.monotonic() - t0 if sys.stdin.isatty() else None
         board = board.play(circle)
+        played.append(circle)
         job, state = place_job(state, circle, policy)
         print(_job_line(job))
+        print(latency.line(played, think))
         print(board.render())
     _finish(work, board, state)
     return 0
@@ -169,7 +229,8 @@ def run(args: argparse.Namespace) -> int:
                 f"play: the computer only plays 3x3, this cell's grid is "
                 f"{work.cell.grid_size}x{work.cell.grid_size}"
             )
+    latency = _Latency(args, work, policy)
     if scripted:
         text = args.moves if args.moves is not None else _read_transcript(args.moves_file)
-        return _replay(work, text, policy)
-    return _interactive(work, policy, args.vs_computer)
+        return _replay(work, text, policy, latency)
+    return _interactive(work, policy, args.vs_computer, latency)
