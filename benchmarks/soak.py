@@ -17,12 +17,24 @@ Every outcome must be a trajectory that passes ``validate(...).ok`` or a typed e
 UNCAUGHT; the exit code is 1 if there is any. Each move has its own seed ``(seed, index)``,
 so results do not depend on the number of workers.
 
+``--cells N`` adds N generated cells (seeded ``(seed, index, 1)``): a bundled cell (3×3, 4×4
+or 5×5) with a new base yaw (up to ±π), grid and storage pitches of 30–80 mm, a grid offset,
+either arm, either robot, and mirrored rows (the whole cell mirrored, the storage rows
+swapped, each row's slots listed in reverse, or a negative pitch). A cell the loader or
+``Workcell.build`` refuses with a one-line :class:`ConfigError` or :class:`UnreachableError`
+counts as ``refused`` (cleanly); an accepted one times one job (a random slot to a random
+circle, random speed and payload) with each method, validates it, exports it as CSV and checks
+the CSV's samples as ``scara-traj check`` does (:func:`scara_traj.check.check_samples`): a
+failure of either is INVALID, a refusal in more than one line or any other exception UNCAUGHT.
+
     python benchmarks/soak.py [--moves 100000] [--seed 0] [--quick] [--workers N] [--json FILE]
+                              [--cells N]
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import math
 import os
@@ -36,16 +48,28 @@ from concurrent.futures import ProcessPoolExecutor
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 import numpy as np  # noqa: E402
+import yaml  # noqa: E402
 
 from scara_traj.cell import Workcell  # noqa: E402
-from scara_traj.config import ARM_CONFIGS, CONFIG_DIR, load_cell, load_robot  # noqa: E402
+from scara_traj.check import check_samples  # noqa: E402
+from scara_traj.config import (  # noqa: E402
+    ARM_CONFIGS,
+    CONFIG_DIR,
+    cell_from_dict,
+    load_cell,
+    load_robot,
+)
 from scara_traj.errors import (  # noqa: E402
+    ConfigError,
     InfeasibleError,
     LimitViolation,
+    ScaraTrajError,
     UnreachableError,
 )
-from scara_traj.planner import Place, free_place, make_leg  # noqa: E402
-from scara_traj.timing import time_leg  # noqa: E402
+from scara_traj.export import metadata, read_csv_with_metadata, to_csv  # noqa: E402
+from scara_traj.planner import Place, free_place, make_leg, place_of, plan_moves  # noqa: E402
+from scara_traj.timing import time_leg, time_plan  # noqa: E402
+from scara_traj.timing.registry import get_method  # noqa: E402
 from scara_traj.validate import limit_set, validate  # noqa: E402
 
 METHODS: tuple[str, ...] = ("toppra", "ruckig")
@@ -223,6 +247,240 @@ def _chunks(seed: int, n: int, size: int) -> Iterator[tuple[int, int, int]]:
         yield seed, start, min(n, start + size)
 
 
+# --------------------------------------------------------------------------- generated cells
+
+CELL_OUTCOMES: tuple[str, ...] = ("valid", "infeasible", "refused", "INVALID", "UNCAUGHT")
+CELL_TEMPLATES: tuple[str, ...] = ("tictactoe.yaml", "grid4x4.yaml", "grid5x5.yaml")
+CELL_ROBOTS: tuple[str, ...] = ("cobra_s350.yaml", "cobra_s600.yaml")
+MIRRORS: tuple[str, ...] = ("none", "mirror", "swap rows", "reversed slots", "negative pitch")
+PITCH_RANGE_M = (0.03, 0.08)
+OFFSET_M = 0.05
+CHECK_RATE_HZ = 1000.0
+_ROBOTS: dict[str, object] = {}
+
+
+def draw_cell(seed: int, index: int) -> dict:
+    """The inputs of generated cell ``index`` of a soak with ``seed`` (deterministic)."""
+    rng = np.random.default_rng([seed, index, 1])
+    template = CELL_TEMPLATES[int(rng.integers(len(CELL_TEMPLATES)))]
+    yaw_kind = int(rng.integers(3))  # the template's yaw, within ±0.3 rad of it, anywhere
+    return {
+        "index": index,
+        "template": template,
+        "robot": CELL_ROBOTS[int(rng.integers(len(CELL_ROBOTS)))],
+        "yaw": ("template", "near", "any")[yaw_kind],
+        "yaw_u": float(rng.uniform(-1.0, 1.0)),
+        "grid_pitch_m": float(rng.uniform(*PITCH_RANGE_M)),
+        "storage_pitch_m": float(rng.uniform(*PITCH_RANGE_M)),
+        "grid_offset_m": [float(v) for v in rng.uniform(-OFFSET_M, OFFSET_M, 2)],
+        "arm": ARM_CONFIGS[int(rng.integers(len(ARM_CONFIGS)))],
+        "mirror": MIRRORS[int(rng.integers(len(MIRRORS)))],
+        "job_u": [float(v) for v in rng.uniform(0.0, 1.0, 2)],
+        "payload_u": float(rng.uniform()),
+        "speed": float(rng.uniform(*SPEED_RANGE)),
+    }
+
+
+def _mirrored(data: dict) -> dict:
+    """The cell mirrored in its x axis (y → −y, base and yaw too), the other arm."""
+    out = copy.deepcopy(data)
+    g = data["grid"]
+    out["grid"]["y0_m"] = -(g["y0_m"] + g["pitch_m"] * (g["size"] - 1))
+    for p in ("1", "2"):
+        out["storage"]["rows"][p]["y_m"] = -data["storage"]["rows"][p]["y_m"]
+    out["base"]["y_m"] = -data["base"]["y_m"]
+    out["base"]["yaw_rad"] = -data["base"]["yaw_rad"]
+    out["arm"] = "righty" if data["arm"] == "lefty" else "lefty"
+    return out
+
+
+def cell_dict(case: dict) -> dict:
+    """The cell config (a YAML mapping) of a :func:`draw_cell` case."""
+    with open(CONFIG_DIR / case["template"], encoding="utf-8") as fh:
+        data = yaml.safe_load(fh)
+    yaw0 = data["base"]["yaw_rad"]
+    data["base"]["yaw_rad"] = {
+        "template": yaw0,
+        "near": yaw0 + 0.3 * case["yaw_u"],
+        "any": math.pi * case["yaw_u"],
+    }[case["yaw"]]
+    data["grid"]["pitch_m"] = case["grid_pitch_m"]
+    data["storage"]["pitch_m"] = case["storage_pitch_m"]
+    data["grid"]["x0_m"] += case["grid_offset_m"][0]
+    data["grid"]["y0_m"] += case["grid_offset_m"][1]
+    data["arm"] = case["arm"]
+    how = case["mirror"]
+    s = data["storage"]
+    if how == "mirror":
+        data = _mirrored(data)
+    elif how == "swap rows":
+        s["rows"]["1"], s["rows"]["2"] = s["rows"]["2"], s["rows"]["1"]
+    elif how == "reversed slots":
+        rows, pitch, n = s["rows"], s["pitch_m"], s["slots"]
+        s["positions"] = {  # slot k where slot n+1-k was: each row read right to left
+            p: [
+                {"x_m": rows[p]["x_m"] + pitch * (n - k), "y_m": rows[p]["y_m"]}
+                for k in range(1, n + 1)
+            ]
+            for p in ("1", "2")
+        }
+        del s["rows"], s["pitch_m"]
+    elif how == "negative pitch":
+        data["grid"]["pitch_m"] = -data["grid"]["pitch_m"]
+    return data
+
+
+def _robot(name: str):  # noqa: ANN202 - a Robot, loaded once per process
+    if name not in _ROBOTS:
+        _ROBOTS[name] = load_robot(CONFIG_DIR / name)
+    return _ROBOTS[name]
+
+
+def _refusal(err: BaseException) -> str:
+    """``refused`` for a clean refusal: a ConfigError or UnreachableError in one line."""
+    msg = str(err)
+    one_line = bool(msg) and len(msg.splitlines()) == 1
+    return "refused" if one_line and isinstance(err, ConfigError | UnreachableError) else "UNCAUGHT"
+
+
+def run_cell(case: dict) -> tuple[dict, list[dict]]:
+    """Build one generated cell and, if accepted, time, validate, export and check one job
+    with every method. Returns (what the cell was, one result per method); never raises."""
+    info: dict = {"accepted": False}
+    try:
+        data = cell_dict(case)
+        work = Workcell.build(_robot(case["robot"]), cell_from_dict(data, "generated.yaml"))
+    except ScaraTrajError as err:
+        outcome = _refusal(err)
+        info["refusal"] = f"{type(err).__name__} {getattr(err, 'key', '') or ''}".strip()
+        res = {"outcome": outcome, "error": f"{type(err).__name__}: {err}"}
+        return info, [{"method": m, **res} for m in METHODS]
+    except Exception as err:  # noqa: BLE001 - the soak counts, it does not crash
+        tb = traceback.format_exc(limit=-3)
+        res = {"outcome": "UNCAUGHT", "error": f"{type(err).__name__}: {err}", "tb": tb}
+        return info, [{"method": m, **res} for m in METHODS]
+    info.update(accepted=True, grid=work.cell.grid_size)
+    slots, circles = work.slots(1), work.circles()
+    pick = slots[min(int(case["job_u"][0] * len(slots)), len(slots) - 1)]
+    put = circles[min(int(case["job_u"][1] * len(circles)), len(circles) - 1)]
+    out = []
+    for method in METHODS:
+        res: dict = {"method": method, "job": f"{pick.name}→{put.name}"}
+        try:
+            limits = limit_set(work, case["speed"], case["payload_u"] * work.robot.payload_max_kg)
+            plan = plan_moves(
+                [(place_of(work, pick.name), place_of(work, put.name))],
+                place_of(work, work.cell.start),
+                work.cell.dwell_s,
+            )
+            traj = time_plan(plan, work, method, limits)
+        except InfeasibleError as err:
+            res.update(outcome="infeasible", error=str(err))
+        except LimitViolation as err:
+            res.update(outcome="INVALID", error=f"time_plan raised LimitViolation: {err}")
+        except Exception as err:  # noqa: BLE001
+            res.update(
+                outcome="UNCAUGHT",
+                error=f"{type(err).__name__}: {err}",
+                tb=traceback.format_exc(limit=-3),
+            )
+        else:
+            res.update(_validate_and_check(work, traj, limits, method))
+        out.append(res)
+    return info, out
+
+
+def _validate_and_check(work: Workcell, traj, limits, method: str) -> dict:  # noqa: ANN001
+    """The outcome of validating ``traj`` and checking its CSV export's samples."""
+    try:
+        report = validate(traj, work, limits)
+        if not report.ok:
+            return {"outcome": "INVALID", "error": "; ".join(map(str, report.violations))}
+        text = to_csv(traj, CHECK_RATE_HZ, metadata(traj, work, limits))
+        samples, _ = read_csv_with_metadata(text)
+        checked = check_samples(work, samples, limits, method, get_method(method).jerk_limited)
+    except Exception as err:  # noqa: BLE001
+        return {
+            "outcome": "UNCAUGHT",
+            "error": f"{type(err).__name__}: {err}",
+            "tb": traceback.format_exc(limit=-3),
+        }
+    if not checked.ok:
+        return {"outcome": "INVALID", "error": "check: " + "; ".join(map(str, checked.violations))}
+    return {"outcome": "valid", "checked_samples": checked.samples}
+
+
+def _run_cell_chunk(args: tuple[int, int, int]) -> list[tuple[dict, dict, list[dict]]]:
+    seed, start, stop = args
+    out = []
+    for i in range(start, stop):
+        case = draw_cell(seed, i)
+        info, results = run_cell(case)
+        out.append((case, info, results))
+    return out
+
+
+def soak_cells(cells: int, seed: int = 0, workers: int = 1) -> dict:
+    """Run ``cells`` generated cells; the ``cells`` section of the report."""
+    counts = {m: dict.fromkeys(CELL_OUTCOMES, 0) for m in METHODS}
+    refusals: dict[str, int] = {}
+    failures: list[dict] = []
+    stats = {"accepted": 0, "refused": 0, "checked_samples": 0, "by_grid": {}}
+
+    def absorb(chunk: list[tuple[dict, dict, list[dict]]]) -> None:
+        for case, info, results in chunk:
+            if info["accepted"]:
+                stats["accepted"] += 1
+                key = f"{info['grid']}x{info['grid']}"
+                stats["by_grid"][key] = stats["by_grid"].get(key, 0) + 1
+            elif "refusal" in info:
+                refusals[info["refusal"]] = refusals.get(info["refusal"], 0) + 1
+                stats["refused"] += int(results[0]["outcome"] == "refused")
+            for r in results:
+                counts[r["method"]][r["outcome"]] += 1
+                stats["checked_samples"] += r.get("checked_samples", 0)
+                if r["outcome"] in BAD and len(failures) < MAX_FAILURES:
+                    failures.append({"cell": case, **r})
+
+    chunk = max(1, CHUNK // 20)
+    jobs = [(seed, a, min(cells, a + chunk)) for a in range(0, cells, chunk)]
+    if workers <= 1:
+        for job in jobs:
+            absorb(_run_cell_chunk(job))
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for part in pool.map(_run_cell_chunk, jobs):
+                absorb(part)
+    return {
+        "cells": cells,
+        "counts": counts,
+        "refusals": dict(sorted(refusals.items(), key=lambda kv: -kv[1])),
+        "failures": failures,
+        "bad": sum(counts[m][b] for m in METHODS for b in BAD),
+        **stats,
+    }
+
+
+def print_cells(res: dict) -> None:
+    """The generated-cell section of the report."""
+    c = res["cells"]
+    print()
+    print(
+        f"generated cells: {c['cells']}, accepted {c['accepted']} "
+        f"({', '.join(f'{k}: {v}' for k, v in sorted(c['by_grid'].items()))}), refused cleanly "
+        f"{c['refused']}; {c['checked_samples']} exported samples checked"
+    )
+    print(f"{'method':8} " + " ".join(f"{o:>11}" for o in CELL_OUTCOMES))
+    for m in METHODS:
+        print(f"{m:8} " + " ".join(f"{c['counts'][m][o]:11d}" for o in CELL_OUTCOMES))
+    if c["refusals"]:
+        print("refused by: " + ", ".join(f"{k} {v}" for k, v in c["refusals"].items()))
+    for f in c["failures"]:
+        print(f"{f['outcome']} {f['method']}: cell {f['cell']}: {f['error']}")
+        if "tb" in f:
+            print(f["tb"])
+
+
 def _percentiles(values: Sequence[float]) -> dict:
     if not values:
         return {"n": 0}
@@ -248,8 +506,10 @@ def soak(
     robot: str | None = None,
     cell: str | None = None,
     progress: bool = False,
+    cells: int = 0,
 ) -> dict:
-    """Run the soak; returns the report (see :func:`print_report`)."""
+    """Run the soak (and ``cells`` generated cells); returns the report (see
+    :func:`print_report`)."""
     counts = {m: dict.fromkeys(OUTCOMES, 0) for m in METHODS}
     by_kind = {m: {k: dict.fromkeys(OUTCOMES, 0) for k, _ in KINDS} for m in METHODS}
     compute: dict[str, list[float]] = {m: [] for m in METHODS}
@@ -297,8 +557,9 @@ def soak(
                 absorb(chunk)
     if progress:
         print(file=sys.stderr)
+    generated = soak_cells(cells, seed, workers) if cells > 0 else None
     wall = time.perf_counter() - t0
-    return {
+    report = {
         "moves": moves,
         "seed": seed,
         "workers": workers,
@@ -316,6 +577,10 @@ def soak(
         "failures": failures,
         "bad": sum(counts[m][b] for m in METHODS for b in BAD),
     }
+    if generated is not None:
+        report["cells"] = generated
+        report["bad"] += generated["bad"]
+    return report
 
 
 def _inputs(d: dict) -> str:
@@ -370,6 +635,8 @@ def print_report(res: dict) -> None:
         print(f"{f['outcome']} {f['method']}: {_inputs(f)}: {f['error']}")
         if "tb" in f:
             print(f["tb"])
+    if "cells" in res:
+        print_cells(res)
     verdict = "PASS" if res["bad"] == 0 else "FAIL"
     print(f"{verdict}: {res['bad']} invalid or uncaught outcome(s)")
 
@@ -391,12 +658,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--cell", default=None, help="cell config YAML")
     ap.add_argument("--json", default=None, metavar="FILE", help="write the report as JSON")
     ap.add_argument("--progress", action="store_true", help="progress on stderr")
+    ap.add_argument(
+        "--cells",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also N generated cells: refused cleanly, or one job per method checked",
+    )
     args = ap.parse_args(argv)
     moves = args.moves if args.moves is not None else (QUICK_MOVES if args.quick else 100_000)
     workers = args.workers if args.workers is not None else (1 if args.quick else os.cpu_count())
     if moves < 1 or workers < 1:
         ap.error("--moves and --workers must be >= 1")
-    res = soak(moves, args.seed, workers or 1, args.robot, args.cell, args.progress)
+    if args.cells < 0:
+        ap.error("--cells must be >= 0")
+    res = soak(moves, args.seed, workers or 1, args.robot, args.cell, args.progress, args.cells)
     print_report(res)
     if args.json:
         with open(args.json, "w", encoding="utf-8") as f:
