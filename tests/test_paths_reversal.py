@@ -12,7 +12,7 @@ import pytest
 
 from scara_traj.planner import free_place, make_leg, place_of, plan_moves
 from scara_traj.timing import time_leg, time_plan
-from scara_traj.timing.paths import LegPath, _Piece, leg_grid, leg_path
+from scara_traj.timing.paths import LegPath, PathPiece, leg_grid, leg_path
 from scara_traj.trajectory import PathSegment, SegmentInfo, Trajectory
 from scara_traj.validate import limit_set, validate
 
@@ -77,7 +77,9 @@ def test_unturned_reversal_is_what_the_validator_rejects(work, lim):
     leg = _coincident_leg(work)
     a, b = leg.waypoints[0], leg.waypoints[1]
     path = LegPath(
-        (_Piece(0.0, 1.0, "line", a, b, 0.0), _Piece(1.0, 2.0, "line", b, a, 0.0)), 2.0, (1.0,)
+        (PathPiece(0.0, 1.0, "line", a, b, 0.0), PathPiece(1.0, 2.0, "line", b, a, 0.0)),
+        2.0,
+        (1.0,),
     )
     grid = leg_grid(path, 60, 8)
     sd = 3.0 * np.sin(np.pi * grid / 2.0)  # rest at both ends, moving at the turn

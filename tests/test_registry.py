@@ -74,14 +74,18 @@ def toy():
 
 
 def test_built_in_methods_and_their_families():
-    assert method_names() == ("seed", "seed-scurve", "toppra", "ruckig")
+    assert method_names() == ("seed", "seed-scurve", "toppra", "ruckig", "ocp", "ocp-jerk")
     assert {m.name: m.baseline for m in methods()} == {
         "seed": "seed",
         "seed-scurve": "seed-scurve",
         "toppra": "seed",
         "ruckig": "seed-scurve",
+        "ocp": "seed",
+        "ocp-jerk": "seed-scurve",
     }
     assert [m.name for m in methods() if m.is_baseline] == ["seed", "seed-scurve"]
+    # Only the minimum-time methods (about 0.2 s of ipopt a leg) keep their legs on disk.
+    assert [m.name for m in methods() if m.persist] == ["ocp", "ocp-jerk"]
     for m in methods():
         # A family's baseline is itself a baseline, of the same jerk class.
         base = get_method(m.baseline)
@@ -143,6 +147,7 @@ def test_register_rejects_bad_entries(toy):
         dict(baseline=""),
         dict(description="two\nlines"),
         dict(description="  "),
+        dict(persist="yes"),
     ]
     good = dict(
         name="x", function="m:f", jerk_limited=False, baseline="seed", description="one line"
@@ -289,6 +294,6 @@ def test_context_serves_one_robot(work, robot600):
 def test_time_leg_fills_a_given_context(work, limits, carrying_leg):
     ctx = TimingContext(work.robot)
     traj = time_leg(carrying_leg, work, "toppra", limits, ctx)
-    assert set(ctx._dynamics) == {limits.payload_kg}
+    assert ctx.payloads_kg == (limits.payload_kg,)
     again = time_leg(carrying_leg, work, "toppra", limits)
     assert traj.duration_s == pytest.approx(again.duration_s, abs=1e-12)

@@ -49,5 +49,10 @@ class TimingContext:
             self._dynamics[key] = dyn
         return dyn
 
+    @property
+    def payloads_kg(self) -> tuple[float, ...]:
+        """Payloads [kg] whose models this context has built so far, ascending."""
+        return tuple(sorted(self._dynamics))
+
 
 __all__ = ["TimingContext"]

@@ -28,7 +28,10 @@ TRANSIT_LENGTH = 1.0
 
 
 @dataclass(frozen=True)
-class _Piece:
+class PathPiece:
+    """One piece of a leg's path over path parameter s in [s0, s1]: a straight joint-space
+    line or a transit (a lifted arc between the clearance via-points)."""
+
     s0: float
     s1: float
     kind: str  # "line" or "transit"
@@ -48,7 +51,7 @@ class LegPath:
         junctions: Parameter values where pieces meet (grid points must include them).
     """
 
-    pieces: tuple[_Piece, ...]
+    pieces: tuple[PathPiece, ...]
     length: float
     junctions: tuple[float, ...]
 
@@ -83,7 +86,7 @@ class LegPath:
         return out
 
 
-def _line(p: _Piece, sig: np.ndarray, order: int, d: np.ndarray, L: float) -> np.ndarray:
+def _line(p: PathPiece, sig: np.ndarray, order: int, d: np.ndarray, L: float) -> np.ndarray:
     """Derivative ``order`` of a straight line at its unit parameters ``sig``.
 
     Plain lines have u(σ) = σ; an ``out`` line u = 2σ − σ² (dq/ds falls to 0 at its end), an
@@ -169,18 +172,18 @@ def leg_path(
                     wp[i, 2] += low
                 if i + 2 < len(wp):
                     wp[i + 1, 2] += low
-    pieces: list[_Piece] = []
+    pieces: list[PathPiece] = []
     s = 0.0
     dists = [abs(float(wp[k + 1, 2] - wp[k, 2])) for k in range(len(kinds))]
     for i, kind in enumerate(kinds):
         a, b = wp[i], wp[i + 1]
         if kind == "transit":
             length = TRANSIT_LENGTH
-            pieces.append(_Piece(s, s + length, "transit", a, b, lift))
+            pieces.append(PathPiece(s, s + length, "transit", a, b, lift))
         elif has_transit:
             # dq3/ds matches the transit's ±c/L at the junction.
             length = dists[i] * TRANSIT_LENGTH / c
-            pieces.append(_Piece(s, s + length, "line", a, b, 0.0))
+            pieces.append(PathPiece(s, s + length, "line", a, b, 0.0))
         else:
             # No transit (source and target at the same x/y): a rise straight into a
             # descent reverses J3, so dq/ds falls to 0 at the turn and rises again from 0.
@@ -191,7 +194,7 @@ def leg_path(
             elif i > 0 and _reverses(wp, i - 1):
                 ease = "in"
             length = 1.0 if ease == "none" else float(np.sqrt(dists[i] / max(dists)))
-            pieces.append(_Piece(s, s + length, "line", a, b, 0.0, ease))
+            pieces.append(PathPiece(s, s + length, "line", a, b, 0.0, ease))
         s += length
     return LegPath(tuple(pieces), s, tuple(p.s0 for p in pieces[1:]))
 
