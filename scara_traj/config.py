@@ -9,6 +9,10 @@ e.g. ``cobra_s350.yaml: joints.J2.velocity must be >= 0.001 (got -1)``.
 All quantities are SI: lengths in [m], angles in [rad], times in [s], masses in [kg]. Joint
 quantities are ordered J1..J4; J3 (the quill) is prismatic, so its entries are in [m], [m/s],
 [m/s²], [m/s³] and [N], the others in [rad], [rad/s], [rad/s²], [rad/s³] and [N·m].
+
+At about 600 lines this module is one of the longest on purpose: each dataclass sits next to
+the checks of the keys that fill it, so a field and its validation are read (and changed)
+together.
 """
 
 from __future__ import annotations
