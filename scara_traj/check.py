@@ -96,19 +96,35 @@ def _check_samples(name: str, s: Samples) -> None:
         )
 
 
+def _is_number(v: object, magnet: bool) -> bool:
+    if isinstance(v, bool):
+        return magnet
+    return isinstance(v, int | float) and (not magnet or v in (0, 1))
+
+
 def _json_array(name: str, doc: Mapping[str, Any], key: str, shape: tuple[int, ...]) -> np.ndarray:
-    try:
-        a = np.array(doc[key], dtype=float)
-    except KeyError:
-        raise ExportError(name, f"has no samples.{key}") from None
-    except (TypeError, ValueError):
-        raise ExportError(name, f"has samples.{key} that are not all numbers") from None
-    if a.shape != shape:
-        want = "n" if len(shape) == 1 else "n rows of 4"
+    """``samples.key`` as an array of ``shape``: numbers only (JSON has no NaN but Python's
+    reader takes it), the magnet's ``true``/``false`` or 0/1."""
+    if key not in doc:
+        raise ExportError(name, f"has no samples.{key}")
+    raw = doc[key]
+    want = "n" if len(shape) == 1 else "n rows of 4"
+    rows = raw if isinstance(raw, list) else None
+    if rows is None or len(rows) != shape[0]:
         raise ExportError(
             name, f"has samples.{key} that are not {want} values for the n = {shape[0]} times"
         )
-    return a
+    flat = (
+        rows if len(shape) == 1 else [v for r in rows for v in (r if isinstance(r, list) else [r])]
+    )
+    if len(shape) == 2 and not all(isinstance(r, list) and len(r) == shape[1] for r in rows):
+        raise ExportError(
+            name, f"has samples.{key} that are not {want} values for the n = {shape[0]} times"
+        )
+    if not all(_is_number(v, key == "magnet") for v in flat):
+        what = "true/false (or 0/1)" if key == "magnet" else "numbers"
+        raise ExportError(name, f"has samples.{key} that are not all {what}")
+    return np.array(rows, dtype=float).reshape(shape)
 
 
 def read_json(text: str, name: str = "<JSON text>") -> SampledFile:
@@ -327,9 +343,12 @@ def check_samples(
     Returns:
         The report; ``report.ok`` tells whether the file is a valid trajectory.
     """
-    traj, s = sampled_trajectory(work, samples, method, jerk_limited)
+    # Finite but absurd values (1e308 rad/s) overflow in the derived rules (torque, sums); their
+    # own bound rule (position, velocity, acceleration) flags them all the same.
+    with np.errstate(over="ignore", invalid="ignore"):
+        traj, s = sampled_trajectory(work, samples, method, jerk_limited)
+        report = validate_samples(traj, s, work, limits)
     t0 = float(samples.t[0])
-    report = validate_samples(traj, s, work, limits)
     violations = [_shifted(v, t0) for v in report.violations]
     steps = np.diff(s.t)
     worst = int(np.argmax(steps))

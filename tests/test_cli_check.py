@@ -369,6 +369,16 @@ def test_a_file_that_is_not_a_trajectory_is_exit_2(
             "x.json has samples.t that are not all numbers",
         ),
         (
+            '{"samples": {"t": [0, 1], "q": [[0, 0, 0, 0], [0, 0, 0, 0]], "qd": [[0, 0, 0, 0], '
+            '[0, 0, 0, 0]], "qdd": [[0, 0, 0, 0], [0, 0, 0, 0]], "magnet": [0, 2]}}',
+            "x.json has samples.magnet that are not all true/false (or 0/1)",
+        ),
+        (
+            '{"samples": {"t": [0, NaN], "q": [[0, 0, 0, 0], [0, 0, 0, 0]], "qd": [[0, 0, 0, 0], '
+            '[0, 0, 0, 0]], "qdd": [[0, 0, 0, 0], [0, 0, 0, 0]], "magnet": [false, true]}}',
+            "x.json sample 2 has a t that is not a finite number",
+        ),
+        (
             "{",
             "x.json is not valid JSON (Expecting property name enclosed in double quotes: "
             "line 1 column 2 (char 1))",
