@@ -30,6 +30,7 @@ SUBCOMMANDS: tuple[str, ...] = (
     "plot",
     "animate",
     "check",
+    "layout",
 )
 
 
