@@ -507,6 +507,7 @@ def soak(
     cell: str | None = None,
     progress: bool = False,
     cells: int = 0,
+    scheduler: str | None = None,
 ) -> dict:
     """Run the soak (and ``cells`` generated cells); returns the report (see
     :func:`print_report`)."""
@@ -545,16 +546,27 @@ def soak(
                 flush=True,
             )
 
-    if workers <= 1:
+    if workers <= 1 and scheduler is None:
         _init_worker(robot, cell)
         for c in _chunks(seed, moves, CHUNK):
             absorb(_run_chunk(c))
     else:
-        with ProcessPoolExecutor(
-            max_workers=workers, initializer=_init_worker, initargs=(robot, cell)
-        ) as pool:
-            for chunk in pool.map(_run_chunk, _chunks(seed, moves, CHUNK)):
-                absorb(chunk)
+        # Batches of pieces through the one sweep map (any executor: the local pool, or a
+        # Dask cluster with --scheduler), absorbed in input order as each batch returns.
+        from scara_traj.executor import executor_from_args, map_ordered
+
+        todo = list(_chunks(seed, moves, CHUNK))
+        with executor_from_args(scheduler, workers) as ex:
+            for i in range(0, len(todo), 4 * workers):
+                for chunk in map_ordered(
+                    _run_chunk,
+                    todo[i : i + 4 * workers],
+                    ex,
+                    chunksize=1,
+                    initializer=_init_worker,
+                    initargs=(robot, cell),
+                ):
+                    absorb(chunk)
     if progress:
         print(file=sys.stderr)
     generated = soak_cells(cells, seed, workers) if cells > 0 else None
@@ -665,6 +677,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         metavar="N",
         help="also N generated cells: refused cleanly, or one job per method checked",
     )
+    ap.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run the moves on this Dask scheduler (pip install 'scara-traj[distributed]')",
+    )
     args = ap.parse_args(argv)
     moves = args.moves if args.moves is not None else (QUICK_MOVES if args.quick else 100_000)
     workers = args.workers if args.workers is not None else (1 if args.quick else os.cpu_count())
@@ -672,7 +690,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         ap.error("--moves and --workers must be >= 1")
     if args.cells < 0:
         ap.error("--cells must be >= 0")
-    res = soak(moves, args.seed, workers or 1, args.robot, args.cell, args.progress, args.cells)
+    res = soak(
+        moves,
+        args.seed,
+        workers or 1,
+        args.robot,
+        args.cell,
+        args.progress,
+        args.cells,
+        args.scheduler,
+    )
     print_report(res)
     if args.json:
         with open(args.json, "w", encoding="utf-8") as f:
