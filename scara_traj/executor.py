@@ -86,6 +86,15 @@ class SerialExecutor(Executor):
         return future
 
 
+def _quiet_worker() -> None:
+    """Worker processes leave Ctrl-C and SIGTERM to the parent: SIGINT ignored (the parent
+    stops the sweep), SIGTERM back to its default (end quietly)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 class LocalPool(Executor):
     """A process pool that can replace itself after a worker died (:meth:`renew`).
 
@@ -97,7 +106,7 @@ class LocalPool(Executor):
         self.workers = default_workers() if workers is None else int(workers)
         if self.workers < 1:
             raise ValueError(f"workers must be >= 1 (got {workers})")
-        self._pool = ProcessPoolExecutor(max_workers=self.workers)
+        self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_quiet_worker)
 
     def submit(self, fn: Callable[..., R], /, *args: Any, **kwargs: Any) -> Future:  # type: ignore[override]
         return self._pool.submit(fn, *args, **kwargs)
@@ -105,7 +114,7 @@ class LocalPool(Executor):
     def renew(self) -> None:
         """Replace a broken pool by a fresh one (same size)."""
         self._pool.shutdown(wait=False, cancel_futures=True)
-        self._pool = ProcessPoolExecutor(max_workers=self.workers)
+        self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_quiet_worker)
 
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
         self._pool.shutdown(wait=wait, cancel_futures=cancel_futures)

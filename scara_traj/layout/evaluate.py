@@ -185,12 +185,13 @@ def init_sorts(times: tuple[dict, ...]) -> None:
 
 
 def exact_sort(item: tuple[int, str]) -> float:
-    """Optimal sort cycle (exact DP) of board ``item[1]`` with matrix ``item[0]`` [s]."""
+    """Optimal sort cycle (exact DP, :func:`~scara_traj.layout.objective.sort_cycle`) of
+    board ``item[1]`` with matrix ``item[0]`` [s]."""
     from scara_traj.game import Board
-    from scara_traj.sequencing import dp_sort
+    from scara_traj.layout.objective import sort_cycle
 
     i, board = item
-    return dp_sort(Board.parse(board), _TIMES[i]).cycle_s
+    return sort_cycle(Board.parse(board), _TIMES[i])
 
 
 def exact_figures(

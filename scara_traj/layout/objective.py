@@ -215,3 +215,55 @@ def build_cache(
     """
     work = Workcell.build(robot, cell)
     return LegCache(work, method, limit_set(work, speed, payload_kg))
+
+
+def sort_cycle(board: Board, times) -> float:
+    """The optimal sort cycle of ``board`` from ``times`` (a
+    :class:`~scara_traj.sequencing.MoveTimes`), into the slots a ``seed`` game empties [s].
+
+    The same dynamic program as :func:`~scara_traj.sequencing.dp_sort` (over circles
+    cleared, slots filled, last slot), run forward one job at a time with numpy over every
+    reachable state: the value only, about ten times faster.
+    """
+    from scara_traj.tasks import default_empty_slots
+
+    on = [(i + 1, v) for i, v in enumerate(board.cells) if v]
+    n = len(on)
+    if n == 0:
+        return 0.0
+    slots = list(default_empty_slots(board))
+    m = len(slots)
+    owner_s = [int(s[1]) for s in slots]
+    big = np.inf
+    e = np.full((m + 1, n), big)
+    for i, (c, _) in enumerate(on):
+        e[m, i] = times.empty(None, c)
+        for j, s in enumerate(slots):
+            e[j, i] = times.empty(s, c)
+    carry = np.array(
+        [
+            [times.carry(c, s) if owner_s[j] == p else big for j, s in enumerate(slots)]
+            for c, p in on
+        ]
+    )
+    dep = np.array([times.depart[s] for s in slots])
+    keys = np.array([0], dtype=np.int64)
+    val = np.full((1, m + 1), big)
+    val[0, m] = 0.0
+    smask = (1 << m) - 1
+    for _ in range(n):
+        w = (val[:, :, None] + e[None, :, :]).min(axis=1)  # (states, pawn i)
+        cm, sm = keys >> m, keys & smask
+        nk, nv, nl = [], [], []
+        for i in range(n):
+            free = (cm >> i & 1) == 0
+            for j in np.flatnonzero(np.isfinite(carry[i])):
+                idx = np.flatnonzero(free & ((sm >> j & 1) == 0))
+                nk.append(keys[idx] | (1 << (m + i)) | (1 << int(j)))
+                nv.append(w[idx, i] + carry[i, j])
+                nl.append(np.full(len(idx), j))
+        uk, inv = np.unique(np.concatenate(nk), return_inverse=True)
+        val = np.full((len(uk), m + 1), big)
+        np.minimum.at(val, (inv, np.concatenate(nl)), np.concatenate(nv))
+        keys = uk
+    return float((val[0, :m] + dep).min() + 2 * n * times.dwell_s)
