@@ -34,6 +34,24 @@ def load_config_dict(name: str) -> dict[str, Any]:
         return yaml.safe_load(fh)
 
 
+@pytest.fixture(scope="session", autouse=True)
+def leg_store_dir(tmp_path_factory):
+    """The persistent leg store (``ocp``, ``ocp-jerk``) of this test session: a folder of its
+    own (shared by its tests, so each leg is solved once), never the user's cache."""
+    import os
+
+    from scara_traj.timing.store import ENV_VAR
+
+    folder = tmp_path_factory.mktemp("leg-store")
+    before = os.environ.get(ENV_VAR)
+    os.environ[ENV_VAR] = str(folder)
+    yield folder
+    if before is None:
+        os.environ.pop(ENV_VAR, None)
+    else:
+        os.environ[ENV_VAR] = before
+
+
 @pytest.fixture
 def config_dict():
     """The :func:`load_config_dict` helper as a fixture."""

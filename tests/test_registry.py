@@ -111,7 +111,7 @@ def test_unknown_method_is_a_parameter_error(work, limits, carrying_leg):
     assert err.value.name == "timing method" and err.value.value == "fast"
     assert err.value.choices == method_names()
     assert str(err.value) == (
-        "timing method must be one of seed, seed-scurve, toppra, ruckig (got 'fast')"
+        "timing method must be one of seed, seed-scurve, toppra, ruckig, ocp, ocp-jerk (got 'fast')"
     )
     with pytest.raises(ParameterError, match="timing method"):
         time_leg(carrying_leg, work, "fast", limits)
@@ -224,6 +224,7 @@ def test_cli_parser_without_the_toy_rejects_it(capsys):
     assert f"invalid choice: '{TOY}'" in err
 
 
+@pytest.mark.slow  # bench times every registered method, the minimum-time ones included
 def test_bench_measures_the_toy_against_its_family_baseline(tmp_path, toy):
     path = tmp_path / "b.json"
     out = io.StringIO()

@@ -12,7 +12,7 @@ timing; :func:`start_from` and :func:`stop_and_go` build others.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -203,7 +203,10 @@ class BoundSolution:
 
 
 def solve_bound(
-    problem: BoundProblem, restarts: Sequence[Restart], max_iter: int = DEFAULT_MAX_ITER
+    problem: BoundProblem,
+    restarts: Sequence[Restart],
+    max_iter: int = DEFAULT_MAX_ITER,
+    options: Mapping[str, object] | None = None,
 ) -> BoundSolution:
     """Solve ``problem``, trying each restart in turn until ipopt converges.
 
@@ -211,6 +214,8 @@ def solve_bound(
         problem: From :func:`~scara_traj.bound.problem.build_bound_problem`.
         restarts: The attempts, in order (e.g. :func:`default_restarts`).
         max_iter: ipopt's iteration limit (a warm start gets at most ``WARM_MAX_ITER``).
+        options: CasADi/ipopt options over those of :func:`ipopt_options` (e.g.
+            ``{"expand": False}``: no SX expansion, cheaper to set up for one solve).
 
     Raises:
         InvalidMoveError: for no restart or ``max_iter`` < 1.
@@ -226,7 +231,7 @@ def solve_bound(
     for k, restart in enumerate(restarts):
         start = restart(problem)
         problem.set_initial(start)
-        opti.solver("ipopt", ipopt_options(max_iter, start.bound_push))
+        opti.solver("ipopt", {**ipopt_options(max_iter, start.bound_push), **(options or {})})
         try:
             sol = opti.solve()
             break

@@ -5,6 +5,10 @@ Every consumer reads this table: :func:`scara_traj.timing.time_leg` and
 choices and help from it, ``scara-traj bench`` benchmarks each entry against its family's
 baseline, and ``docs/timing.md`` lists it (``tests/test_registry.py`` checks the list).
 
+A method flagged ``persist`` (the minimum-time ``ocp`` and ``ocp-jerk``, about 0.2 s a leg)
+has its legs kept in the persistent leg store of :mod:`scara_traj.timing.store` by every
+:class:`~scara_traj.timing.LegCache`.
+
 Adding a method is one module with a timing function of the signature
 ``(leg, work, limits, context) -> Trajectory`` (the result densely validated, or
 :class:`~scara_traj.errors.InfeasibleError`) plus one :class:`TimingMethod` entry, built in
@@ -52,6 +56,10 @@ class TimingMethod:
         baseline: The method its gains are measured against, the stop-and-go of its family
             (``seed`` for trapezoids, ``seed-scurve`` for S-curves); a baseline names itself.
         description: One line for the CLI help and the docs.
+        persist: Whether a :class:`~scara_traj.timing.LegCache` keeps its legs in the
+            persistent leg store (:mod:`scara_traj.timing.store`) — for methods too slow to
+            recompute on every run (a trajectory is stored when the store knows its
+            segments, :func:`~scara_traj.timing.store.to_payload`).
     """
 
     name: str
@@ -59,6 +67,7 @@ class TimingMethod:
     jerk_limited: bool
     baseline: str
     description: str
+    persist: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name or self.name != self.name.strip():
@@ -79,6 +88,8 @@ class TimingMethod:
         text = self.description
         if not isinstance(text, str) or not text.strip() or "\n" in text:
             raise ValueError(f"timing method {self.name}: description must be one line")
+        if not isinstance(self.persist, bool):
+            raise ValueError(f"timing method {self.name}: persist must be a bool")
 
     @property
     def is_baseline(self) -> bool:
@@ -124,6 +135,24 @@ BUILT_IN: tuple[TimingMethod, ...] = (
         True,
         "seed-scurve",
         "jerk-limited, chained state-to-state segments with optimised via velocities",
+    ),
+    TimingMethod(
+        "ocp",
+        "scara_traj.timing.ocp:time_leg_ocp",
+        False,
+        "seed",
+        "minimum time over all paths (collocation warm-started from toppra), exact "
+        "polynomials, slowed down only as validation requires",
+        persist=True,
+    ),
+    TimingMethod(
+        "ocp-jerk",
+        "scara_traj.timing.ocp:time_leg_ocp_jerk",
+        True,
+        "seed-scurve",
+        "jerk-limited minimum time over all paths (collocation warm-started from ruckig), "
+        "exact polynomials, slowed down only as validation requires",
+        persist=True,
     ),
 )
 """The built-in methods, each family's baseline first."""

@@ -1,0 +1,102 @@
+"""The legs a cycle or a sort will ask for, timed beforehand in worker processes.
+
+The ``optimal`` slot policy and the ``optimal`` sort compare every candidate leg (a full game
+and its sort: about 230 legs), and a method flagged ``persist`` in the registry (``ocp``,
+``ocp-jerk``) spends about 0.2 s of ipopt on each. Timing them one by one as the planners ask
+would leave all but one core idle, so the planners are first run on a cheap stand-in method
+(``seed``, milliseconds a leg) to learn which legs they ask for; those are then timed at once
+by :func:`scara_traj.timing.prefill` in a pool of worker processes, and stored. The real run
+finds them in its :class:`~scara_traj.timing.LegCache`; the few legs only its own choices
+lead to (other empty slots for the sort) are timed as it asks.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+from scara_traj.cell import Workcell
+from scara_traj.game import Board
+from scara_traj.planner import Leg
+from scara_traj.timing import LegCache
+from scara_traj.validate import LimitSet
+
+PROXY = "seed"
+"""The stand-in method whose planning shows which legs a cycle asks for."""
+
+
+def cycle_legs(
+    work: Workcell,
+    moves: Sequence[int],
+    limits: LimitSet,
+    policy: str = "seed",
+    order: str = "seed",
+    proxy: str = PROXY,
+) -> tuple[Leg, ...]:
+    """Every leg that planning and timing a game and its sort asks for, with ``proxy``'s
+    leg timings (the candidates of the optimal choices included).
+
+    Raises:
+        InvalidMoveError: for an illegal transcript.
+        ParameterError: for an unknown method, policy or order.
+    """
+    from scara_traj.cycle import plan_cycle
+
+    cache = LegCache(work, proxy, limits, store=False)
+    plan = plan_cycle(work, moves, cache, policy, order)
+    for part in (plan.game, plan.sort):
+        for leg in part.legs if part is not None else ():
+            cache.leg(leg)
+    return cache.legs()
+
+
+def sort_legs(
+    work: Workcell,
+    board: Board,
+    limits: LimitSet,
+    start: str,
+    empty_slots: Iterable[str],
+    proxy: str = PROXY,
+) -> tuple[Leg, ...]:
+    """Every leg of the move-time matrix of a sort (what the MILP and the report's order
+    choose from), with ``proxy``'s timings.
+
+    Raises:
+        InvalidMoveError: for a bad board, start or slots.
+    """
+    from scara_traj.sequencing import sort_times
+
+    cache = LegCache(work, proxy, limits, store=False)
+    sort_times(work, board, cache, start, tuple(empty_slots))
+    return cache.legs()
+
+
+def prefill_cycle(
+    cache: LegCache,
+    moves: Sequence[int],
+    policy: str = "seed",
+    order: str = "seed",
+    workers: int | None = None,
+) -> int:
+    """Time, in worker processes, the legs a cycle will ask ``cache`` for — when its method
+    persists (else nothing: the method is fast). Returns the number of legs timed."""
+    if not cache.timing_method.persist:
+        return 0
+    return cache.prefill(cycle_legs(cache.work, moves, cache.limits, policy, order), workers)
+
+
+def prefill_sort(
+    cache: LegCache,
+    board: Board,
+    start: str,
+    empty_slots: Iterable[str],
+    workers: int | None = None,
+) -> int:
+    """Time, in worker processes, the legs of a sort's move-time matrix — when ``cache``'s
+    method persists. Returns the number of legs timed."""
+    if not cache.timing_method.persist:
+        return 0
+    legs = sort_legs(cache.work, board, cache.limits, start, empty_slots)
+    return cache.prefill(legs, workers)
+
+
+__all__ = ["PROXY", "cycle_legs", "prefill_cycle", "prefill_sort", "sort_legs"]

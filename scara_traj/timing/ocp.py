@@ -1,0 +1,202 @@
+"""``ocp`` and ``ocp-jerk``: a leg timed by its minimum-time collocation problem.
+
+The minimum-time bound of :mod:`scara_traj.bound` is the shortest motion of a leg over every
+joint path; its collocated motion, turned into exact polynomial pieces and slowed down by a
+fraction of a percent where torque or retention (enforced at the knots only) is exceeded
+between knots, is a valid trajectory. These two methods export it:
+
+1. the warm start: the leg timed by ``toppra`` (``ocp``, acceleration-limited) or ``ruckig``
+   (``ocp-jerk``, jerk-limited), with the same :class:`~scara_traj.timing.TimingContext`;
+2. :func:`~scara_traj.bound.build_bound_problem` with :data:`OCP_NODES` intervals, solved by
+   :func:`~scara_traj.bound.solve_bound` from the warm start (a small barrier, bounds pushed in
+   by 1e-8 then 1e-6; see :mod:`scara_traj.bound.solve`; without SX expansion);
+3. :meth:`~scara_traj.bound.BoundSolution.trajectory`: the exact piecewise polynomials, one
+   :class:`~scara_traj.trajectory.PolySegment` per phase (``rise``, ``transit``,
+   ``descend``), validated densely by :func:`~scara_traj.validate.validate`; if invalid, slowed
+   down uniformly — first by :func:`~scara_traj.bound.check_solution` (the computed factor
+   with its 0.999 safety margin), then bisected back up towards 1 while it still validates;
+4. the fastest valid candidate among the collocated motion, the warm start and the family's
+   stop-and-go (``seed`` / ``seed-scurve``, exact optimum of the pure vertical depart), renamed
+   to the method.
+
+So ``ocp`` is never slower than ``toppra`` on the same leg, nor ``ocp-jerk`` than ``ruckig``.
+A solver failure falls back to the warm start; a leg whose warm start is infeasible is solved
+from a smooth guess and from the stop-and-go timing, and is :class:`InfeasibleError` only if
+that fails too. Solving takes about 0.2 s a leg, which is why
+:class:`~scara_traj.timing.LegCache` persists these legs (:mod:`scara_traj.timing.store`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from scara_traj.cell import Workcell
+from scara_traj.errors import InfeasibleError, ScaraTrajError
+from scara_traj.planner import Leg
+from scara_traj.timing.common import leg_trajectory
+from scara_traj.timing.context import TimingContext
+from scara_traj.trajectory import Trajectory
+from scara_traj.validate import LimitSet, validate
+
+OCP_NODES = {False: 30, True: 40}
+"""Collocation intervals over a leg, acceleration- and jerk-limited (the bound uses 60): about
+0.1 % slower than the 60-interval motion, and half the solve time."""
+SOLVER_OPTIONS = {"expand": False}
+"""Over the bound's ipopt options: for one solve per problem, CasADi's SX expansion costs more
+than it saves (20–35 % of the solve time)."""
+BISECTION_STEPS = 8
+"""Bisection steps on the slow-down factor between ``check_solution``'s and 1."""
+WARM_PUSHES = (1e-8, 1e-6)
+"""ipopt's bound pushes of the warm-started attempts, in order."""
+
+
+def time_leg_ocp(
+    leg: Leg, work: Workcell, limits: LimitSet, context: TimingContext | None = None
+) -> Trajectory:
+    """Time a leg by its acceleration-limited minimum-time problem (``ocp``).
+
+    Args:
+        leg: The leg, rest to rest.
+        work: Robot and cell.
+        limits: Limits at the chosen speed and payload.
+        context: Reused across legs (toppra's Pinocchio models for the warm start).
+
+    Returns:
+        A densely validated trajectory of method ``ocp``, never longer than the leg's
+        ``toppra`` and ``seed`` timings.
+
+    Raises:
+        InfeasibleError: when no valid timing exists under these limits.
+    """
+    return _time_leg(leg, work, limits, context, "ocp", jerk=False, warm="toppra", base="seed")
+
+
+def time_leg_ocp_jerk(
+    leg: Leg, work: Workcell, limits: LimitSet, context: TimingContext | None = None
+) -> Trajectory:
+    """Time a leg by its jerk-limited minimum-time problem (``ocp-jerk``).
+
+    Returns:
+        A densely validated, jerk-limited trajectory of method ``ocp-jerk``, never longer
+        than the leg's ``ruckig`` and ``seed-scurve`` timings.
+
+    Raises:
+        InfeasibleError: when no valid timing exists under these limits.
+    """
+    return _time_leg(
+        leg, work, limits, context, "ocp-jerk", jerk=True, warm="ruckig", base="seed-scurve"
+    )
+
+
+def _time_leg(
+    leg: Leg,
+    work: Workcell,
+    limits: LimitSet,
+    context: TimingContext | None,
+    name: str,
+    *,
+    jerk: bool,
+    warm: str,
+    base: str,
+) -> Trajectory:
+    from scara_traj.timing.registry import get_method
+
+    if context is None:
+        context = TimingContext(work.robot)
+    candidates: list[Trajectory] = []
+    first_error: InfeasibleError | None = None
+    for method in (warm, base):
+        try:
+            candidates.append(get_method(method).time_leg(leg, work, limits, context))
+        except InfeasibleError as err:
+            first_error = first_error or err
+    start = candidates[0] if candidates else None  # the warm start, else the stop-and-go
+    solved = collocated(leg, work, limits, jerk, name, start)
+    if solved is not None:
+        candidates.insert(0, solved)
+    if not candidates:
+        raise first_error or InfeasibleError(f"{name}: {leg.label} has no valid timing")
+    best = min(candidates, key=lambda t: t.duration_s)  # the first of equals: the collocated
+    return best if best.method == name else replace(best, method=name)
+
+
+def collocated(
+    leg: Leg,
+    work: Workcell,
+    limits: LimitSet,
+    jerk: bool,
+    name: str,
+    start: Trajectory | None,
+    n: int | None = None,
+) -> Trajectory | None:
+    """The leg's collocated minimum-time motion, densely valid, or None if ipopt fails.
+
+    Args:
+        leg: The leg.
+        work: Robot and cell.
+        limits: Limits at the chosen speed and payload.
+        jerk: The jerk-limited problem (cubic pieces) instead of the acceleration-limited one.
+        name: The trajectory's method name.
+        start: A timed trajectory of the leg to warm-start from; None: a smooth straight
+            joint-space guess, then the stop-and-go timing.
+        n: Collocation intervals over the leg (default :data:`OCP_NODES` of its family).
+    """
+    from scara_traj.bound import (
+        build_bound_problem,
+        check_solution,
+        solve_bound,
+        start_from,
+        stop_and_go,
+    )
+
+    try:
+        problem = build_bound_problem(leg, work, limits, jerk, n or OCP_NODES[jerk])
+        if start is not None:
+            restarts = [start_from(start, push) for push in WARM_PUSHES]
+        else:
+            restarts = [start_from(None, WARM_PUSHES[-1]), stop_and_go(WARM_PUSHES[-1])]
+        solution = solve_bound(problem, restarts, options=SOLVER_OPTIONS)
+        raw = solution.trajectory(name)
+        if validate(raw, work, limits).ok:
+            return raw
+        result = check_solution(solution, method=name)
+    except (ScaraTrajError, RuntimeError, ValueError, ArithmeticError):
+        return None  # ipopt failed or its motion could not be made valid: the warm start
+    if not result.valid:
+        return None
+    return _least_slow_down(leg, raw, result.trajectory, work, limits, name, jerk)
+
+
+def _least_slow_down(
+    leg: Leg,
+    raw: Trajectory,
+    slowed: Trajectory,
+    work: Workcell,
+    limits: LimitSet,
+    name: str,
+    jerk: bool,
+) -> Trajectory:
+    """Bisect the time-scaling factor between that of ``slowed`` (valid) and 1 (``raw``,
+    invalid): the fastest uniform slow-down of ``raw`` found valid."""
+    kinds = [i.kind for i in raw.info]
+    lo, hi = raw.duration_s / slowed.duration_s, 1.0
+    best = slowed
+    for _ in range(BISECTION_STEPS):
+        mid = 0.5 * (lo + hi)
+        traj = leg_trajectory(leg, [s.time_scaled(mid) for s in raw.segments], kinds, name, jerk)
+        if validate(traj, work, limits).ok:
+            lo, best = mid, traj
+        else:
+            hi = mid
+    return best
+
+
+__all__ = [
+    "BISECTION_STEPS",
+    "OCP_NODES",
+    "SOLVER_OPTIONS",
+    "WARM_PUSHES",
+    "collocated",
+    "time_leg_ocp",
+    "time_leg_ocp_jerk",
+]

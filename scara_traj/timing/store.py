@@ -1,0 +1,541 @@
+"""A persistent store of timed legs: a slow leg is solved once per machine.
+
+A :class:`~scara_traj.timing.LegCache` whose method is flagged ``persist`` in the registry
+(``ocp``, ``ocp-jerk``: about 0.2 s of ipopt a leg) looks every leg up here before timing it
+and stores what it computes. One file per leg, ``<root>/<key[:2]>/<key>.json``, where the key
+is the SHA-256 of a canonical serialisation of everything the timing depends on
+(:func:`leg_key`): the robot's and the cell's config values, the limit set (scaled joint
+limits, speed, payload, retention bound), the method, the leg (its places, via-points, flags),
+the package version, the store's format and a fingerprint of the timing code
+(:data:`SOURCES`) — a new release, or an edited timing module, recomputes.
+
+The root is, in order: the folder given (``--cache DIR``), ``$SCARA_TRAJ_CACHE``, the user's
+cache folder (``$XDG_CACHE_HOME/scara-traj``, by default ``~/.cache/scara-traj``; on macOS
+``~/Library/Caches/scara-traj``, on Windows ``%LOCALAPPDATA%\\scara-traj\\Cache``).
+
+A file is written atomically (a temporary file in the same folder, flushed, then
+``os.replace``), so two processes filling the store at once each replace the entry with a
+whole one and a reader never sees half a file. An entry is trusted only if everything checks:
+the format, the key and the version in its header, the SHA-256 of its payload, the shapes and
+finiteness of every array, the places and flags of the leg; and the trajectory it holds then
+passes dense validation (:func:`~scara_traj.validate.validate`). Anything else — a truncated,
+tampered or foreign file — counts as a miss: the leg is recomputed and the entry overwritten.
+A store that cannot be written (a read-only folder, a full disk) only costs the recomputation.
+
+Every segment the timing methods make can be stored: a
+:class:`~scara_traj.trajectory.PolySegment` as its breaks and coefficients, a toppra
+:class:`~scara_traj.trajectory.PathSegment` as its grid, path velocities and times with the
+pieces of its :class:`~scara_traj.timing.paths.LegPath`. A trajectory with any other segment
+(:func:`to_payload` returns None) is not stored, only recomputed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import hashlib
+import json
+import math
+import os
+import sys
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from scara_traj.cell import Workcell
+from scara_traj.errors import ScaraTrajError
+from scara_traj.planner import Leg
+from scara_traj.timing.paths import LegPath, PathPiece
+from scara_traj.trajectory import (
+    DOF,
+    Event,
+    PathSegment,
+    PolySegment,
+    Segment,
+    SegmentInfo,
+    Trajectory,
+)
+from scara_traj.validate import LimitSet, validate
+
+FORMAT = 1
+"""Version of the entry format (part of the key and of every header)."""
+ENV_VAR = "SCARA_TRAJ_CACHE"
+"""Environment variable naming the store's folder."""
+APP_NAME = "scara-traj"
+"""Folder name under the user's cache folder."""
+
+
+class StoreError(ScaraTrajError):
+    """The leg store's folder is unusable (it names a file)."""
+
+
+def user_cache_dir(environ: Mapping[str, str] | None = None) -> Path:
+    """The user's cache folder for scara-traj (the platform's rule, no folder created).
+
+    Linux and other Unix: ``$XDG_CACHE_HOME/scara-traj`` when that variable holds an absolute
+    path, else ``~/.cache/scara-traj`` (the XDG base directory rule); macOS:
+    ``~/Library/Caches/scara-traj``; Windows: ``%LOCALAPPDATA%\\scara-traj\\Cache``.
+    """
+    env = os.environ if environ is None else environ
+    if sys.platform == "win32":
+        base = env.get("LOCALAPPDATA") or str(Path.home() / "AppData" / "Local")
+        return Path(base) / APP_NAME / "Cache"
+    if sys.platform == "darwin":
+        return Path.home() / "Library" / "Caches" / APP_NAME
+    xdg = env.get("XDG_CACHE_HOME", "")
+    base = Path(xdg) if xdg and os.path.isabs(xdg) else Path.home() / ".cache"
+    return base / APP_NAME
+
+
+def default_root(environ: Mapping[str, str] | None = None) -> Path:
+    """``$SCARA_TRAJ_CACHE`` when set and not empty, else :func:`user_cache_dir`."""
+    env = os.environ if environ is None else environ
+    given = env.get(ENV_VAR, "")
+    return Path(given).expanduser() if given else user_cache_dir(env)
+
+
+def _canonical(value: Any) -> Any:
+    """``value`` as plain JSON values (dataclasses as dicts, arrays as lists, in order)."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {
+            f.name: _canonical(getattr(value, f.name))
+            for f in dataclasses.fields(value)
+            if f.compare and f.init  # a config's source file name does not change a timing
+        }
+    if isinstance(value, np.ndarray):
+        return [_canonical(v) for v in value.tolist()]
+    if isinstance(value, Mapping):
+        return {str(k): _canonical(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_canonical(v) for v in value]
+    if isinstance(value, bool | int | str) or value is None:
+        return value
+    if isinstance(value, float | np.floating):
+        return float(value).hex()  # exact, and the same text on every platform
+    if isinstance(value, np.integer | np.bool_):
+        return value.item()
+    raise TypeError(f"cannot key a {type(value).__name__}")
+
+
+def _dumps(value: Any) -> str:
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def _place(place) -> dict:
+    return {
+        "name": place.name,
+        "x_m": place.x_m,
+        "y_m": place.y_m,
+        "q_pick": place.q_pick,
+        "q_clear": place.q_clear,
+    }
+
+
+SOURCES: tuple[str, ...] = (
+    "timing",
+    "bound",
+    "budget.py",
+    "cell.py",
+    "config.py",
+    "dynamics.py",
+    "kinematics.py",
+    "planner.py",
+    "trajectory.py",
+    "validate.py",
+    "validate_rules.py",
+)
+"""The package's modules a timed leg depends on (folders: every ``.py`` in them), hashed into
+every key: changing the code of a timing method recomputes its legs, even within a version."""
+
+
+@functools.lru_cache(maxsize=1)
+def source_fingerprint() -> str:
+    """SHA-256 (hex) of the :data:`SOURCES` files' names and contents (once per process)."""
+    root = Path(__file__).resolve().parent.parent
+    digest = hashlib.sha256()
+    for name in SOURCES:
+        path = root / name
+        for file in sorted(path.rglob("*.py")) if path.is_dir() else [path]:
+            if file.is_file():
+                digest.update(file.relative_to(root).as_posix().encode() + b"\0")
+                digest.update(file.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def context_material(work: Workcell, limits: LimitSet, method: str) -> dict:
+    """What every leg's timing of one cache depends on, as plain JSON values: the store's
+    format, the package version and :func:`source_fingerprint`, the method, the robot's and
+    the cell's config values and the limit set."""
+    from scara_traj import __version__
+
+    return _canonical(
+        {
+            "format": FORMAT,
+            "package": __version__,
+            "code": source_fingerprint(),
+            "method": method,
+            "robot": work.robot,
+            "cell": work.cell,
+            "limits": limits,
+        }
+    )
+
+
+def leg_material(leg: Leg) -> dict:
+    """The leg as plain JSON values: its places, flags, via-points and pieces."""
+    return _canonical(
+        {
+            "src": _place(leg.src),
+            "dst": _place(leg.dst),
+            "src_down": leg.src_down,
+            "dst_down": leg.dst_down,
+            "carrying": leg.carrying,
+            "waypoints": leg.waypoints,
+            "kinds": leg.kinds,
+        }
+    )
+
+
+def key_material(leg: Leg, work: Workcell, limits: LimitSet, method: str) -> dict:
+    """Everything a leg's timing depends on (:func:`context_material` and
+    :func:`leg_material`), as plain JSON values."""
+    return {"context": context_material(work, limits, method), "leg": leg_material(leg)}
+
+
+def _key(context_text: str, leg: Leg) -> str:
+    text = f"{context_text}\n{_dumps(leg_material(leg))}"
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def leg_key(leg: Leg, work: Workcell, limits: LimitSet, method: str) -> str:
+    """The store's key of a leg: SHA-256 (hex) of the canonical JSON text of
+    :func:`context_material`, a newline, and that of :func:`leg_material`."""
+    return _key(_dumps(context_material(work, limits, method)), leg)
+
+
+def _segment_payload(seg: Segment) -> dict | None:
+    if isinstance(seg, PolySegment):
+        return {"type": "poly", "breaks": seg.breaks.tolist(), "coeffs": seg.coeffs.tolist()}
+    if isinstance(seg, PathSegment) and isinstance(seg.path, LegPath):
+        path = seg.path
+        return {
+            "type": "path",
+            "pieces": [
+                [p.s0, p.s1, p.kind, p.a.tolist(), p.b.tolist(), p.lift, p.ease]
+                for p in path.pieces
+            ],
+            "length": path.length,
+            "junctions": list(path.junctions),
+            "grid": seg.grid.tolist(),
+            "sd": seg.sd.tolist(),
+            "times": seg.times.tolist(),
+            "sdd": seg.sdd.tolist(),
+        }
+    return None
+
+
+def to_payload(traj: Trajectory) -> dict | None:
+    """A trajectory as plain JSON values (floats exact), or None if a segment is neither a
+    :class:`~scara_traj.trajectory.PolySegment` nor a
+    :class:`~scara_traj.trajectory.PathSegment` along a
+    :class:`~scara_traj.timing.paths.LegPath`."""
+    segments = [_segment_payload(s) for s in traj.segments]
+    if any(s is None for s in segments):
+        return None
+    return {
+        "method": traj.method,
+        "jerk_limited": traj.jerk_limited,
+        "segments": segments,
+        "info": [[i.kind, i.src, i.dst, i.carrying] for i in traj.info],
+        "events": [[e.time_s, e.kind, e.location, e.dwell_s] for e in traj.events],
+        "places": [[n, x, y] for n, x, y in traj.places],
+    }
+
+
+def _finite(values: Any, shape: tuple[int, ...]) -> np.ndarray:
+    arr = np.array(values, dtype=float)
+    if arr.shape != shape or not np.all(np.isfinite(arr)):
+        raise ValueError(f"an array of shape {arr.shape} where {shape} finite values belong")
+    return arr
+
+
+def _increasing(values: Any, strict: bool = True) -> np.ndarray:
+    arr = np.array(values, dtype=float)
+    if arr.ndim != 1 or len(arr) < 2 or arr[0] != 0.0 or not np.all(np.isfinite(arr)):
+        raise ValueError("a grid must be finite and start at 0")
+    steps = np.diff(arr)
+    if np.any(steps <= 0) if strict else np.any(steps < 0):
+        raise ValueError("a grid must increase")
+    return arr
+
+
+def _segment(s: Mapping) -> Segment:
+    if s["type"] == "poly":
+        breaks = _increasing(s["breaks"])
+        return PolySegment(breaks, _finite(s["coeffs"], (len(breaks) - 1, DOF, 4)))
+    if s["type"] != "path":
+        raise ValueError(f"unknown segment type {s['type']!r}")
+    pieces = []
+    for s0, s1, kind, a, b, lift, ease in s["pieces"]:
+        if kind not in ("line", "transit") or ease not in ("none", "out", "in"):
+            raise ValueError(f"unknown path piece {kind!r}/{ease!r}")
+        s0, s1 = _number(s0), _number(s1)
+        if not s1 > s0:
+            raise ValueError("a path piece must have a positive length")
+        pieces.append(
+            PathPiece(s0, s1, kind, _finite(a, (DOF,)), _finite(b, (DOF,)), _number(lift), ease)
+        )
+    if not pieces:
+        raise ValueError("a path needs a piece")
+    path = LegPath(tuple(pieces), _number(s["length"]), tuple(_number(j) for j in s["junctions"]))
+    grid = _increasing(s["grid"])
+    n = len(grid)
+    sd = _finite(s["sd"], (n,))
+    if np.any(sd < 0):
+        raise ValueError("path velocities must be ≥ 0")
+    times = _increasing(s["times"])
+    return PathSegment(path, grid, sd, _finite(times, (n,)), _finite(s["sdd"], (n - 1,)))
+
+
+def from_payload(payload: Mapping) -> Trajectory:
+    """The trajectory of :func:`to_payload`.
+
+    Raises:
+        ValueError, TypeError, KeyError: for anything that is not such a payload (wrong
+            shapes, non-finite numbers, grids that do not start at 0 and increase, unknown
+            segment kinds, …).
+    """
+    segments = tuple(_segment(s) for s in payload["segments"])
+    info = tuple(
+        SegmentInfo(str(kind), str(src), str(dst), _bool(carrying))
+        for kind, src, dst, carrying in payload["info"]
+    )
+    events = tuple(
+        Event(_number(t), str(kind), str(loc), _number(dwell))
+        for t, kind, loc, dwell in payload["events"]
+    )
+    places = tuple((str(n), _number(x), _number(y)) for n, x, y in payload["places"])
+    return Trajectory(
+        segments,
+        info,
+        events,
+        str(payload["method"]),
+        _bool(payload["jerk_limited"]),
+        places,
+    )
+
+
+def _number(value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ValueError(f"{value!r} is not a finite number")
+    return float(value)
+
+
+def _bool(value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise TypeError(f"{value!r} is not a boolean")
+    return value
+
+
+def payload_checksum(payload_text: str | bytes) -> str:
+    """SHA-256 (hex) of an entry's payload line, as written."""
+    data = payload_text.encode() if isinstance(payload_text, str) else payload_text
+    return hashlib.sha256(data).hexdigest()
+
+
+def _matches_leg(traj: Trajectory, leg: Leg, method: str) -> bool:
+    """Does the stored trajectory claim to be this leg, by this method?"""
+    if traj.method != method or not traj.info:
+        return False
+    ends = {(i.src, i.dst, i.carrying) for i in traj.info}
+    return ends == {(leg.src.name, leg.dst.name, leg.carrying)} and all(
+        i.is_leg or i.kind == "settle" for i in traj.info
+    )
+
+
+@dataclass
+class StoreStats:
+    """What a :class:`LegStore` did since it was made.
+
+    Attributes:
+        hits: Entries loaded and trusted.
+        misses: Lookups that found no entry.
+        rejected: Entries found but not trusted (truncated, tampered, foreign, invalid).
+        writes: Entries written.
+        write_errors: Entries that could not be written (the leg was still timed).
+    """
+
+    hits: int = 0
+    misses: int = 0
+    rejected: int = 0
+    writes: int = 0
+    write_errors: int = 0
+
+
+@dataclass
+class LegStore:
+    """Timed legs on disk, one file per leg (see the module's description).
+
+    An entry is two lines of JSON: a header (format, key, package version, method, the leg's
+    label, speed and payload, and the SHA-256 of the second line) and the payload
+    (:func:`to_payload`).
+
+    Attributes:
+        root: The store's folder (created on the first write).
+        stats: Counters of hits, misses, rejected entries and writes.
+
+    Raises:
+        StoreError: if ``root`` exists and is not a folder.
+    """
+
+    root: Path
+    stats: StoreStats = field(default_factory=StoreStats)
+    _contexts: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        self.root = Path(self.root).expanduser()
+        if self.root.exists() and not self.root.is_dir():
+            raise StoreError(f"the leg cache {self.root} is not a folder")
+
+    @classmethod
+    def default(cls) -> LegStore:
+        """The store at :func:`default_root` (``$SCARA_TRAJ_CACHE`` or the user's cache)."""
+        return cls(default_root())
+
+    def path(self, key: str) -> Path:
+        """The file of ``key``: ``<root>/<key[:2]>/<key>.json``."""
+        return self.root / key[:2] / f"{key}.json"
+
+    def key(self, leg: Leg, work: Workcell, limits: LimitSet, method: str) -> str:
+        """:func:`leg_key`, the context's part serialised once per (work, limits, method)."""
+        ident = (id(work), id(limits), method)
+        known = self._contexts.get(ident)
+        if known is None:
+            # The objects are kept with their text, so that their ids cannot be reused.
+            known = (work, limits, _dumps(context_material(work, limits, method)))
+            self._contexts[ident] = known
+        return _key(known[2], leg)
+
+    def load(self, leg: Leg, work: Workcell, limits: LimitSet, method: str) -> Trajectory | None:
+        """The stored timing of ``leg``, checked and densely validated; None if there is none
+        or it is not to be trusted (then :attr:`stats` counts it as rejected)."""
+        key = self.key(leg, work, limits, method)
+        try:
+            data = self.path(key).read_bytes()
+        except FileNotFoundError:
+            self.stats.misses += 1
+            return None
+        except OSError:
+            self.stats.rejected += 1
+            return None
+        traj = self._trusted(data, key, leg, work, limits, method)
+        if traj is None:
+            self.stats.rejected += 1
+        else:
+            self.stats.hits += 1
+        return traj
+
+    def _trusted(
+        self, data: bytes, key: str, leg: Leg, work: Workcell, limits: LimitSet, method: str
+    ) -> Trajectory | None:
+        from scara_traj import __version__
+
+        head, sep, body = data.partition(b"\n")
+        if not sep:
+            return None
+        body = body.removesuffix(b"\n")
+        try:
+            header = json.loads(head)
+            if (
+                not isinstance(header, dict)
+                or header.get("format") != FORMAT
+                or header.get("key") != key
+                or header.get("package") != __version__
+                or header.get("method") != method
+                or header.get("checksum") != payload_checksum(body)
+            ):
+                return None
+            traj = from_payload(json.loads(body))
+        except (ValueError, TypeError, KeyError, AttributeError, IndexError, RecursionError):
+            return None  # UnicodeDecodeError and JSONDecodeError are ValueErrors
+        if not _matches_leg(traj, leg, method):
+            return None
+        try:
+            ok = validate(traj, work, limits).ok
+        except (ScaraTrajError, ValueError, FloatingPointError):
+            return None
+        return traj if ok else None
+
+    def save(
+        self, leg: Leg, work: Workcell, limits: LimitSet, method: str, traj: Trajectory
+    ) -> bool:
+        """Store the timing of ``leg``, atomically; False if it cannot be stored (a segment
+        :func:`to_payload` does not know, a number that is not finite) or written (counted
+        in :attr:`stats`)."""
+        from scara_traj import __version__
+
+        payload = to_payload(traj)
+        if payload is None:
+            return False
+        try:
+            body = json.dumps(payload, separators=(",", ":"), allow_nan=False)
+        except ValueError:  # not finite: nothing worth storing
+            return False
+        key = self.key(leg, work, limits, method)
+        header = {
+            "format": FORMAT,
+            "key": key,
+            "package": __version__,
+            "method": method,
+            "leg": leg.label,
+            "speed": limits.speed,
+            "payload_kg": limits.payload_kg,
+            "checksum": payload_checksum(body),
+        }
+        try:
+            _write_atomic(self.path(key), f"{json.dumps(header)}\n{body}\n")
+        except OSError:
+            self.stats.write_errors += 1
+            return False
+        self.stats.writes += 1
+        return True
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in its folder and a rename."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem[:16]}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+__all__ = [
+    "APP_NAME",
+    "ENV_VAR",
+    "FORMAT",
+    "LegStore",
+    "SOURCES",
+    "StoreError",
+    "StoreStats",
+    "default_root",
+    "from_payload",
+    "context_material",
+    "key_material",
+    "leg_key",
+    "leg_material",
+    "payload_checksum",
+    "source_fingerprint",
+    "to_payload",
+    "user_cache_dir",
+]
