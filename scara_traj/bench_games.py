@@ -4,13 +4,13 @@ Walks the game tree depth-first so that the cost of every prefix is computed onc
 positions for the 255,168 games. Each game's cycle is the sum of its legs' timed durations
 (from a :class:`~scara_traj.timing.LegCache`) and dwells, with the ``seed`` slot policy
 (player p's k-th pawn comes from slot s_p,k); every distinct leg is timed, and validated,
-once.
+once. Its ``progress`` callback (the CLI's bar or plain lines, :mod:`scara_traj.progress`) is
+told the games done; this module prints nothing.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import TextIO
+from collections.abc import Callable, Mapping
 
 from scara_traj.cell import Workcell, circle_name, slot_name
 from scara_traj.game import win_lines
@@ -23,9 +23,18 @@ def game_distribution(
     work: Workcell,
     limits: LimitSet,
     caches: Mapping[str, LegCache],
-    progress: TextIO | None = None,
+    progress: Callable[[int], None] | None = None,
 ) -> dict[str, dict]:
-    """Mean, min and max game cycle over all 3×3 games for each cache's method [s]."""
+    """Mean, min and max game cycle over all 3×3 games for each cache's method [s].
+
+    Args:
+        work: Robot and 3×3 cell.
+        limits: The limits the caches time at.
+        caches: Leg timings per method name.
+        progress: Called with the number of games finished since its last call (every
+            :data:`PROGRESS_STEP` games, and at the end of each method's walk), so that the
+            calls of a method add up to :data:`GAMES`.
+    """
     if work.cell.grid_size != 3:
         raise ValueError("the all-games distribution is for the 3x3 game")
     return {
@@ -33,8 +42,14 @@ def game_distribution(
     }
 
 
+GAMES = 255_168
+"""Number of possible tic-tac-toe games (3×3)."""
+PROGRESS_STEP = 5_000
+"""Games between two calls of :func:`game_distribution`'s ``progress``."""
+
+
 def _distribution(
-    work: Workcell, cache: LegCache, method: str, progress: TextIO | None
+    work: Workcell, cache: LegCache, method: str, progress: Callable[[int], None] | None
 ) -> dict[str, float | int | str]:
     lines = [ln for ln in win_lines(3)]
     dwell2 = 2 * work.cell.dwell_s
@@ -78,16 +93,15 @@ def _distribution(
                 stats[1] += cyc
                 stats[2] = min(stats[2], cyc)
                 stats[3] = max(stats[3], cyc)
-                if progress is not None and stats[0] % 25000 == 0:
-                    progress.write(f"\r{method}: {stats[0]:7d}/255168 games")
-                    progress.flush()
+                if progress is not None and stats[0] % PROGRESS_STEP == 0:
+                    progress(PROGRESS_STEP)
             else:
                 walk(depth + 1, c, total)
             cells[c] = 0
 
     walk(0, 0, 0.0)
-    if progress is not None:
-        progress.write(f"\r{method}: {stats[0]:7d}/255168 games\n")
+    if progress is not None and stats[0] % PROGRESS_STEP:
+        progress(stats[0] % PROGRESS_STEP)
     return {
         "games": stats[0],
         "mean_s": stats[1] / stats[0],

@@ -40,7 +40,7 @@ def test_bench_exit_and_json(bench, work):
     assert doc["cell"] == work.cell.name
     assert doc["speed"] == 1.0
     assert doc["payload_kg"] == work.cell.pawn_mass_kg
-    assert doc["moves"] == [5, 1, 9, 3, 7]
+    assert doc["moves"] == ["c5", "c1", "c9", "c3", "c7"]
     for name in STRATEGIES:
         r = doc["strategies"][name]
         for key in ("game_s", "sort_s", "total_s"):

@@ -52,7 +52,7 @@ def test_export_csv_rereads(both_csv):
     meta = _meta(both_csv)
     assert meta["method"] == "seed"
     assert meta["part"] == "both"
-    assert meta["moves"] == [5, 1, 9, 3, 7]
+    assert meta["moves"] == ["c5", "c1", "c9", "c3", "c7"]
     assert meta["duration_s"] == s.t[-1]
     assert meta["speed"] == 1.0
     assert meta["units"] == dict(CSV_UNITS)
@@ -116,7 +116,8 @@ def _check_format(path, fmt: str) -> None:
 )
 def test_format_by_extension(tmp_path, capsys, name, fmt):
     path = tmp_path / name
-    code, out, err = _run(capsys, "--rate", "20", "-o", f"{tmp_path}/{name}")
+    rate = () if fmt == "vplus" else ("--rate", "20")  # V+ takes no rate: refused
+    code, out, err = _run(capsys, *rate, "-o", f"{tmp_path}/{name}")
     assert code == 0, err
     assert f"({fmt})" in out
     _check_format(path, fmt)
@@ -125,7 +126,8 @@ def test_format_by_extension(tmp_path, capsys, name, fmt):
 @pytest.mark.parametrize("fmt", ["csv", "json", "ros", "ros-goal", "rosbag", "vplus"])
 def test_format_option_overrides_extension(tmp_path, capsys, fmt):
     path = tmp_path / "out.dat.json"  # the extension says json; --format wins
-    code, out, err = _run(capsys, "--rate", "20", "--format", fmt, "-o", str(path))
+    rate = () if fmt == "vplus" else ("--rate", "20")  # V+ takes no rate: refused
+    code, out, err = _run(capsys, *rate, "--format", fmt, "-o", str(path))
     assert code == 0, err
     _check_format(path, fmt)
     assert [p.name for p in tmp_path.iterdir()] == ["out.dat.json"]

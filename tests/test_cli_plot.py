@@ -39,7 +39,10 @@ def _run(capsys, *args: str) -> tuple[int, str, str]:
 def test_plot_png_has_the_figure_size(tmp_path, capsys, kind, extra):
     out_file = tmp_path / f"{kind}.png"
     code, out, err = _run(capsys, *PLOT, "--kind", kind, *extra, "-o", str(out_file))
-    assert (code, err) == (0, "")
+    assert code == 0, err
+    # Only the speed sweep reports progress: plain lines on a stderr that is not a terminal.
+    progress = [f"sort speed sweep: {p} % ({n}/2)" for p, n in ((50, 1), (100, 2))]
+    assert err.splitlines() == (progress if kind == "speed" else [])
     assert out.startswith(f"wrote {out_file} ({kind}, png)")
     w, h = SIZES[kind]
     with Image.open(out_file) as im:

@@ -39,14 +39,14 @@ def test_sort_writes_consistent_json(tmp_path, capsys):
     assert KEYS <= set(data)
     assert data["method"] == "seed" and data["speed"] == 1.0 and "sweep" not in data
     board = Board.parse("XOX.O.X..")
-    owner = {i + 1: v for i, v in enumerate(board.cells) if v}
+    owner = {f"c{i + 1}": v for i, v in enumerate(board.cells) if v}
     assert sorted(data["order"]) == sorted(owner)
     assert sorted(data["slots"]) == ["s1,1", "s1,2", "s1,3", "s2,1", "s2,2"]
     for circle, slot in zip(data["order"], data["slots"], strict=True):
         assert slot.startswith(f"s{owner[circle]},")
     assert data["cycle_s"] <= data["seed_cycle_s"] + 1e-9
     assert data["cycle_s"] == pytest.approx(data["predicted_cycle_s"], abs=1e-9)
-    assert data["seed_order"] == [1, 2, 3, 5, 7]
+    assert data["seed_order"] == ["c1", "c2", "c3", "c5", "c7"]
     assert data["status"] == "Optimal"
     moves = data["move_times"]
     assert {"from", "to", "carrying", "time_s"} <= set(moves[0])
@@ -56,7 +56,7 @@ def test_sort_writes_consistent_json(tmp_path, capsys):
     # every used move is in the list
     pairs = {(m["from"], m["to"], m["carrying"]) for m in moves}
     for circle, slot in zip(data["order"], data["slots"], strict=True):
-        assert (f"c{circle}", slot, True) in pairs
+        assert (circle, slot, True) in pairs
 
 
 def test_several_speeds_make_a_sweep(tmp_path, capsys):
@@ -85,7 +85,7 @@ def test_several_speeds_make_a_sweep(tmp_path, capsys):
     for row in data["sweep"]:
         assert row["cycle_s"] <= row["seed_cycle_s"] + 1e-9
         assert isinstance(row["active"], list) and row["active"]
-        assert sorted(row["order"]) == [1, 2, 3, 4, 5]
+        assert sorted(row["order"]) == ["c1", "c2", "c3", "c4", "c5"]
 
 
 def test_seed_order_and_start(tmp_path, capsys):
@@ -108,7 +108,7 @@ def test_seed_order_and_start(tmp_path, capsys):
     )
     assert code == 0, err
     data = json.loads(path.read_text())
-    assert data["order"] == [1, 2, 3, 4, 5]
+    assert data["order"] == ["c1", "c2", "c3", "c4", "c5"]
     assert data["slots"] == ["s1,1", "s1,2", "s1,3", "s2,1", "s2,2"]
     assert data["start"] == "s1,5" and data["status"] == "seed"
     assert data["cycle_s"] == pytest.approx(data["seed_cycle_s"], abs=1e-9)

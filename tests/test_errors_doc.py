@@ -282,6 +282,8 @@ CASES: dict[str, Callable[[Path], list[str]]] = {
     # ---- timing
     "toppra found no feasible parametrisation of move c5→s1,1 under these limits": argv(
         "export",
+        "--order",
+        "seed",  # the report's sort: the first leg timed is the game's c5→s1,1
         "--method",
         "toppra",
         "--robot",

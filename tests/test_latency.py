@@ -330,7 +330,7 @@ def test_bench_latency_json_shape(tmp_path, capsys):
         assert entry["prepositioned"]["mean_s"] < entry["reactive"]["mean_s"]
         assert entry["prepositioned"]["at_0s"] == pytest.approx(entry["reactive"])
         assert len(entry["moves"]) == 3
-    assert doc["moves"] == [5, 1, 9]
+    assert doc["moves"] == ["c5", "c1", "c9"]
 
 
 def test_bench_latency_unknown_method_is_one_line(capsys):

@@ -6,6 +6,11 @@ module of this package with ``add_parser(subparsers)`` and ``run(args) -> int``.
 and exit code 2, never a traceback. SIGINT (Ctrl-C) and SIGTERM (``timeout``, service managers)
 stop the command the same way — a half-written output's temporary file is removed — with one
 line on stderr and exit code 130 or 143 (128 + the signal's number).
+
+Conventions of every subcommand (docs/user-guide.md): ``--help`` shows every default; ``-o -``
+(or ``--json -``) writes a text output to stdout, the messages then going to stderr; an option
+that has no effect with the others given is refused; ``-q``/``--quiet`` silences the progress
+of long work on stderr.
 """
 
 from __future__ import annotations
@@ -38,8 +43,66 @@ class UsageError(ScaraTrajError):
     """A bad command-line argument."""
 
 
+GIVEN = "_given"
+"""The namespace attribute holding the destinations set from the command line."""
+
+
+def given(args: argparse.Namespace, dest: str) -> bool:
+    """Was the option of destination ``dest`` on the command line (not merely its default)?"""
+    return dest in getattr(args, GIVEN, ())
+
+
+def _tracked(action_class: type[argparse.Action]) -> type[argparse.Action]:
+    """``action_class``, recording its destination in the namespace's :data:`GIVEN` set when
+    the command line uses it."""
+
+    class Tracked(action_class):  # type: ignore[valid-type, misc]
+        def __call__(self, parser, namespace, values, option_string=None):  # type: ignore[no-untyped-def]
+            before = set(getattr(namespace, GIVEN, ()))
+            super().__call__(parser, namespace, values, option_string)
+            # A subcommand's parser fills a namespace of its own, copied into this one.
+            setattr(namespace, GIVEN, before | set(getattr(namespace, GIVEN, ())) | {self.dest})
+
+    Tracked.__name__ = Tracked.__qualname__ = f"Tracked{action_class.__name__}"
+    return Tracked
+
+
+def _default_text(value: object) -> str:
+    if isinstance(value, list | tuple):
+        return ",".join(_default_text(v) for v in value)
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``--help`` with every default: ``(default: X)`` after each option's help, unless the
+    help already tells its default (``default``), or there is none (None, off)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if (
+            default is None
+            or default is False
+            or default is argparse.SUPPRESS
+            or not action.option_strings
+            or "default" in text.lower()
+        ):
+            return text
+        return f"{text} (default: {_default_text(default).replace('%', '%%')})"
+
+
 class _Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line and exit code 2."""
+    """An ArgumentParser whose errors are one line and exit code 2, whose help shows every
+    default (:class:`HelpFormatter`) and that records which options were given
+    (:func:`given`)."""
+
+    def __init__(self, *args, **kwargs) -> None:  # type: ignore[no-untyped-def]
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+        for name, action_class in list(self._registries["action"].items()):
+            self.register("action", name, _tracked(action_class))
 
     def _get_values(self, action, arg_strings):  # type: ignore[no-untyped-def]
         # Python 3.11 turns ``--flag=--`` into an empty list; keep it the literal "--".
@@ -63,16 +126,35 @@ def _available() -> list[tuple[str, object]]:
     return mods
 
 
+def version() -> str:
+    """The installed package's version (``unknown`` when it is not installed)."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as _version
+
+    try:
+        return _version("scara-traj")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+QUIET_HELP = "no progress bars or progress lines on stderr"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every available subcommand."""
     parser = _Parser(
         prog="scara-traj",
         description="Plan, time, check and export SCARA pick-and-place motions.",
     )
+    parser.add_argument("-V", "--version", action="version", version=f"%(prog)s {version()}")
+    parser.add_argument("-q", "--quiet", action="store_true", help=QUIET_HELP)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for _, mod in _available():
         mod.add_parser(sub)  # type: ignore[attr-defined]
+    for p in sub.choices.values():
+        # Also after the subcommand; unset unless given there, so a global -q stays.
+        p.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS, help=QUIET_HELP)
     return parser
 
 
@@ -109,7 +191,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     previous = _install_handlers()
     try:
         args = build_parser().parse_args(argv)
-        return int(args.run(args))
+        from scara_traj.cli.common import data_on_stdout
+
+        with data_on_stdout(args):
+            return int(args.run(args))
     except ScaraTrajError as err:
         msg = " ".join(str(err).splitlines())  # one line, whatever separators it holds
         print(f"scara-traj: error: {msg}", file=sys.stderr)

@@ -7,10 +7,12 @@ import argparse
 from scara_traj.cli.common import (
     add_cycle_args,
     add_method_arg,
+    add_moves_args,
     dpi_value,
     load_work,
     positive_float,
-    write_atomic,
+    read_moves,
+    write_output,
 )
 from scara_traj.cli.plot import check_output
 from scara_traj.cycle import PARTS, time_cycle
@@ -25,25 +27,30 @@ MAX_FRAMES = 300
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("animate", help="GIF of the top view through a game and its sort")
     add_method_arg(p)
-    p.add_argument("--moves", required=True, help='transcript, e.g. "5 1 9 3 7"')
+    add_moves_args(p, required=True)
     p.add_argument("--part", choices=PARTS, default="both", help="game, sort or both")
     p.add_argument(
-        "--fps", type=positive_float, default=10.0, help="frames per second (default 10)"
+        "--fps", type=positive_float, default=10.0, metavar="FPS", help="frames per second"
     )
     p.add_argument(
-        "--speedup", type=positive_float, default=1.0, help="playback speed, 2 = twice real time"
+        "--speedup",
+        type=positive_float,
+        default=1.0,
+        metavar="X",
+        help="playback speed, 2 = twice real time",
     )
     p.add_argument(
         "--max-frames",
         type=_frames,
         default=MAX_FRAMES,
         metavar="N",
-        help=f"cap on the frames; the frame rate drops to respect it (default {MAX_FRAMES})",
+        help="cap on the frames; the frame rate drops to respect it",
     )
     p.add_argument(
         "--dpi",
         type=dpi_value,
         default=100.0,
+        metavar="DPI",
         help="frame resolution [dpi] (frames are 6.4 x 5.6 in)",
     )
     add_cycle_args(p, "file to write (.gif)")
@@ -66,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
     check_output(args.output, ("gif",))
     work = load_work(args)
     limits = limit_set(work, args.speed, args.payload)
-    moves = parse_transcript(args.moves, work.cell.grid_size)
+    moves = parse_transcript(read_moves(args), work.cell.grid_size)
     timed = time_cycle(work, moves, args.method, limits, args.policy, args.order)
     traj = timed.part(args.part)
     pawns = CellState.start(work).pawns()
@@ -84,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
         what=what[args.part],
         dpi=args.dpi,
     )
-    write_atomic(args.output, lambda f: f.write(data), binary=True)
+    write_output(args.output, lambda f: f.write(data), binary=True, what="a GIF")
     times, interval = plotting.frame_times(traj.duration_s, args.fps, args.speedup, args.max_frames)
     print(
         f"wrote {args.output} (gif): {args.method} {args.part}, {traj.duration_s:.4f} s, "

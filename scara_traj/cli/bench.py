@@ -16,11 +16,20 @@ import time
 from pathlib import Path
 from types import MappingProxyType
 
-from scara_traj.cli.common import add_motion_args, add_setup_args, load_work, write_atomic
+from scara_traj.cell import circle_name
+from scara_traj.cli.common import (
+    add_motion_args,
+    add_moves_args,
+    add_setup_args,
+    load_work,
+    read_moves,
+    write_output,
+)
 from scara_traj.cli.latency_bench import add_latency_args, run_latency
 from scara_traj.config import CONFIG_DIR
 from scara_traj.cycle import time_cycle
 from scara_traj.game import parse_transcript
+from scara_traj.progress import Progress
 from scara_traj.timing import LegCache, TimingMethod, methods
 from scara_traj.validate import limit_set, validate
 
@@ -47,9 +56,7 @@ def __getattr__(name: str) -> object:
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="cycle-time benchmark of a reference game and its sort")
-    p.add_argument(
-        "--moves", default=None, help=f"transcript (default: {REFERENCE_GAME.name}, a full draw)"
-    )
+    add_moves_args(p, help=f"transcript (default: {REFERENCE_GAME.name}, a full draw)")
     p.add_argument(
         "--all-games", action="store_true", help="add the distribution over all 255,168 games"
     )
@@ -60,10 +67,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-def _all_games(work, limits, caches) -> dict:
-    from scara_traj.bench_games import game_distribution, optimal_slot_distribution
+def _all_games(work, limits, caches, quiet: bool = False) -> dict:
+    from scara_traj.bench_games import (
+        GAMES,
+        game_distribution,
+        optimal_slot_distribution,
+    )
 
-    seed = game_distribution(work, limits, caches, progress=sys.stderr)
+    with Progress(GAMES * len(caches), "all games", not quiet, sys.stderr) as bar:
+        seed = game_distribution(work, limits, caches, progress=bar.update)
     return {
         name: {"seed_slots": seed[name], "optimal_slots": optimal_slot_distribution(work, cache)}
         for name, cache in caches.items()
@@ -71,6 +83,7 @@ def _all_games(work, limits, caches) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    args.moves = read_moves(args)
     if args.latency:
         return run_latency(args, Path(REFERENCE_GAME))
     work = load_work(args)
@@ -131,12 +144,12 @@ def run(args: argparse.Namespace) -> int:
         "cell": work.cell.name,
         "speed": limits.speed,
         "payload_kg": limits.payload_kg,
-        "moves": list(moves),
+        "moves": [circle_name(m) for m in moves],
     }
     for name, ratio in family.items():
         doc[f"{name}_to_{baseline_of[name]}".replace("-", "_")] = ratio
     if args.all_games:
-        doc["all_games"] = _all_games(work, limits, caches)
+        doc["all_games"] = _all_games(work, limits, caches, getattr(args, "quiet", False))
         print(
             f"all games, game cycle [s]  {'seed slots: mean   min    max':>31}  "
             f"{'optimal slots: mean   min    max':>33}"
@@ -148,6 +161,6 @@ def run(args: argparse.Namespace) -> int:
                 f"{a['max_s']:6.3f} {b['mean_s']:19.3f} {b['min_s']:6.3f} {b['max_s']:6.3f}"
             )
     if args.json:
-        write_atomic(args.json, lambda f: json.dump(doc, f, indent=1))
+        write_output(args.json, lambda f: json.dump(doc, f, indent=1))
         print(f"wrote {args.json}")
     return 0

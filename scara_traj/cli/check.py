@@ -64,6 +64,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--speed",
         type=speed_value,
         default=None,
+        metavar="K",
         help="speed factor in 0.01..1 the limits are scaled by (default: the file's, else 1)",
     )
     p.add_argument(

@@ -8,7 +8,8 @@ import re
 import stat
 import sys
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager, redirect_stdout
 from pathlib import Path
 from typing import IO
 
@@ -19,14 +20,24 @@ from scara_traj.errors import ScaraTrajError
 
 DEFAULT_ROBOT = bundled_path("cobra_s350.yaml")
 DEFAULT_CELL = bundled_path("tictactoe.yaml")
+DEFAULT_ORDER = "optimal"
+"""The sort order of every subcommand that takes ``--order`` (docs/user-guide.md)."""
 NAME_MAX = 255
 """Longest file name most file systems take [bytes] (when ``os.pathconf`` cannot tell)."""
 _TMP_EXTRA = len(".") + len(".") + 8 + len(".tmp")
 """What the temporary name adds to its stem: a dot, a dot, 8 random characters, ``.tmp``."""
 
 
+STDOUT = "-"
+"""The output name that means standard output (``-o -``, ``--json -``)."""
+
+
 class OutputError(ScaraTrajError):
     """An output file cannot be written."""
+
+
+class TranscriptFileError(ScaraTrajError):
+    """A transcript file (``--moves-file``) cannot be read."""
 
 
 def config_file(text: str) -> str:
@@ -66,6 +77,7 @@ def add_motion_args(p: argparse.ArgumentParser, speeds: bool = False) -> None:
             "--speed",
             type=speed_list,
             default=[1.0],
+            metavar="K,K,...",
             help="speed factor(s) in 0.01..1 (1 %% to 100 %%), comma-separated",
         )
     else:
@@ -73,6 +85,7 @@ def add_motion_args(p: argparse.ArgumentParser, speeds: bool = False) -> None:
             "--speed",
             type=speed_value,
             default=1.0,
+            metavar="K",
             help="speed factor in 0.01..1 (1 %% to 100 %%)",
         )
     p.add_argument(
@@ -97,7 +110,7 @@ def add_method_arg(
         "--method",
         choices=[m.name for m in entries],
         default=default,
-        help=f"{what} (default {default}). {listing}",
+        help=f"{what} (default: {default}). {listing}",
     )
 
 
@@ -107,8 +120,13 @@ def add_cycle_args(p: argparse.ArgumentParser, output_help: str) -> None:
     from scara_traj.cycle import ORDERS, POLICIES
 
     p.add_argument("--policy", choices=POLICIES, default="seed", help="game slot policy")
-    p.add_argument("--order", choices=ORDERS, default="seed", help="sort order")
-    p.add_argument("-o", "--output", required=True, help=output_help)
+    p.add_argument(
+        "--order",
+        choices=ORDERS,
+        default=DEFAULT_ORDER,
+        help="sort order: optimal (the MILP, docs/sequencing.md) or seed (the report's c1 … c9)",
+    )
+    p.add_argument("-o", "--output", required=True, metavar="FILE", help=output_help)
     add_setup_args(p)
     add_motion_args(p)
 
@@ -314,3 +332,126 @@ def _write_through(target: Path, text: str, write: Callable[[IO], None], binary:
     except OSError as err:
         raise OutputError(f"cannot write {_short(text)}: {err.strerror or err}") from None
     return target
+
+
+def add_moves_args(
+    p: argparse.ArgumentParser,
+    required: bool = False,
+    help: str = 'transcript, e.g. "5 1 9 3 7"',
+) -> None:
+    """``--moves MOVES`` or ``--moves-file FILE`` (one of them; ``-`` reads stdin), read back by
+    :func:`read_moves`."""
+    g = p.add_mutually_exclusive_group(required=required)
+    g.add_argument("--moves", metavar="MOVES", default=None, help=help)
+    g.add_argument(
+        "--moves-file",
+        metavar="FILE",
+        default=None,
+        help="the transcript from a file (circle numbers, # comments); - reads stdin",
+    )
+
+
+def read_transcript_file(path: str) -> str:
+    """The text of a transcript file, ``-`` for stdin.
+
+    Raises:
+        TranscriptFileError: when it cannot be read or is not UTF-8 text.
+    """
+    if path == "-":
+        try:
+            return sys.stdin.read()
+        except (OSError, ValueError) as err:
+            raise TranscriptFileError(f"cannot read moves from stdin: {err}") from None
+        except UnicodeDecodeError:
+            raise TranscriptFileError("cannot read moves from stdin: not UTF-8 text") from None
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except OSError as err:
+        raise TranscriptFileError(f"cannot read moves file {path}: {err.strerror or err}") from None
+    except UnicodeDecodeError:
+        raise TranscriptFileError(f"cannot read moves file {path}: not UTF-8 text") from None
+
+
+def read_moves(args: argparse.Namespace) -> str | None:
+    """The transcript of ``--moves`` or ``--moves-file`` (:func:`add_moves_args`); None when
+    neither is given."""
+    path = getattr(args, "moves_file", None)
+    return args.moves if path is None else read_transcript_file(path)
+
+
+def refuse_ignored(args: argparse.Namespace, options: Iterable[str], reason: str) -> None:
+    """Refuse the options of ``options`` given on the command line that have no effect
+    ``reason`` (``with --kind speed``): a one-line usage error (exit 2), never silently
+    dropped.
+
+    Raises:
+        UsageError: naming the first such option.
+    """
+    from scara_traj.cli import UsageError, given
+
+    for opt in options:
+        if given(args, opt.lstrip("-").replace("-", "_")):
+            where = f"{args.command}: " if getattr(args, "command", None) else ""
+            raise UsageError(f"{where}{opt} has no effect {reason}")
+
+
+def is_stdout(path: str | os.PathLike | None) -> bool:
+    """Does the output name mean standard output (``-``)?"""
+    return path is not None and os.fspath(path) == STDOUT
+
+
+def refuse_stdout(path: str | os.PathLike | None, what: str) -> None:
+    """Refuse ``-`` as the output of a binary or folder format, before any work.
+
+    Raises:
+        OutputError: when ``path`` is ``-``; ``what`` names the format (``a PNG image``).
+    """
+    if is_stdout(path):
+        raise OutputError(f"cannot write {what} to stdout: give a file name, not -")
+
+
+_data_stream: IO[str] | None = None
+"""Standard output as it was when :func:`data_on_stdout` moved the messages to stderr."""
+
+
+@contextmanager
+def data_on_stdout(args: argparse.Namespace) -> Iterator[None]:
+    """With ``-o -`` or ``--json -``, stdout holds only the data: everything else printed
+    inside (tables, ``wrote …``, notes) goes to stderr, and :func:`write_output` writes the data
+    to the real stdout."""
+    global _data_stream
+    if not any(is_stdout(getattr(args, name, None)) for name in ("output", "json")):
+        yield
+        return
+    _data_stream = sys.stdout
+    try:
+        with redirect_stdout(sys.stderr):
+            yield
+    finally:
+        _data_stream = None
+
+
+def write_output(
+    path: str | os.PathLike,
+    write: Callable[[IO], None],
+    binary: bool = False,
+    what: str = "binary data",
+) -> str:
+    """Write an output: to stdout when ``path`` is ``-`` (text only), else atomically with
+    :func:`write_atomic`.
+
+    Returns:
+        The path as given, ``stdout`` for ``-``.
+
+    Raises:
+        OutputError: for ``-`` with a binary output (``what`` names it), and as
+            :func:`write_atomic`.
+    """
+    if not is_stdout(path):
+        return str(write_atomic(path, write, binary))
+    if binary:
+        refuse_stdout(path, what)
+    stream = _data_stream or sys.stdout
+    write(stream)
+    stream.flush()
+    return "stdout"

@@ -6,7 +6,17 @@ from __future__ import annotations
 import argparse
 import os
 
-from scara_traj.cli.common import add_cycle_args, add_method_arg, load_work, write_atomic
+from scara_traj.cell import circle_name
+from scara_traj.cli.common import (
+    add_cycle_args,
+    add_method_arg,
+    add_moves_args,
+    load_work,
+    read_moves,
+    refuse_ignored,
+    refuse_stdout,
+    write_output,
+)
 from scara_traj.cycle import PARTS, time_cycle
 from scara_traj.errors import InvalidMoveError
 from scara_traj.export import metadata, to_csv, to_json, to_ros, to_ros_goal
@@ -21,7 +31,7 @@ FORMATS = ("csv", "json", "ros", "ros-goal", "rosbag", "vplus")
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("export", help="export the timed trajectory of a game and its sort")
     add_method_arg(p)
-    p.add_argument("--moves", default=None, help='transcript, e.g. "5 1 9 3 7"')
+    add_moves_args(p)
     p.add_argument("--part", choices=PARTS, default="both", help="game, sort or both")
     p.add_argument(
         "--format",
@@ -30,7 +40,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="output format (default: from the file extension; a name ending in / is a rosbag "
         "folder; else csv)",
     )
-    p.add_argument("--rate", type=float, default=1000.0, help="sampling rate [Hz]")
+    p.add_argument("--rate", type=float, default=1000.0, metavar="HZ", help="sampling rate [Hz]")
     p.add_argument(
         "--live",
         action="store_true",
@@ -56,13 +66,16 @@ def run(args: argparse.Namespace) -> int:
     limits = limit_set(work, args.speed, args.payload)
     if args.live or _format(args) == "vplus":
         return _run_vplus(args, work, limits)
-    if args.moves is None:
+    if _format(args) == "rosbag":
+        refuse_stdout(args.output, "a rosbag (a folder)")
+    text = read_moves(args)
+    if text is None:
         raise InvalidMoveError('export needs --moves (a transcript, e.g. "5 1 9 3 7")')
-    moves = parse_transcript(args.moves, work.cell.grid_size)
+    moves = parse_transcript(text, work.cell.grid_size)
     timed = time_cycle(work, moves, args.method, limits, args.policy, args.order)
     traj = timed.part(args.part)
     meta = metadata(traj, work, limits)
-    meta.update(moves=list(moves), part=args.part, board=timed.plan.board)
+    meta.update(moves=[circle_name(m) for m in moves], part=args.part, board=timed.plan.board)
     fmt = _format(args)
     text = ""
     if fmt == "rosbag":
@@ -76,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
     elif fmt == "ros-goal":
         text = to_ros_goal(traj, args.rate)
     if fmt != "rosbag":
-        write_atomic(args.output, lambda f: f.write(text))
+        write_output(args.output, lambda f: f.write(text))
     print(
         f"wrote {args.output} ({fmt}): {args.method} {args.part}, {traj.duration_s:.4f} s, "
         f"{len(traj.events)} magnet events"
@@ -90,20 +103,25 @@ def _run_vplus(args: argparse.Namespace, work, limits) -> int:
 
     if _format(args) != "vplus":
         raise InvalidMoveError("--live writes a V+ program: use --format vplus or a .v2 file")
+    refuse_ignored(args, ["--rate"], "with a V+ program: V+ interpolates the motions itself")
     if args.live:
-        if args.moves is not None:
+        if args.moves is not None or args.moves_file is not None:
             raise InvalidMoveError("--live takes no --moves: the players type them")
+        refuse_ignored(
+            args, ["--part", "--policy", "--order"], "with --live: the players choose the moves"
+        )
         prog = live_program(work, args.method, limits)
         what = "live game program ttt()"
     else:
-        if args.moves is None:
+        text = read_moves(args)
+        if text is None:
             raise InvalidMoveError('export needs --moves (a transcript, e.g. "5 1 9 3 7")')
-        moves = parse_transcript(args.moves, work.cell.grid_size)
+        moves = parse_transcript(text, work.cell.grid_size)
         prog = cycle_program(work, moves, args.method, limits, args.policy, args.order, args.part)
         what = (
             f"{args.part}, {prog.duration_s:.4f} s, {prog.slowed} of {prog.motions} motions slowed"
         )
-    write_atomic(args.output, lambda f: f.write(prog.text))
+    write_output(args.output, lambda f: f.write(prog.text))
     print(f"wrote {args.output} (vplus): {prog.family} {what}")
     note = prog.note(args.order)
     if note:

@@ -1,19 +1,92 @@
-"""``scara-traj info``: the robot, the cell and every location with its joint values."""
+"""``scara-traj info``: the robot, the cell and every location with its joint values (``--json``:
+the same as JSON, SI units)."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 
-from scara_traj.cell import location_table
-from scara_traj.cli.common import add_setup_args, load_work
+from scara_traj.cell import Workcell, cell_to_robot, location_table
+from scara_traj.cli.common import add_setup_args, load_work, write_output
 from scara_traj.config import JOINT_NAMES
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("info", help="print the robot, the cell and every location")
     add_setup_args(p)
+    p.add_argument(
+        "--json",
+        default=None,
+        metavar="FILE",
+        help="write the robot, the cell and every location as JSON (- for stdout) instead of "
+        "the table",
+    )
     p.set_defaults(run=run)
+
+
+def _floats(values) -> list[float]:
+    return [float(v) for v in values]
+
+
+def info_document(work: Workcell) -> dict:
+    """What ``info`` prints, as a JSON document: SI units ([m], [rad], J3 in [m]), the joint
+    limits per joint, every location with its cell-frame and robot-frame xy, its joint values
+    at pick and clearance heights and its smallest margin to the joint ranges."""
+    r, c = work.robot, work.cell
+    g, lim = r.geometry, r.limits
+    joints = [
+        {
+            "name": name,
+            "unit": "m" if j == 2 else "rad",
+            "position_min": float(lim.position_min[j]),
+            "position_max": float(lim.position_max[j]),
+            "velocity": float(lim.velocity[j]),
+            "acceleration": float(lim.acceleration[j]),
+            "jerk": float(lim.jerk[j]),
+            "effort": float(lim.effort[j]),
+        }
+        for j, name in enumerate(JOINT_NAMES)
+    ]
+    locations = []
+    for row in location_table(work):
+        xr, yr = cell_to_robot(c, row.x_m, row.y_m)
+        locations.append(
+            {
+                "name": row.name,
+                "cell_xy_m": [row.x_m, row.y_m],
+                "robot_xy_m": [float(xr), float(yr)],
+                "radius_m": row.radius_m,
+                "q_pick": _floats(row.q_pick),
+                "q_clear": _floats(work.q_clear[row.name]),
+                "margin": _floats(row.margin),
+            }
+        )
+    return {
+        "robot": {
+            "name": r.name,
+            "description": r.description,
+            "l1_m": g.l1_m,
+            "l2_m": g.l2_m,
+            "h2_m": g.h2_m,
+            "payload_rated_kg": r.payload_rated_kg,
+            "payload_max_kg": r.payload_max_kg,
+            "joints": joints,
+        },
+        "cell": {
+            "name": c.name,
+            "grid_size": c.grid_size,
+            "slots_per_player": c.slots_per_player,
+            "arm": c.arm,
+            "base_xy_m": [c.base_x_m, c.base_y_m],
+            "start": c.start,
+            "pick_z_m": c.pick_z_m,
+            "clear_z_m": c.clear_z_m,
+            "dwell_s": c.dwell_s,
+            "retention_accel_m_s2": c.retention_accel_m_s2,
+        },
+        "locations": locations,
+    }
 
 
 def _fmt_joint(j: int, value: float) -> str:
@@ -22,6 +95,11 @@ def _fmt_joint(j: int, value: float) -> str:
 
 def run(args: argparse.Namespace) -> int:
     work = load_work(args)
+    if args.json is not None:
+        doc = info_document(work)
+        path = write_output(args.json, lambda f: f.write(json.dumps(doc, indent=1) + "\n"))
+        print(f"wrote {path}: {len(doc['locations'])} locations of {work.cell.name}")
+        return 0
     r, c = work.robot, work.cell
     g, lim = r.geometry, r.limits
     print(f"robot  {r.name}: {r.description}")

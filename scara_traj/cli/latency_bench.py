@@ -16,8 +16,9 @@ import sys
 import time
 from pathlib import Path
 
+from scara_traj.cell import circle_name
 from scara_traj.cli import UsageError
-from scara_traj.cli.common import load_work, write_atomic
+from scara_traj.cli.common import load_work, write_output
 from scara_traj.game import parse_transcript
 from scara_traj.latency import WaitingPointSearch, game_latency
 from scara_traj.timing import LegCache, method_names
@@ -35,7 +36,7 @@ def add_latency_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--latency-methods",
         default=None,
-        metavar="A,B",
+        metavar="METHOD,METHOD,...",
         help="timing methods of --latency, comma-separated (default: every registered one)",
     )
 
@@ -71,7 +72,7 @@ def method_latency(work, moves, cache: LegCache, search: WaitingPointSearch) -> 
         "reactive": _summary(list(lat.reactive)),
         "moves": [
             {
-                "circle": m.circle,
+                "circle": circle_name(m.circle),
                 "slot": m.slot,
                 "reactive_s": m.reactive_s,
                 "prepositioned_s": m.prepositioned_s(),
@@ -102,7 +103,7 @@ def run_latency(args: argparse.Namespace, reference: Path) -> int:
         "cell": work.cell.name,
         "speed": limits.speed,
         "payload_kg": limits.payload_kg,
-        "moves": list(moves),
+        "moves": [circle_name(m) for m in moves],
         "slot_policy": "seed",
     }
     print(
@@ -158,6 +159,6 @@ def run_latency(args: argparse.Namespace, reference: Path) -> int:
                 f"{p['mean_s']:23.3f} {p['worst_s']:6.3f} {p['move_p95_s']:5.3f}  {ratio}"
             )
     if args.json:
-        write_atomic(args.json, lambda f: json.dump(doc, f, indent=1))
+        write_output(args.json, lambda f: json.dump(doc, f, indent=1))
         print(f"wrote {args.json}")
     return 0

@@ -12,12 +12,21 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
 from scara_traj.cell import Workcell, robot_to_cell
 from scara_traj.cli import UsageError
-from scara_traj.cli.common import add_method_arg, add_motion_args, add_setup_args, load_work
-from scara_traj.errors import InvalidMoveError, ScaraTrajError
+from scara_traj.cli.common import (
+    TranscriptFileError as TranscriptFileError,  # re-exported: docs/errors.md names it here
+)
+from scara_traj.cli.common import (
+    add_method_arg,
+    add_motion_args,
+    add_moves_args,
+    add_setup_args,
+    load_work,
+    read_transcript_file,
+)
+from scara_traj.errors import InvalidMoveError
 from scara_traj.game import Board, best_move, parse_transcript
 from scara_traj.latency import MoveLatency, WaitingPointSearch, game_latency
 from scara_traj.tasks import (
@@ -33,10 +42,6 @@ from scara_traj.tasks import (
 
 _SYMBOL = {1: "X", 2: "O"}
 _QUIT = ("q", "quit", "exit")
-
-
-class TranscriptFileError(ScaraTrajError):
-    """A transcript file cannot be read."""
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -70,11 +75,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="{1,2}",
         help="the computer (perfect play) takes this player's side",
     )
-    source = p.add_mutually_exclusive_group()
-    source.add_argument("--moves", metavar="TEXT", help='transcript, e.g. "5 1 9 3 7"')
-    source.add_argument(
-        "--moves-file", metavar="FILE", help="transcript file (circle numbers, # comments)"
-    )
+    add_moves_args(p)
     p.set_defaults(run=run)
 
 
@@ -84,15 +85,6 @@ def _who(player: int) -> str:
 
 def _job_line(job: Job) -> str:
     return f"robot: {job.pick} → {job.place} (player {job.player})"
-
-
-def _read_transcript(path: str) -> str:
-    try:
-        return Path(path).read_text(encoding="utf-8")
-    except OSError as err:
-        raise TranscriptFileError(f"cannot read moves file {path}: {err.strerror or err}") from None
-    except UnicodeDecodeError:
-        raise TranscriptFileError(f"cannot read moves file {path}: not UTF-8 text") from None
 
 
 def _finish(work: Workcell, board: Board, state: CellState) -> None:
@@ -231,6 +223,6 @@ def run(args: argparse.Namespace) -> int:
             )
     latency = _Latency(args, work, policy)
     if scripted:
-        text = args.moves if args.moves is not None else _read_transcript(args.moves_file)
+        text = args.moves if args.moves is not None else read_transcript_file(args.moves_file)
         return _replay(work, text, policy, latency)
     return _interactive(work, policy, args.vs_computer, latency)

@@ -14,10 +14,14 @@ from scara_traj.cli.common import (
     OutputError,
     add_cycle_args,
     add_method_arg,
+    add_moves_args,
     dpi_value,
     load_work,
+    read_moves,
+    refuse_ignored,
+    refuse_stdout,
     speed_list,
-    write_atomic,
+    write_output,
 )
 from scara_traj.cycle import PARTS, CycleTiming, plan_cycle, time_cycle
 from scara_traj.errors import ScaraTrajError
@@ -39,7 +43,7 @@ class PlotArgError(ScaraTrajError):
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plot", help="plot a timed game and its sort (PNG or SVG)")
     add_method_arg(p)
-    p.add_argument("--moves", required=True, help='transcript, e.g. "5 1 9 3 7"')
+    add_moves_args(p, required=True)
     p.add_argument(
         "--kind",
         choices=KINDS,
@@ -59,16 +63,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=1,
         metavar="N",
         help="job for --part move and --kind compare, 1-based, counted through the game "
-        "then the sort (default 1)",
+        "then the sort",
     )
     p.add_argument(
         "--speeds",
         type=speed_list,
         default=list(DEFAULT_SPEEDS),
         metavar="K,K,...",
-        help="speed factors of --kind speed (default 0.1,0.2,...,1.0)",
+        help="speed factors of --kind speed",
     )
-    p.add_argument("--dpi", type=dpi_value, default=100.0, help="PNG resolution [dpi]")
+    p.add_argument(
+        "--dpi", type=dpi_value, default=100.0, metavar="DPI", help="PNG resolution [dpi]"
+    )
     add_cycle_args(p, "file to write (.png or .svg)")
     p.set_defaults(run=run)
 
@@ -88,8 +94,10 @@ def check_output(path: str, formats: tuple[str, ...]) -> str:
 
     Raises:
         PlotArgError: for an unsupported extension.
-        OutputError: when the folder does not exist.
+        OutputError: for ``-`` (images are not written to stdout), or when the folder does not
+            exist.
     """
+    refuse_stdout(path, "an image (" + ", ".join(f".{f}" for f in formats) + ")")
     target = Path(path)
     ext = target.suffix.lower().lstrip(".")
     if ext not in formats:
@@ -122,13 +130,29 @@ def _part_text(part: str, moves: tuple[int, ...]) -> str:
     }[part]
 
 
+IGNORED = {
+    "speed": ("--part", "--job", "--speed", "--order"),
+    "compare": ("--part", "--speeds"),
+    "joints": ("--speeds",),
+    "top": ("--speeds",),
+}
+"""Options each kind does without: refused when given (docs/user-guide.md, plot)."""
+
+
+def _refuse_ignored(args: argparse.Namespace) -> None:
+    refuse_ignored(args, IGNORED[args.kind], f"with --kind {args.kind}")
+    if args.kind in ("joints", "top") and args.part != "move":
+        refuse_ignored(args, ["--job"], f"with --part {args.part}: it picks the --part move job")
+
+
 def run(args: argparse.Namespace) -> int:
     from scara_traj import plotting
 
+    _refuse_ignored(args)
     fmt = check_output(args.output, IMAGE_FORMATS)
     work = load_work(args)
     limits = limit_set(work, args.speed, args.payload)
-    moves = parse_transcript(args.moves, work.cell.grid_size)
+    moves = parse_transcript(read_moves(args), work.cell.grid_size)
     if args.kind == "speed":
         from scara_traj.cli.sweep import sort_speed_sweep
 
@@ -145,6 +169,7 @@ def run(args: argparse.Namespace) -> int:
             args.payload,
             start=plan.game.end.name,
             empty_slots=empty,
+            progress=not getattr(args, "quiet", False),
         )
         fig = plotting.speed_figure(
             plotting.sweep_points(rows),
@@ -182,7 +207,7 @@ def run(args: argparse.Namespace) -> int:
                 fig = plotting.top_figure(traj, work, limits, what)
             summary = f"{args.method} {args.part}, {traj.duration_s:.4f} s"
     data = plotting.figure_bytes(fig, fmt, args.dpi)
-    write_atomic(args.output, lambda f: f.write(data), binary=True)
+    write_output(args.output, lambda f: f.write(data), binary=True)
     print(f"wrote {args.output} ({args.kind}, {fmt}): {summary}")
     return 0
 

@@ -11,13 +11,15 @@ from __future__ import annotations
 import argparse
 import json
 
-from scara_traj.cell import parse_slot_name
+from scara_traj.cell import circle_name, parse_slot_name
 from scara_traj.cli.common import (
+    DEFAULT_ORDER,
     add_method_arg,
     add_motion_args,
     add_setup_args,
     load_work,
-    write_atomic,
+    refuse_ignored,
+    write_output,
 )
 from scara_traj.cli.sweep import SweepRow, sort_speed_sweep
 from scara_traj.errors import ConfigError, InvalidMoveError
@@ -45,8 +47,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--order",
         choices=("optimal", "seed"),
-        default="optimal",
-        help="optimal (the MILP) or seed (the report's order c1 … c9)",
+        default=DEFAULT_ORDER,
+        help="sort order: optimal (the MILP, docs/sequencing.md) or seed (the report's c1 … c9)",
     )
     p.add_argument(
         "--start",
@@ -54,7 +56,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="LOC",
         help="location above which the robot starts (default: the cell's start)",
     )
-    p.add_argument("--solver", choices=SOLVERS, default="highs", help="MILP solver")
+    p.add_argument(
+        "--solver", choices=SOLVERS, default="highs", help="MILP solver (--order optimal)"
+    )
     p.add_argument(
         "--require-terminal",
         action="store_true",
@@ -76,6 +80,7 @@ def _sweep(args: argparse.Namespace, work, board: Board) -> tuple[SweepRow, ...]
             start=args.start,
             order=args.order,
             solver=args.solver,
+            progress=len(args.speed) > 1 and not getattr(args, "quiet", False),
         )
     except ModuleNotFoundError as err:
         if not (err.name or "").startswith("scara_traj."):
@@ -86,14 +91,19 @@ def _sweep(args: argparse.Namespace, work, board: Board) -> tuple[SweepRow, ...]
 
 
 def _names(order) -> str:
-    return " ".join(f"c{c}" for c in order)
+    return " ".join(circle_name(c) for c in order)
+
+
+def _circles(order) -> list[str]:
+    """Circle numbers as names, ``c5``, as every JSON of the CLI has them."""
+    return [circle_name(c) for c in order]
 
 
 def _row_dict(row: SweepRow) -> dict:
     r = row.result
     return {
         "speed": row.speed,
-        "order": list(r.order),
+        "order": _circles(r.order),
         "slots": list(r.slots),
         "cycle_s": row.cycle_s,
         "predicted_cycle_s": r.cycle_s,
@@ -108,6 +118,8 @@ def _row_dict(row: SweepRow) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.order == "seed":
+        refuse_ignored(args, ["--solver"], "with --order seed: the report's order needs no MILP")
     board = Board.parse(args.board)
     if args.require_terminal and not board.is_terminal:
         raise InvalidMoveError(f"board {board} is not terminal: {board.outcome_text()}")
@@ -160,12 +172,12 @@ def run(args: argparse.Namespace) -> int:
             "policy": args.order,
             "solver": args.solver,
             **_row_dict(head),
-            "seed_order": list(seed.order),
+            "seed_order": _circles(seed.order),
             "seed_slots": list(seed.slots),
             "move_times": head.times.moves(),
         }
         if len(rows) > 1:
             data["sweep"] = [_row_dict(row) for row in rows]
-        path = write_atomic(args.json, lambda f: json.dump(data, f, indent=2))
+        path = write_output(args.json, lambda f: json.dump(data, f, indent=2))
         print(f"wrote {path}")
     return 0

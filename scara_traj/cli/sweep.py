@@ -13,6 +13,7 @@ from scara_traj.cell import Workcell
 from scara_traj.errors import InvalidMoveError
 from scara_traj.game import Board
 from scara_traj.planner import plan_jobs
+from scara_traj.progress import progress as progress_of
 from scara_traj.sequencing import (
     MoveTimes,
     SortResult,
@@ -60,6 +61,7 @@ def sort_speed_sweep(
     empty_slots: Iterable[str] | None = None,
     order: str = "optimal",
     solver: str = "highs",
+    progress: bool = False,
 ) -> tuple[SweepRow, ...]:
     """Optimise the sort at each speed factor (a new :class:`LegCache` per speed) and time it.
 
@@ -75,6 +77,7 @@ def sort_speed_sweep(
         empty_slots: The empty slots (default: :func:`~scara_traj.tasks.default_empty_slots`).
         order: ``optimal`` (the MILP) or ``seed`` (the report's order).
         solver: MILP solver.
+        progress: Show the sweep's progress on stderr (:mod:`scara_traj.progress`).
 
     Raises:
         InvalidMoveError: for a bad board, start or slots.
@@ -87,7 +90,8 @@ def sort_speed_sweep(
     work.location(start)
     slots = check_empty_slots(board, empty_slots)
     rows = []
-    for k in speeds:
+    speeds = list(speeds)
+    for k in progress_of(speeds, len(speeds), "sort speed sweep", progress):
         limits = limit_set(work, k, payload)
         cache = LegCache(work, method, limits)
         times = sort_times(work, board, cache, start, slots)

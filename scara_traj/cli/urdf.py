@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from scara_traj.cli.common import DEFAULT_ROBOT, config_file, write_atomic
+from scara_traj.cli.common import DEFAULT_ROBOT, config_file, refuse_stdout, write_output
 from scara_traj.config import load_robot
 from scara_traj.dynamics import model_from_urdf, to_urdf
 from scara_traj.moveit import write_moveit
@@ -23,7 +23,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--payload", type=float, default=0.0, metavar="KG", help="payload at the tool tip [kg]"
     )
     out = p.add_mutually_exclusive_group(required=True)
-    out.add_argument("-o", "--output", help="URDF file to write")
+    out.add_argument("-o", "--output", metavar="FILE", help="URDF file to write (- for stdout)")
     out.add_argument(
         "--moveit",
         metavar="DIR",
@@ -36,11 +36,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     if args.moveit is not None:
+        refuse_stdout(args.moveit, "a MoveIt folder")
         urdf, limits = write_moveit(robot, args.moveit, args.payload)
         print(f"wrote {urdf} and {limits}: {robot.name}, joints J1..J4")
         return 0
     text = to_urdf(robot, args.payload)
     model = model_from_urdf(text, robot.gravity_m_s2)  # prove it loads before writing
-    write_atomic(args.output, lambda f: f.write(text))
+    write_output(args.output, lambda f: f.write(text))
     print(f"wrote {args.output}: {model.nq} joints ({', '.join(model.names[1:])})")
     return 0
