@@ -14,7 +14,7 @@ from collections.abc import Callable, Mapping
 
 from scara_traj.cell import Workcell, circle_name, slot_name
 from scara_traj.game import win_lines
-from scara_traj.planner import make_leg, place_of
+from scara_traj.planner import Leg, make_leg, place_of
 from scara_traj.timing import LegCache
 from scara_traj.validate import LimitSet
 
@@ -109,6 +109,33 @@ def _distribution(
         "max_s": stats[3],
         "slot_policy": "seed",
     }
+
+
+def all_games_legs(work: Workcell) -> tuple[Leg, ...]:
+    """Every leg :func:`game_distribution` and :func:`optimal_slot_distribution` time: from
+    the start pose and from every circle to every slot, from every slot to every circle
+    (carrying), and the final depart at every circle (the seed policy's legs are among them).
+
+    Raises:
+        ValueError: for a cell that is not 3×3.
+    """
+    if work.cell.grid_size != 3:
+        raise ValueError("the all-games distribution is for the 3x3 game")
+    places = {n: place_of(work, n) for n in work.locations}
+    start = place_of(work, work.cell.start)
+    circles = [places[circle_name(c)] for c in range(1, 10)]
+    legs: list[Leg] = []
+    for p in (1, 2):
+        for k in range(work.cell.slots_per_player):
+            slot = places[slot_name(p, k + 1)]
+            legs.append(make_leg(start, slot, src_down=False, dst_down=True, carrying=False))
+            for circ in circles:
+                legs.append(make_leg(circ, slot, src_down=True, dst_down=True, carrying=False))
+                legs.append(make_leg(slot, circ, src_down=True, dst_down=True, carrying=True))
+    legs.extend(
+        make_leg(circ, circ, src_down=True, dst_down=False, carrying=False) for circ in circles
+    )
+    return tuple(legs)
 
 
 def optimal_slot_distribution(work: Workcell, cache: LegCache) -> dict[str, float | int | str]:

@@ -8,6 +8,7 @@ from scara_traj.cli.common import (
     add_cycle_args,
     add_method_arg,
     add_moves_args,
+    cycle_cache,
     dpi_value,
     load_work,
     positive_float,
@@ -74,7 +75,8 @@ def run(args: argparse.Namespace) -> int:
     work = load_work(args)
     limits = limit_set(work, args.speed, args.payload)
     moves = parse_transcript(read_moves(args), work.cell.grid_size)
-    timed = time_cycle(work, moves, args.method, limits, args.policy, args.order)
+    cache = cycle_cache(args, work, moves, args.method, limits, args.policy, args.order)
+    timed = time_cycle(work, moves, args.method, limits, args.policy, args.order, cache)
     traj = timed.part(args.part)
     pawns = CellState.start(work).pawns()
     if args.part == "sort":

@@ -21,6 +21,7 @@ from scara_traj.cli.common import (
     add_motion_args,
     add_moves_args,
     add_setup_args,
+    leg_store,
     load_work,
     read_moves,
     write_output,
@@ -29,8 +30,9 @@ from scara_traj.cli.latency_bench import add_latency_args, run_latency
 from scara_traj.config import CONFIG_DIR
 from scara_traj.cycle import time_cycle
 from scara_traj.game import parse_transcript
+from scara_traj.prefill import cycle_legs
 from scara_traj.progress import Progress
-from scara_traj.timing import LegCache, TimingMethod, methods
+from scara_traj.timing import LegCache, TimingMethod, methods, prefill
 from scara_traj.validate import limit_set, validate
 
 REFERENCE_GAME = CONFIG_DIR / "reference_game.txt"
@@ -70,10 +72,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def _all_games(work, limits, caches, quiet: bool = False) -> dict:
     from scara_traj.bench_games import (
         GAMES,
+        all_games_legs,
         game_distribution,
         optimal_slot_distribution,
     )
 
+    slow = [cache for cache in caches.values() if cache.timing_method.persist]
+    if slow:
+        legs = all_games_legs(work)
+        prefill([(cache, legs) for cache in slow])
     with Progress(GAMES * len(caches), "all games", not quiet, sys.stderr) as bar:
         seed = game_distribution(work, limits, caches, progress=bar.update)
     return {
@@ -93,10 +100,16 @@ def run(args: argparse.Namespace) -> int:
     rows: dict[str, dict] = {}
     caches: dict[str, LegCache] = {}
     entries = methods()
+    store = leg_store(args)
     for entry in entries:
         name, (policy, order) = entry.name, strategy(entry)
         t0 = time.perf_counter()
-        cache = LegCache(work, name, limits)
+        cache = LegCache(work, name, limits, store=store)
+        if entry.persist:
+            # The legs the other strategies asked for are the candidates of this one's
+            # optimal choices too: timed at once in worker processes.
+            known = [leg for other in caches.values() for leg in other.legs()]
+            cache.prefill(known or cycle_legs(work, moves, limits, policy, order))
         caches[name] = cache
         timed = time_cycle(work, moves, name, limits, policy, order, cache)
         active = validate(timed.part("both"), work, limits).active() if timed.sort else ()

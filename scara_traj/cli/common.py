@@ -8,15 +8,19 @@ import re
 import stat
 import sys
 import tempfile
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager, redirect_stdout
 from pathlib import Path
-from typing import IO
+from typing import IO, TYPE_CHECKING
 
 from scara_traj.cell import Workcell
 from scara_traj.config import MIN_SPEED, load_cell, load_robot
 from scara_traj.data import BUNDLED, bundled_path
 from scara_traj.errors import ScaraTrajError
+
+if TYPE_CHECKING:
+    from scara_traj.timing import LegCache, StoreChoice
+    from scara_traj.validate import LimitSet
 
 DEFAULT_ROBOT = bundled_path("cobra_s350.yaml")
 DEFAULT_CELL = bundled_path("tictactoe.yaml")
@@ -95,6 +99,66 @@ def add_motion_args(p: argparse.ArgumentParser, speeds: bool = False) -> None:
         metavar="KG",
         help="mass carried while the magnet is on [kg] (default: the pawn's)",
     )
+    add_cache_args(p)
+
+
+def add_cache_args(p: argparse.ArgumentParser) -> None:
+    """``--cache DIR`` and ``--no-cache``: where the persistent leg store of the slow methods
+    (``ocp``, ``ocp-jerk``) lives, or none (:mod:`scara_traj.timing.store`)."""
+    group = p.add_mutually_exclusive_group()
+    group.add_argument(
+        "--cache",
+        default=None,
+        metavar="DIR",
+        help="folder of the persistent leg cache of the ocp methods (default: "
+        "$SCARA_TRAJ_CACHE, else the user's cache folder, ~/.cache/scara-traj)",
+    )
+    group.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="neither read nor write the persistent leg cache (solve every leg again)",
+    )
+
+
+def leg_store(args: argparse.Namespace) -> StoreChoice:
+    """The persistent leg store ``--cache`` / ``--no-cache`` ask for, as
+    :class:`~scara_traj.timing.LegCache` takes it (True: the default one).
+
+    Raises:
+        StoreError: when ``--cache`` names a file.
+    """
+    from scara_traj.timing import LegStore
+
+    if getattr(args, "no_cache", False):
+        return False
+    folder = getattr(args, "cache", None)
+    return LegStore(Path(folder)) if folder else True
+
+
+def cycle_cache(
+    args: argparse.Namespace,
+    work: Workcell,
+    moves: Sequence[int],
+    method: str,
+    limits: LimitSet,
+    policy: str = "seed",
+    order: str = "seed",
+) -> LegCache:
+    """The leg cache a command times a game and its sort with: the store of ``--cache`` /
+    ``--no-cache``, and, for a method that persists, the legs the cycle will ask for timed
+    beforehand in worker processes (:func:`scara_traj.prefill.prefill_cycle`).
+
+    Raises:
+        StoreError: when ``--cache`` names a file.
+        InvalidMoveError: for an illegal transcript.
+        ParameterError: for an unknown method, policy or order.
+    """
+    from scara_traj.prefill import prefill_cycle
+    from scara_traj.timing import LegCache
+
+    cache = LegCache(work, method, limits, store=leg_store(args))
+    prefill_cycle(cache, moves, policy, order)
+    return cache
 
 
 def add_method_arg(

@@ -11,6 +11,7 @@ from scara_traj.cli.common import (
     add_cycle_args,
     add_method_arg,
     add_moves_args,
+    cycle_cache,
     load_work,
     read_moves,
     refuse_ignored,
@@ -72,7 +73,8 @@ def run(args: argparse.Namespace) -> int:
     if text is None:
         raise InvalidMoveError('export needs --moves (a transcript, e.g. "5 1 9 3 7")')
     moves = parse_transcript(text, work.cell.grid_size)
-    timed = time_cycle(work, moves, args.method, limits, args.policy, args.order)
+    cache = cycle_cache(args, work, moves, args.method, limits, args.policy, args.order)
+    timed = time_cycle(work, moves, args.method, limits, args.policy, args.order, cache)
     traj = timed.part(args.part)
     meta = metadata(traj, work, limits)
     meta.update(moves=[circle_name(m) for m in moves], part=args.part, board=timed.plan.board)

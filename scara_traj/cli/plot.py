@@ -15,7 +15,9 @@ from scara_traj.cli.common import (
     add_cycle_args,
     add_method_arg,
     add_moves_args,
+    cycle_cache,
     dpi_value,
+    leg_store,
     load_work,
     read_moves,
     refuse_ignored,
@@ -156,7 +158,7 @@ def run(args: argparse.Namespace) -> int:
     if args.kind == "speed":
         from scara_traj.cli.sweep import sort_speed_sweep
 
-        cache = LegCache(work, args.method, limits)
+        cache = LegCache(work, args.method, limits, store=leg_store(args))
         plan = plan_cycle(work, moves, cache, args.policy, "seed")
         if plan.sort is None:
             raise PlotArgError(f"the board {plan.board} is empty: there is no sort to sweep")
@@ -169,6 +171,7 @@ def run(args: argparse.Namespace) -> int:
             args.payload,
             start=plan.game.end.name,
             empty_slots=empty,
+            store=leg_store(args),
             progress=not getattr(args, "quiet", False),
         )
         fig = plotting.speed_figure(
@@ -179,7 +182,8 @@ def run(args: argparse.Namespace) -> int:
         )
         summary = f"{len(rows)} speeds"
     else:
-        timed = time_cycle(work, moves, args.method, limits, args.policy, args.order)
+        cache = cycle_cache(args, work, moves, args.method, limits, args.policy, args.order)
+        timed = time_cycle(work, moves, args.method, limits, args.policy, args.order, cache)
         if args.kind == "compare" or args.part == "move":
             what = _job_text(timed, args.job)
         if args.kind == "compare":

@@ -17,6 +17,7 @@ from scara_traj.cli.common import (
     add_method_arg,
     add_motion_args,
     add_setup_args,
+    leg_store,
     load_work,
     refuse_ignored,
     write_output,
@@ -80,6 +81,7 @@ def _sweep(args: argparse.Namespace, work, board: Board) -> tuple[SweepRow, ...]
             start=args.start,
             order=args.order,
             solver=args.solver,
+            store=leg_store(args),
             progress=len(args.speed) > 1 and not getattr(args, "quiet", False),
         )
     except ModuleNotFoundError as err:

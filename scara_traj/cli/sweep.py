@@ -13,6 +13,7 @@ from scara_traj.cell import Workcell
 from scara_traj.errors import InvalidMoveError
 from scara_traj.game import Board
 from scara_traj.planner import plan_jobs
+from scara_traj.prefill import prefill_sort
 from scara_traj.progress import progress as progress_of
 from scara_traj.sequencing import (
     MoveTimes,
@@ -22,7 +23,7 @@ from scara_traj.sequencing import (
     seed_sort,
     sort_times,
 )
-from scara_traj.timing import LegCache, time_plan
+from scara_traj.timing import LegCache, StoreChoice, time_plan
 from scara_traj.validate import limit_set, validate
 
 
@@ -61,6 +62,7 @@ def sort_speed_sweep(
     empty_slots: Iterable[str] | None = None,
     order: str = "optimal",
     solver: str = "highs",
+    store: StoreChoice = True,
     progress: bool = False,
 ) -> tuple[SweepRow, ...]:
     """Optimise the sort at each speed factor (a new :class:`LegCache` per speed) and time it.
@@ -77,6 +79,9 @@ def sort_speed_sweep(
         empty_slots: The empty slots (default: :func:`~scara_traj.tasks.default_empty_slots`).
         order: ``optimal`` (the MILP) or ``seed`` (the report's order).
         solver: MILP solver.
+        store: The persistent leg store of a method that persists (see
+            :class:`~scara_traj.timing.LegCache`); its legs are timed in worker
+            processes first (:func:`scara_traj.prefill.prefill_sort`).
         progress: Show the sweep's progress on stderr (:mod:`scara_traj.progress`).
 
     Raises:
@@ -93,7 +98,8 @@ def sort_speed_sweep(
     speeds = list(speeds)
     for k in progress_of(speeds, len(speeds), "sort speed sweep", progress):
         limits = limit_set(work, k, payload)
-        cache = LegCache(work, method, limits)
+        cache = LegCache(work, method, limits, store=store)
+        prefill_sort(cache, board, start, slots)
         times = sort_times(work, board, cache, start, slots)
         seed = seed_sort(work, board, times, slots)
         if order == "seed":
