@@ -154,7 +154,8 @@ def build_parser() -> argparse.ArgumentParser:
         mod.add_parser(sub)  # type: ignore[attr-defined]
     for p in sub.choices.values():
         # Also after the subcommand; unset unless given there, so a global -q stays.
-        p.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS, help=QUIET_HELP)
+        flags = ("--quiet",) if "-q" in p._option_string_actions else ("-q", "--quiet")
+        p.add_argument(*flags, action="store_true", default=argparse.SUPPRESS, help=QUIET_HELP)
     return parser
 
 

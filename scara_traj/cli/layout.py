@@ -24,7 +24,9 @@ from scara_traj.cli.common import (
     add_method_arg,
     add_motion_args,
     config_file,
+    refuse_stdout,
     write_atomic,
+    write_output,
 )
 from scara_traj.config import load_cell, load_robot
 from scara_traj.layout.objective import OBJECTIVES
@@ -87,9 +89,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--scheduler", metavar="ADDRESS", default=None, help="Dask scheduler (tcp://host:8786)"
     )
     p.add_argument("--workers", type=int, default=None, metavar="N", help="local worker processes")
-    p.add_argument("-o", "--output", default=None, help="optimised cell YAML")
-    p.add_argument("--plot", default=None, help="top view of both layouts (.png or .svg)")
-    p.add_argument("--json", default=None, help="results as JSON")
+    p.add_argument("-o", "--output", default=None, metavar="FILE", help="optimised cell YAML")
+    p.add_argument(
+        "--plot", default=None, metavar="FILE", help="top view of both layouts (.png or .svg)"
+    )
+    p.add_argument("--json", default=None, metavar="FILE", help="results as JSON (- for stdout)")
     p.set_defaults(run=run)
 
 
@@ -122,6 +126,8 @@ def run(args: argparse.Namespace) -> int:
     from scara_traj.layout import LayoutSpec, cell_yaml, check_objective, optimise_layout
     from scara_traj.layout.space import reach_table
 
+    refuse_stdout(args.output, "the cell YAML (it is loaded back to check it)")
+    refuse_stdout(args.plot, "an image (.png, .svg)")
     if args.evaluations < 1:
         raise UsageError("layout: --evaluations must be >= 1")
     if args.workers is not None and args.workers < 1:
@@ -190,7 +196,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         doc = [_result_doc(res) for _, _, res in results]
         text = json.dumps(doc if many else doc[0], indent=2)
-        write_atomic(args.json, lambda f: f.write(text + "\n"))
+        write_output(args.json, lambda f: f.write(text + "\n"))
     return 0
 
 
