@@ -23,13 +23,14 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 from scara_traj.cell import Workcell  # noqa: E402
 from scara_traj.config import CONFIG_DIR, load_cell, load_robot  # noqa: E402
 from scara_traj.planner import make_leg, place_of  # noqa: E402
+from scara_traj.progress import progress  # noqa: E402
 from scara_traj.timing import METHODS, time_leg  # noqa: E402
 from scara_traj.validate import limit_set, validate  # noqa: E402
 
 BASELINE = {"toppra": "seed", "ruckig": "seed-scurve"}
 
 
-def run(speed: float, payload: float | None) -> dict:
+def run(speed: float, payload: float | None, show: bool = True) -> dict:
     work = Workcell.build(
         load_robot(CONFIG_DIR / "cobra_s350.yaml"), load_cell(CONFIG_DIR / "tictactoe.yaml")
     )
@@ -57,7 +58,7 @@ def run(speed: float, payload: float | None) -> dict:
     }
     for method in METHODS:
         times, compute, checks = [], [], []
-        for leg in legs:
+        for leg in progress(legs, desc=f"bench_moves {method}", enabled=show):
             t0 = time.perf_counter()
             traj = time_leg(leg, work, method, limits)
             compute.append(time.perf_counter() - t0)

@@ -23,6 +23,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 from scara_traj.cell import Workcell, slot_name  # noqa: E402
 from scara_traj.config import CONFIG_DIR, load_cell, load_robot  # noqa: E402
 from scara_traj.game import terminal_boards  # noqa: E402
+from scara_traj.progress import progress  # noqa: E402
 from scara_traj.sequencing import (  # noqa: E402
     FORMULATIONS,
     SOLVERS,
@@ -49,7 +50,7 @@ def run(method: str, quick: bool, solver: str, speed: float, formulation: str = 
     matrix_s = time.perf_counter() - t0
     boards = terminal_boards()[:50] if quick else terminal_boards()
     rows = []
-    for board in boards:
+    for board in progress(boards, desc=f"bench_sort {method}"):
         milp = optimise_sort(
             work, board, cache, times=times, solver=solver, formulation=formulation
         )

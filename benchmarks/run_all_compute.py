@@ -35,6 +35,7 @@ from scara_traj.errors import InfeasibleError, UnreachableError  # noqa: E402
 from scara_traj.game import Board, parse_transcript, terminal_boards  # noqa: E402
 from scara_traj.parallel import parallel_map  # noqa: E402
 from scara_traj.planner import Dwell, Place, free_place, make_leg, place_of  # noqa: E402
+from scara_traj.progress import Progress  # noqa: E402
 from scara_traj.sequencing import (  # noqa: E402
     MoveTimes,
     dp_sort,
@@ -151,7 +152,17 @@ def warm_up() -> None:
 
 
 def _pmap(fn, items, workers: int, chunksize: int | None = None) -> list:
-    return parallel_map(fn, items, workers=workers, chunksize=chunksize, initializer=warm_up)
+    items = list(items)
+    # A live bar on a terminal, else a few plain lines on stderr (scara_traj.progress).
+    with Progress(len(items), f"run_all {fn.__name__}") as bar:
+        return parallel_map(
+            fn,
+            items,
+            workers=workers,
+            chunksize=chunksize,
+            initializer=warm_up,
+            progress=bar.update,
+        )
 
 
 def _place(work: Workcell, spec) -> Place:

@@ -68,6 +68,7 @@ from scara_traj.errors import (  # noqa: E402
 )
 from scara_traj.export import metadata, read_csv_with_metadata, to_csv  # noqa: E402
 from scara_traj.planner import Place, free_place, make_leg, place_of, plan_moves  # noqa: E402
+from scara_traj.progress import Progress  # noqa: E402
 from scara_traj.timing import time_leg, time_plan  # noqa: E402
 from scara_traj.timing.registry import get_method  # noqa: E402
 from scara_traj.validate import limit_set, validate  # noqa: E402
@@ -519,6 +520,8 @@ def soak(
     failures: list[dict] = []
     t0 = time.perf_counter()
     done = 0
+    # A live bar on a terminal, else a few plain lines (scara_traj.progress).
+    bar = Progress(moves, "soak moves", progress)
 
     def absorb(chunk: list[tuple[dict, list[dict]]]) -> None:
         nonlocal done
@@ -536,15 +539,7 @@ def soak(
                 if o in BAD and len(failures) < MAX_FAILURES:
                     failures.append({**move, **r})
             done += 1
-        if progress:
-            rate = done / max(time.perf_counter() - t0, 1e-9)
-            print(
-                f"\r{done}/{moves} moves, {rate:.1f} moves/s, bad "
-                f"{sum(counts[m][b] for m in METHODS for b in BAD)}",
-                end="",
-                file=sys.stderr,
-                flush=True,
-            )
+        bar.update(len(chunk))
 
     if workers <= 1 and scheduler is None:
         _init_worker(robot, cell)
@@ -567,8 +562,7 @@ def soak(
                     initargs=(robot, cell),
                 ):
                     absorb(chunk)
-    if progress:
-        print(file=sys.stderr)
+    bar.close()
     generated = soak_cells(cells, seed, workers) if cells > 0 else None
     wall = time.perf_counter() - t0
     report = {

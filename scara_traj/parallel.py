@@ -46,6 +46,7 @@ def parallel_map(
     initargs: tuple = (),
     mp_context: BaseContext | None = None,
     executor: Any | None = None,
+    progress: Callable[[int], None] | None = None,
 ) -> list[R]:
     """``[fn(x) for x in items]``, computed by a pool of worker processes.
 
@@ -62,6 +63,9 @@ def parallel_map(
         executor: Run the chunks on this :class:`~concurrent.futures.Executor` or Dask
             ``distributed.Client`` instead of a new pool (:func:`scara_traj.executor.map_ordered`;
             ``workers`` and ``mp_context`` are then unused).
+        progress: Called with 1 as each result arrives, in input order (with ``executor``,
+            with their number at the end), e.g. a :class:`~scara_traj.progress.Progress`'s
+            ``update``.
 
     Returns:
         The results in input order.
@@ -74,7 +78,7 @@ def parallel_map(
     if executor is not None:
         from scara_traj.executor import map_ordered
 
-        return map_ordered(
+        results = map_ordered(
             fn,
             items,
             executor,
@@ -82,6 +86,9 @@ def parallel_map(
             initializer=initializer,
             initargs=initargs,
         )
+        if progress is not None:
+            progress(len(results))
+        return results
     items = list(items)
     n = default_workers() if workers is None else int(workers)
     if n < 1:
@@ -92,13 +99,24 @@ def parallel_map(
     if n == 1:
         if initializer is not None:
             initializer(*initargs)
-        return [fn(x) for x in items]
+        if progress is None:
+            return [fn(x) for x in items]
+        out = []
+        for x in items:
+            out.append(fn(x))
+            progress(1)
+        return out
     size = chunksize or chunk_size(len(items), n)
     with ProcessPoolExecutor(
         max_workers=n, mp_context=mp_context, initializer=initializer, initargs=initargs
     ) as pool:
         try:
-            return list(pool.map(fn, items, chunksize=size))
+            out = []
+            for r in pool.map(fn, items, chunksize=size):
+                out.append(r)
+                if progress is not None:
+                    progress(1)
+            return out
         except BaseException:
             pool.shutdown(wait=True, cancel_futures=True)
             raise

@@ -379,3 +379,11 @@ def test_sort_speed_sweep_progress_on_stderr(capsys):
     ]
     code, _, err = _run(capsys, "--quiet", *argv)
     assert code == 0 and err == ""
+
+
+def test_parallel_map_reports_each_result():
+    from scara_traj.parallel import parallel_map
+
+    calls: list[int] = []
+    assert parallel_map(abs, [-1, -2, 3], workers=1, progress=calls.append) == [1, 2, 3]
+    assert calls == [1, 1, 1]
