@@ -44,7 +44,13 @@ from scara_traj.sequencing import (  # noqa: E402
     seed_sort_time,
     sort_times,
 )
-from scara_traj.timing import JERK_LIMITED, METHODS, LegCache, time_leg  # noqa: E402
+from scara_traj.timing import (  # noqa: E402
+    JERK_LIMITED,
+    METHODS,
+    LegCache,
+    get_method,
+    time_leg,
+)
 from scara_traj.validate import limit_set, validate  # noqa: E402
 
 S350 = str(CONFIG_DIR / "cobra_s350.yaml")
@@ -61,6 +67,8 @@ DP_MAX_STATES = 2_000_000
 """The DP memoises every state (some hundred bytes each): above this many, it is skipped."""
 BOUND_OF = {m: "jerk" if JERK_LIMITED[m] else "acc" for m in METHODS}
 """Which bound each method is compared with."""
+FAST_METHODS = tuple(m for m in METHODS if not get_method(m).persist)
+"""The methods without the minimum-time ones (ipopt, about 0.2 s a leg), for the smoke run."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +76,7 @@ class Mode:
     """How much of every benchmark a run does."""
 
     name: str
+    methods: tuple[str, ...]  # timing methods of the moves and strategies of the cycles
     jobs: int | None  # (slot, circle) jobs, None = all 90
     random_moves: int
     bound_nodes: int
@@ -83,6 +92,7 @@ class Mode:
 MODES = {
     "full": Mode(
         name="full",
+        methods=METHODS,
         jobs=None,
         random_moves=200,
         bound_nodes=60,
@@ -96,6 +106,7 @@ MODES = {
     ),
     "quick": Mode(
         name="quick",
+        methods=METHODS,
         jobs=None,
         random_moves=20,
         bound_nodes=60,
@@ -109,6 +120,7 @@ MODES = {
     ),
     "smoke": Mode(
         name="smoke",
+        methods=FAST_METHODS,
         jobs=3,
         random_moves=2,
         bound_nodes=24,
@@ -139,7 +151,9 @@ def _limits(robot: str, cell: str, speed: float):
 
 @cache
 def _cache(robot: str, cell: str, method: str, speed: float) -> LegCache:
-    return LegCache(_work(robot, cell), method, _limits(robot, cell, speed))
+    # From scratch: the persistent leg store of ocp/ocp-jerk would turn compute times into
+    # load times.
+    return LegCache(_work(robot, cell), method, _limits(robot, cell, speed), store=False)
 
 
 def warm_up() -> None:
@@ -198,14 +212,14 @@ def _bound_row(leg, work, limits, jerk: bool, n: int, initial) -> dict:
 
 def move_task(item: tuple) -> dict:
     """One move: every method's carrying leg, then both bounds (started from ruckig's)."""
-    robot, cell, n, group, name, pick, place = item
+    robot, cell, n, group, name, pick, place, methods = item
     work, limits = _work(robot, cell), _limits(robot, cell, 1.0)
     leg = make_leg(
         _place(work, pick), _place(work, place), src_down=True, dst_down=True, carrying=True
     )
     out: dict = {"group": group, "name": name, "methods": {}, "bounds": {}}
     guess = None
-    for method in METHODS:
+    for method in methods:
         t0 = time.perf_counter()
         try:
             traj = time_leg(leg, work, method, limits)
@@ -229,7 +243,7 @@ def cycle_task(item: tuple) -> dict:
     work, limits = _work(robot, cell), _limits(robot, cell, speed)
     policy, order = STRATEGIES[strategy]
     t0 = time.perf_counter()
-    legs = LegCache(work, strategy, limits)
+    legs = LegCache(work, strategy, limits, store=False)
     timed = time_cycle(work, moves, strategy, limits, policy, order, legs)
     compute = time.perf_counter() - t0
     active = validate(timed.part("both"), work, limits).active() if timed.sort else ()
@@ -374,13 +388,25 @@ def run_moves(mode: Mode, workers: int) -> list[dict]:
     jobs = [(s.name, c.name) for s in work.slots(1) + work.slots(2) for c in work.circles()]
     if mode.jobs is not None:
         jobs = jobs[:: max(1, len(jobs) // mode.jobs)][: mode.jobs]
-    items = [(S350, TICTACTOE, mode.bound_nodes, "jobs", f"{s}→{c}", s, c) for s, c in jobs]
+    items = [
+        (S350, TICTACTOE, mode.bound_nodes, "jobs", f"{s}→{c}", s, c, mode.methods) for s, c in jobs
+    ]
     rng = np.random.default_rng(RANDOM_SEED)
     for pick, place in _random_places(work, mode.random_moves, rng):
         items.append(
-            (S350, TICTACTOE, mode.bound_nodes, "random", f"{pick[0]}→{place[0]}", pick, place)
+            (
+                S350,
+                TICTACTOE,
+                mode.bound_nodes,
+                "random",
+                f"{pick[0]}→{place[0]}",
+                pick,
+                place,
+                mode.methods,
+            )
         )
-    _progress(f"(a) {len(items)} moves × (4 methods + 2 bounds) on {workers} worker(s)")
+    n_methods = len(mode.methods)
+    _progress(f"(a) {len(items)} moves × ({n_methods} methods + 2 bounds) on {workers} worker(s)")
     return _pmap(move_task, items, workers, chunksize=1)
 
 
@@ -392,6 +418,7 @@ def run_cycles(mode: Mode, workers: int) -> dict:
         (S350, TICTACTOE, s, k, moves)
         for k in sorted(mode.speeds, reverse=True)
         for s in STRATEGIES
+        if s in mode.methods
     ]
     _progress(f"(b) reference game per strategy at speeds {mode.speeds}")
     rows = _pmap(cycle_task, items, workers, chunksize=1)
@@ -536,8 +563,8 @@ def settings(mode: Mode) -> dict:
         "growth_seed": GROWTH_SEED,
         "growth_method": GROWTH_METHOD,
         "dp_max_states": DP_MAX_STATES,
-        "methods": list(METHODS),
-        "bound_of": dict(BOUND_OF),
+        "methods": list(mode.methods),
+        "bound_of": {m: BOUND_OF[m] for m in mode.methods},
         "dwell_s": _work(S350, TICTACTOE).cell.dwell_s,
     }
 

@@ -127,7 +127,7 @@ def _section_a(moves: list[dict], s: dict, fig: str) -> list[str]:
         "is dwell + carrying leg + dwell, as in `benchmarks/bench_moves.py`. The bound "
         f"(`scara_traj.bound.minimum_time_bound`, {s['bound_nodes']} collocation intervals) is "
         "the shortest time over all paths under the same limits and rules: acceleration-"
-        "limited for `seed` and `toppra`, jerk-limited for `seed-scurve` and `ruckig`. "
+        f"limited for {_names(s, 'acc')}, jerk-limited for {_names(s, 'jerk')}. "
         "Ratios use the bound's T_raw; ratio 1 = time-optimal. T_raw carries the collocation's "
         "discretisation error, about 0.1 % on a carrying leg (T_60 against T_120).",
         "",
@@ -147,6 +147,12 @@ def _section_a(moves: list[dict], s: dict, fig: str) -> list[str]:
         "",
     ]
     return lines
+
+
+def _names(s: dict, kind: str) -> str:
+    """The methods compared with the ``kind`` bound, as ```a```, ```b``` and ```c```."""
+    names = [f"`{m}`" for m in s["methods"] if s["bound_of"][m] == kind]
+    return ", ".join(names[:-1]) + f" and {names[-1]}" if len(names) > 1 else "".join(names)
 
 
 def _ratio_table(ratios: dict, methods: Sequence[str], n_jobs: int, n_rand: int) -> str:
@@ -287,11 +293,15 @@ def _section_b(cycles: dict) -> list[str]:
         )
     )
     if cycles["bound"]:
+
+        def family(kind: str) -> str:
+            return "/".join(k for k, b in cycles["bound"].items() if b["kind"] == kind)
+
         lines += [
             "",
             "*bound of its jobs*: the same legs (same slots and sort order) each at its "
-            "minimum-time bound (acceleration-limited for seed/toppra, jerk-limited for "
-            "seed-scurve/ruckig), plus the dwells: what any timing of these jobs could reach.",
+            f"minimum-time bound (acceleration-limited for {family('acc')}, jerk-limited for "
+            f"{family('jerk')}), plus the dwells: what any timing of these jobs could reach.",
         ]
     speeds = sorted({r["speed"] for r in rows})
     if len(speeds) > 1:
