@@ -17,7 +17,7 @@ from scara_traj.timing import LegCache
 from scara_traj.validate import limit_set
 
 MOVES = "5 1 9 3 7"
-STRATEGIES = ("seed", "seed-scurve", "toppra", "ruckig")
+STRATEGIES = ("seed", "seed-scurve", "toppra", "ruckig", "ocp", "ocp-jerk")
 
 
 @pytest.fixture(scope="module")
@@ -64,6 +64,12 @@ def test_bench_orderings(bench):
     assert s["seed-scurve"]["total_s"] > s["seed"]["total_s"]
     assert s["seed"]["policy"] == s["seed"]["order"] == "seed"
     assert s["toppra"]["policy"] == s["toppra"]["order"] == "optimal"
+    # Never slower than its warm start on a leg, and the slots and sort optimal for its own
+    # leg times: the minimum-time methods beat toppra and ruckig on the whole cycle.
+    assert s["ocp"]["total_s"] <= s["toppra"]["total_s"]
+    assert s["ocp-jerk"]["total_s"] <= s["ruckig"]["total_s"]
+    assert s["ocp"]["total_s"] < s["ocp-jerk"]["total_s"]
+    assert set(s["ocp"]) == set(s["ocp-jerk"]) == set(s["toppra"])  # the same keys
 
 
 def test_bench_seed_matches_time_cycle(bench, work):

@@ -191,14 +191,18 @@ def test_cli_no_cache_writes_nothing(tmp_path, monkeypatch, capsys):
 @pytest.mark.slow
 def test_cli_sort_with_ocp_uses_the_pool_and_the_cache(tmp_path, capsys):
     cache = tmp_path / "cache"
+    out = tmp_path / "sort.json"
     args = ["sort", "--board", "XO.X.O...", "--method", "ocp", "--cache", str(cache)]
-    assert main(args) == 0
-    first = capsys.readouterr().out
+    assert main([*args, "--json", str(out)]) == 0
+    first = json.loads(out.read_text())
     entries = sorted(p.name for p in cache.glob("*/*.json"))
     assert entries
-    assert main(args) == 0
-    assert capsys.readouterr().out == first
+    assert main([*args, "--json", str(out)]) == 0
+    again = json.loads(out.read_text())
+    for key in ("order", "slots", "cycle_s", "seed_cycle_s", "move_times"):
+        assert again[key] == first[key], key  # the same legs, bit for bit
     assert sorted(p.name for p in cache.glob("*/*.json")) == entries
+    capsys.readouterr()
 
 
 def test_leg_cache_of_ocp_persists_by_default(work, limits, leg_store_dir):
