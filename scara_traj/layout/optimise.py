@@ -32,8 +32,8 @@ from scara_traj.layout.evaluate import (
 from scara_traj.layout.objective import OBJECTIVES
 from scara_traj.layout.space import Layout, LayoutError, LayoutSpec, build_space, layout_cell
 
-DEFAULT_EVALUATIONS = 120
-"""Default evaluation budget of the search (about 10 generations)."""
+DEFAULT_EVALUATIONS = 200
+"""Default evaluation budget of the search (20 generations of 10 for the rows)."""
 
 Progress = Callable[[int, int, float], None]
 """``progress(evaluations_done, budget, best_objective_s)`` after each generation."""
