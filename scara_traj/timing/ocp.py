@@ -35,12 +35,13 @@ from scara_traj.errors import InfeasibleError, ScaraTrajError
 from scara_traj.planner import Leg
 from scara_traj.timing.common import leg_trajectory
 from scara_traj.timing.context import TimingContext
+from scara_traj.timing.registry import get_method
 from scara_traj.trajectory import Trajectory
 from scara_traj.validate import LimitSet, validate
 
 OCP_NODES = {False: 30, True: 40}
-"""Collocation intervals over a leg, acceleration- and jerk-limited (the bound uses 60): about
-0.1 % slower than the 60-interval motion, and half the solve time."""
+"""Collocation intervals over a leg, acceleration- and jerk-limited (the bound uses 60): half
+the solve time, for a reference cycle 0.2–0.3 % above the 60-interval bound of its legs."""
 SOLVER_OPTIONS = {"expand": False}
 """Over the bound's ipopt options: for one solve per problem, CasADi's SX expansion costs more
 than it saves (20–35 % of the solve time)."""
@@ -99,8 +100,6 @@ def _time_leg(
     warm: str,
     base: str,
 ) -> Trajectory:
-    from scara_traj.timing.registry import get_method
-
     if context is None:
         context = TimingContext(work.robot)
     candidates: list[Trajectory] = []
