@@ -103,6 +103,7 @@ def test_constraints_catch_each_fault():
     assert "table" in violation(ROBOT, CELL, small, lay).reason
 
 
+@pytest.mark.slow
 def test_the_search_estimate_of_the_sort_matches_the_exact_report_order():
     from scara_traj.game import Board
     from scara_traj.layout.objective import terminal_board_texts
@@ -131,7 +132,7 @@ def test_an_optimised_cell_loads_reaches_and_plays_a_valid_game(tmp_path):
         res = optimise_layout(
             ROBOT, CELL, spec, "seed", evaluations=20, seed=3, executor=ex, exact=False
         )
-    assert res.evaluations == 20
+    assert res.evaluations == 21  # two generations of 10, and the seed
     path = tmp_path / "cell_opt.yaml"
     path.write_text(cell_yaml(res.cell))
     cell = load_cell(path)  # the loader's own spacing check passes

@@ -137,7 +137,8 @@ def optimise_layout(
         speed: Speed factor.
         payload_kg: Carried mass (default the pawn's).
         objective: ``mean`` or ``worst`` (:data:`~scara_traj.layout.objective.OBJECTIVES`).
-        evaluations: Budget of candidates (at least one generation).
+        evaluations: Budget of candidates (at least one generation); the seed layout is
+            evaluated once more, with the first generation.
         seed: Seed of the search (the same seed gives the same run on any executor).
         executor: Where the evaluations run (:func:`~scara_traj.executor.map_ordered`).
         progress: Called after every generation.
@@ -180,21 +181,24 @@ def optimise_layout(
     best: tuple[float, np.ndarray, Evaluation] | None = None
     done = generations = 0
     initargs = (robot, cell, spec, method, speed, payload_kg, objective)
-    while done + popsize <= evaluations:
+    while generations * popsize + popsize <= evaluations:
         xs = es.ask()
+        # The seed itself rides along with the first generation (cma's bound handling moves
+        # an injected point slightly): the search never returns worse than where it started.
+        extra = [space.seed] if generations == 0 else []
         evals: list[Evaluation] = map_ordered(
             evaluate_vector,
-            [tuple(map(float, x)) for x in xs],
+            [tuple(map(float, x)) for x in [*xs, *extra]],
             executor,
             chunksize=1,
             initializer=init_search,
             initargs=initargs,
         )
-        es.tell(xs, [e.objective_s for e in evals])
-        for x, e in zip(xs, evals, strict=True):
+        es.tell(xs, [e.objective_s for e in evals[: len(xs)]])
+        for x, e in zip([*xs, *extra], evals, strict=True):
             if e.feasible and (best is None or e.objective_s < best[0]):
                 best = (e.objective_s, np.array(x, float), e)
-        done += len(xs)
+        done += len(evals)
         generations += 1
         if progress is not None:
             progress(done, evaluations, best[0] if best else float("nan"))
