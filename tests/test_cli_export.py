@@ -285,3 +285,28 @@ def test_write_atomic_missing_folder(tmp_path):
     with pytest.raises(OutputError):
         write_atomic(tmp_path / "nope" / "x.csv", lambda f: f.write("x"))
     assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["-o", "/nonexistent/x.csv"],
+        ["-o", "{tmp}/" + "a" * 300 + ".csv"],
+        ["--rate", "0", "-o", "{tmp}/x.csv"],
+        ["--rate", "-5", "-o", "{tmp}/x.csv"],
+    ],
+)
+def test_bad_output_or_rate_is_refused_before_the_timing(tmp_path, capsys, monkeypatch, argv):
+    """A bad -o or --rate costs no timing: the command stops before time_cycle runs."""
+    import scara_traj.cli.export as export_cli
+    from scara_traj.cli import main
+
+    def boom(*_args, **_kwargs):
+        raise AssertionError("time_cycle ran before the bad argument was refused")
+
+    monkeypatch.setattr(export_cli, "time_cycle", boom)
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    rc = main(["export", "--moves", "5 1 9", *argv])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1, err
+    assert list(tmp_path.iterdir()) == []

@@ -273,32 +273,13 @@ def _open_mode(binary: bool) -> tuple[str, dict]:
     return ("wb", {}) if binary else ("w", {"encoding": "utf-8", "newline": ""})
 
 
-def write_atomic(path: str | Path, write: Callable[[IO], None], binary: bool = False) -> Path:
-    """Write a file atomically: a temporary file in the target folder, then a rename.
-
-    An exception while writing leaves the old file intact (or no file at all) and no temporary
-    file behind. The output path follows these rules (``docs/errors.md``, output files):
-
-    * a regular file (or a new name) is replaced atomically; a new file gets the usual
-      permissions (0666 less the umask), a replaced one keeps its own;
-    * a symbolic link is followed: its target is replaced atomically, the link stays;
-    * a character device or a FIFO (``/dev/null``, a named pipe), and any existing file under
-      ``/dev`` or ``/proc`` (``/dev/stdout``, ``/dev/fd/3``), is written through: opened for
-      writing, never replaced; an error mid-write leaves what was already written;
-    * a folder (an existing one, or a name ending in ``/``), a block device, a socket, a name
-      longer than the file system allows, or a missing parent folder is an
-      :class:`OutputError`: the CLI does not create folders.
-
-    The temporary name, ``.<name>.<8 random>.tmp``, is cut to the file system's name limit.
-
-    Returns:
-        The path as given.
+def _output_target(text: str) -> tuple[Path, os.stat_result | None, Path | None]:
+    """Check an output path without writing: (target, its stat or None, the real file to
+    replace, or None for a target written through). See :func:`write_atomic`'s rules.
 
     Raises:
-        OutputError: for the refused paths above, or when the folder is not writable or the
-            disk refuses the write.
+        OutputError: for the refused paths.
     """
-    text = os.fspath(path)
     if not text.strip():
         raise OutputError("cannot write to an empty file name")
     target = Path(text)
@@ -326,13 +307,58 @@ def write_atomic(path: str | Path, write: Callable[[IO], None], binary: bool = F
         if stat.S_ISBLK(st.st_mode) or stat.S_ISSOCK(st.st_mode):
             kind = "a block device" if stat.S_ISBLK(st.st_mode) else "a socket"
             raise OutputError(f"cannot write {_short(text)}: it is {kind}")
-        return _write_through(target, text, write, binary)
+        return target, st, None
     real = Path(os.path.realpath(target))  # a symbolic link's target; the link stays
     folder = real.parent
     if not folder.is_dir():
         shown = folder if target.is_symlink() else (parent if str(parent) else Path("."))
         what = "is not a folder" if folder.exists() else "does not exist"
         raise OutputError(f"cannot write {_short(text)}: folder {shown} {what}")
+    return target, st, real
+
+
+def check_output(path: str | os.PathLike | None) -> None:
+    """Refuse a bad output file before any work (the checks of :func:`write_atomic` that need
+    no writing); ``None`` and ``-`` (stdout) pass.
+
+    Raises:
+        OutputError: for a path :func:`write_atomic` would refuse.
+    """
+    if path is None or is_stdout(path):
+        return
+    _output_target(os.fspath(path))
+
+
+def write_atomic(path: str | Path, write: Callable[[IO], None], binary: bool = False) -> Path:
+    """Write a file atomically: a temporary file in the target folder, then a rename.
+
+    An exception while writing leaves the old file intact (or no file at all) and no temporary
+    file behind. The output path follows these rules (``docs/errors.md``, output files):
+
+    * a regular file (or a new name) is replaced atomically; a new file gets the usual
+      permissions (0666 less the umask), a replaced one keeps its own;
+    * a symbolic link is followed: its target is replaced atomically, the link stays;
+    * a character device or a FIFO (``/dev/null``, a named pipe), and any existing file under
+      ``/dev`` or ``/proc`` (``/dev/stdout``, ``/dev/fd/3``), is written through: opened for
+      writing, never replaced; an error mid-write leaves what was already written;
+    * a folder (an existing one, or a name ending in ``/``), a block device, a socket, a name
+      longer than the file system allows, or a missing parent folder is an
+      :class:`OutputError`: the CLI does not create folders.
+
+    The temporary name, ``.<name>.<8 random>.tmp``, is cut to the file system's name limit.
+
+    Returns:
+        The path as given.
+
+    Raises:
+        OutputError: for the refused paths above, or when the folder is not writable or the
+            disk refuses the write.
+    """
+    text = os.fspath(path)
+    target, st, real = _output_target(text)
+    if real is None:
+        return _write_through(target, text, write, binary)
+    folder = real.parent
     name_max = _name_max(folder)
     try:
         fd, tmp = tempfile.mkstemp(

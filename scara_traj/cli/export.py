@@ -11,8 +11,10 @@ from scara_traj.cli.common import (
     add_cycle_args,
     add_method_arg,
     add_moves_args,
+    check_output,
     cycle_cache,
     load_work,
+    positive_float,
     read_moves,
     refuse_ignored,
     refuse_stdout,
@@ -41,7 +43,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="output format (default: from the file extension; a name ending in / is a rosbag "
         "folder; else csv)",
     )
-    p.add_argument("--rate", type=float, default=1000.0, metavar="HZ", help="sampling rate [Hz]")
+    p.add_argument(
+        "--rate", type=positive_float, default=1000.0, metavar="HZ", help="sampling rate [Hz]"
+    )
     p.add_argument(
         "--live",
         action="store_true",
@@ -69,6 +73,8 @@ def run(args: argparse.Namespace) -> int:
         return _run_vplus(args, work, limits)
     if _format(args) == "rosbag":
         refuse_stdout(args.output, "a rosbag (a folder)")
+    else:
+        check_output(args.output)  # a bad -o is refused before the timing, not after
     text = read_moves(args)
     if text is None:
         raise InvalidMoveError('export needs --moves (a transcript, e.g. "5 1 9 3 7")')

@@ -11,7 +11,6 @@ import argparse
 from pathlib import Path
 
 from scara_traj.cli.common import (
-    OutputError,
     add_cycle_args,
     add_method_arg,
     add_moves_args,
@@ -25,6 +24,7 @@ from scara_traj.cli.common import (
     speed_list,
     write_output,
 )
+from scara_traj.cli.common import check_output as check_output_path
 from scara_traj.cycle import PARTS, CycleTiming, plan_cycle, time_cycle
 from scara_traj.errors import ScaraTrajError
 from scara_traj.game import Board, parse_transcript
@@ -108,9 +108,7 @@ def check_output(path: str, formats: tuple[str, ...]) -> str:
             f"cannot write {path}: unsupported extension {target.suffix or '(none)'!r}; "
             f"use {supported}"
         )
-    folder = target.parent if str(target.parent) else Path(".")
-    if not folder.is_dir():
-        raise OutputError(f"cannot write {target}: folder {folder} does not exist")
+    check_output_path(path)
     return ext
 
 
