@@ -10,9 +10,12 @@ from scara_traj.cell import Location, Workcell
 from scara_traj.config import Cell, JointLimits, Robot, load_cell, load_robot
 from scara_traj.cycle import CycleTiming, plan_cycle, time_cycle
 from scara_traj.errors import (
+    BudgetError,
     ConfigError,
+    ExportError,
     InfeasibleError,
     InvalidMoveError,
+    LatencyError,
     LimitViolation,
     ParameterError,
     ScaraTrajError,
@@ -23,22 +26,25 @@ from scara_traj.kinematics import forward, inverse
 from scara_traj.planner import Leg, Plan, make_leg, place_of, plan_jobs, plan_moves
 from scara_traj.tasks import Job, game_jobs, sort_jobs_seed
 from scara_traj.timing import METHODS, LegCache, time_leg, time_plan
-from scara_traj.trajectory import Trajectory, concatenate
+from scara_traj.trajectory import SegmentInfo, Trajectory, concatenate
 from scara_traj.validate import LimitSet, ValidationReport, limit_set, validate
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "METHODS",
     "Board",
+    "BudgetError",
     "Cell",
     "ConfigError",
     "CycleTiming",
+    "ExportError",
     "Game",
     "InfeasibleError",
     "InvalidMoveError",
     "Job",
     "JointLimits",
+    "LatencyError",
     "Leg",
     "LegCache",
     "LimitSet",
@@ -48,6 +54,7 @@ __all__ = [
     "Plan",
     "Robot",
     "ScaraTrajError",
+    "SegmentInfo",
     "Trajectory",
     "UnreachableError",
     "ValidationReport",

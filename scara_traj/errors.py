@@ -137,3 +137,8 @@ class ExportError(ScaraTrajError):
         self.source = source
         self.problem = problem
         super().__init__(f"{source} {problem}")
+
+
+class LatencyError(ScaraTrajError):
+    """Pre-positioning is impossible: the slot policy needs the circle to choose the slot
+    (docs/latency.md)."""

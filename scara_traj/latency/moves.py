@@ -22,7 +22,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from scara_traj.cell import Workcell, circle_name
-from scara_traj.errors import InvalidMoveError, ScaraTrajError
+from scara_traj.errors import InvalidMoveError, LatencyError
 from scara_traj.game import replay
 from scara_traj.latency.waiting import WaitingPoint, WaitingPointSearch
 from scara_traj.planner import Place, make_leg, place_of
@@ -31,10 +31,6 @@ from scara_traj.timing import LegCache
 
 AMPLE = math.inf
 """A think time long enough for the robot to be ready (hold at the waiting point) [s]."""
-
-
-class LatencyError(ScaraTrajError):
-    """Pre-positioning is impossible: the slot policy needs the circle to choose the slot."""
 
 
 @dataclass(frozen=True)
