@@ -5,9 +5,11 @@ Every consumer reads this table: :func:`scara_traj.timing.time_leg` and
 choices and help from it, ``scara-traj bench`` benchmarks each entry against its family's
 baseline, and ``docs/timing.md`` lists it (``tests/test_registry.py`` checks the list).
 
-A method flagged ``persist`` (the minimum-time ``ocp`` and ``ocp-jerk``, about 0.2 s a leg)
-has its legs kept in the persistent leg store of :mod:`scara_traj.timing.store` by every
-:class:`~scara_traj.timing.LegCache`.
+A method flagged ``persist`` has its legs kept in the persistent leg store of
+:mod:`scara_traj.timing.store` by every :class:`~scara_traj.timing.LegCache`: the minimum-time
+``ocp`` and ``ocp-jerk`` (about 0.2 s a leg), and toppra and ruckig (5–15 ms a leg, which a
+warm ``bench`` would otherwise spend recomputing); the stop-and-go baselines take well under
+a millisecond of timing a leg and stay in memory.
 
 Adding a method is one module with a timing function of the signature
 ``(leg, work, limits, context) -> Trajectory`` (the result densely validated, or
@@ -128,6 +130,7 @@ BUILT_IN: tuple[TimingMethod, ...] = (
         False,
         "seed",
         "time-optimal along a blended path: velocity, acceleration, torque, retention",
+        persist=True,
     ),
     TimingMethod(
         "ruckig",
@@ -135,6 +138,7 @@ BUILT_IN: tuple[TimingMethod, ...] = (
         True,
         "seed-scurve",
         "jerk-limited, chained state-to-state segments with optimised via velocities",
+        persist=True,
     ),
     TimingMethod(
         "ocp",
