@@ -29,6 +29,11 @@ each a candidate; :func:`time_leg_ruckig` keeps the fastest that passes dense va
   the descent (:func:`_overlapped`);
 * ``stop-and-go``: the ``seed-scurve`` profile itself, every piece rest to rest (jerk-limited,
   the same family), which makes ruckig never slower than ``seed-scurve``.
+
+At about 700 lines this module is longer than the others: the chain (``_Chain``, the via-speed
+search, the blended overlap) and the torque strategies built on it share its private state
+(``_Runs`` caches chained timings per bound set), so they stay in one module rather than
+exporting those internals.
 """
 
 from __future__ import annotations
