@@ -156,7 +156,6 @@ def test_bad_requests_are_one_line_exit_2(capsys):
         (["--table", "0,0,0.1,0.1"], "cannot fit"),
         (["--table", "a,b"], "XMIN,YMIN,XMAX,YMAX"),
         (["--storage", "spiral"], "storage"),
-        (["--objective", "latency"], "latency"),
         (["--scheduler", "tcp://127.0.0.1:9"], "127.0.0.1:9"),
     ]
     for extra, text in cases:
@@ -168,7 +167,38 @@ def test_bad_requests_are_one_line_exit_2(capsys):
         assert err.count("\n") == 1 and text in err, err
 
 
+@pytest.mark.slow
+def test_the_latency_objective_writes_a_cell_no_slower_to_answer(tmp_path):
+    import json
+
+    from scara_traj.layout.evaluate import EXACT_LEVELS, latency_of
+    from scara_traj.layout.objective import build_cache
+
+    out, doc = tmp_path / "cell_lat.yaml", tmp_path / "lat.json"
+    args = ["layout", "--objective", "latency", "--method", "seed", "--evaluations", "10"]
+    assert main([*args, "--workers", "2", "-o", str(out), "--json", str(doc)]) == 0
+    res = json.loads(doc.read_text())
+    before, after = res["before"], res["after"]
+    assert res["objective"] == "latency"
+    # Seeded with the input layout and keeping the best: never slower than the start.
+    assert after["latency_mean_s"] <= before["latency_mean_s"]
+    assert after["latency_worst_s"] > after["latency_mean_s"] > 0
+    assert res["gain_pct"] == pytest.approx(
+        100 * (1 - after["latency_mean_s"] / before["latency_mean_s"])
+    )
+    # The written cell is the one measured: its latency, recomputed here, is the figure.
+    cache = build_cache(ROBOT, load_cell(out), "seed", 1.0, None)
+    mean_s, worst_s = latency_of(cache, EXACT_LEVELS)
+    assert (mean_s, worst_s) == pytest.approx(
+        (after["latency_mean_s"], after["latency_worst_s"]), abs=1e-9
+    )
+
+
 def test_library_refusals():
+    from scara_traj.layout import Figures
+
+    with pytest.raises(ValueError, match="latency"):  # a cycle figure carries no latency
+        Figures(10.0, 12.0, 5.0, 5.0, 0.6, 0.25, 0.1, 0.25, True).value("latency")
     with pytest.raises(ParameterError, match="storage arrangement"):
         LayoutSpec("spiral", reach_table(ROBOT, CELL))
     with pytest.raises(LayoutError, match="empty"):

@@ -2,7 +2,8 @@
 
 Moves the board (position and yaw), the storage slots (``--storage rows|columns|arc|free``)
 and optionally the robot base (``--move-base``) to minimise the mean (or worst) game + sort
-cycle over all 255,168 games, with every location reachable with margin, pawns apart and
+cycle over all 255,168 games, or (``--objective latency``) the mean pre-positioned response
+latency over them, with every location reachable with margin, pawns apart and
 everything on the table. Prints the before/after table; ``-o`` writes the optimised cell
 config (loadable by every command), ``--plot`` both layouts from above. Several ``--robot``
 are optimised one after the other and printed side by side. ``--scheduler ADDRESS`` runs the
@@ -76,7 +77,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=DEFAULT_JOINT_MARGIN_RAD,
         help="margin of J1/J2 to their ranges and of J2 to 0 [rad]",
     )
-    p.add_argument("--objective", choices=OBJECTIVES, default="mean", help="what to minimise")
+    p.add_argument(
+        "--objective",
+        choices=OBJECTIVES,
+        default="mean",
+        help="what to minimise: mean or worst all-games cycle, or mean pre-positioned latency",
+    )
     p.add_argument(
         "--evaluations",
         type=int,
@@ -185,8 +191,9 @@ def run(args: argparse.Namespace) -> int:
             header = (
                 f"Cell layout optimised by scara-traj layout for {robot.name}: {res.method} at "
                 f"speed {res.speed:g}, storage {res.storage}, objective {res.objective}.\n"
-                f"Mean all-games cycle {res.before.mean_s:.4f} s -> {res.after.mean_s:.4f} s; "
-                f"frame: origin at the board's centre, x along its rows."
+                f"Mean all-games cycle {res.before.mean_s:.4f} s -> {res.after.mean_s:.4f} s"
+                + _latency_note(res)
+                + "; frame: origin at the board's centre, x along its rows."
             )
             text = cell_yaml(res.cell, header)
             write_atomic(path, lambda f, text=text: f.write(text))
@@ -200,9 +207,22 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _latency_note(res) -> str:
+    b, a = res.before, res.after
+    if b.latency_mean_s is None or a.latency_mean_s is None:
+        return ""
+    return f", mean latency {b.latency_mean_s:.4f} s -> {a.latency_mean_s:.4f} s"
+
+
 def _rows(res) -> list[tuple[str, float, float]]:
     b, a = res.before, res.after
-    return [
+    latency = []
+    if b.latency_mean_s is not None and a.latency_mean_s is not None:
+        latency = [
+            ("mean latency [s]", b.latency_mean_s, a.latency_mean_s),
+            ("worst latency [s]", b.latency_worst_s, a.latency_worst_s),
+        ]
+    return latency + [
         ("mean cycle [s]", b.mean_s, a.mean_s),
         ("worst cycle [s]", b.worst_s, a.worst_s),
         ("  game mean [s]", b.game_mean_s, a.game_mean_s),

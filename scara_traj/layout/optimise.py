@@ -6,7 +6,9 @@ through :func:`~scara_traj.executor.map_ordered` (any executor, results in order
 the same on one process, a pool or a Dask cluster). It starts from the input cell's layout
 (injected as the first candidate) with a fixed seed; infeasible candidates cost no leg timing
 (:mod:`scara_traj.layout.constraints`). The before and after figures are exact
-(:func:`~scara_traj.layout.evaluate.exact_figures`).
+(:func:`~scara_traj.layout.evaluate.exact_figures`); should the search's best be worse than
+the input cell by the exact figure (the search ranks by estimates), the input cell is
+returned.
 """
 
 from __future__ import annotations
@@ -60,7 +62,7 @@ class LayoutResult:
         method: Timing method.
         speed: Speed factor.
         payload_kg: Carried mass (None: the pawn's).
-        objective: ``mean`` or ``worst``.
+        objective: ``mean``, ``worst`` or ``latency``.
         storage: The storage arrangement.
         seed: Random seed of the search.
     """
@@ -105,12 +107,6 @@ def check_objective(objective: str) -> None:
             objective,
             ("mean", "worst"),
         )
-    if objective == "latency":
-        raise ParameterError(
-            "layout objective (latency is not wired to the layout search yet)",
-            objective,
-            ("mean", "worst"),
-        )
 
 
 def optimise_layout(
@@ -136,7 +132,8 @@ def optimise_layout(
         method: Timing method of every leg.
         speed: Speed factor.
         payload_kg: Carried mass (default the pawn's).
-        objective: ``mean`` or ``worst`` (:data:`~scara_traj.layout.objective.OBJECTIVES`).
+        objective: ``mean``, ``worst`` or ``latency`` (the mean pre-positioned latency,
+            :data:`~scara_traj.layout.objective.OBJECTIVES`).
         evaluations: Budget of candidates (at least one generation); the seed layout is
             evaluated once more, with the first generation.
         seed: Seed of the search (the same seed gives the same run on any executor).
@@ -205,17 +202,28 @@ def optimise_layout(
     if best is None:
         reason = min(evals, key=lambda e: e.objective_s).reason
         raise LayoutError(f"no feasible layout in {done} evaluations (closest: {reason})")
+    from scara_traj.layout.space import layout_of
+
     layout = space.decode(best[1])
     out_cell = layout_cell(cell, layout)
+    latency = objective == "latency"
     if exact:
         before, after = exact_figures(
-            [(robot, cell), (robot, out_cell)], method, speed, payload_kg, executor
+            [(robot, cell), (robot, out_cell)],
+            method,
+            speed,
+            payload_kg,
+            executor,
+            latency=latency,
         )
     else:
         before, after = (
-            estimate_figures(robot, c, method, speed, payload_kg) for c in (cell, out_cell)
+            estimate_figures(robot, c, method, speed, payload_kg, latency) for c in (cell, out_cell)
         )
-    from scara_traj.layout.space import layout_of
+    vector = best[1]
+    if after.value(objective) > before.value(objective):
+        # The estimates ranked a worse cell first: the input cell is the best one known.
+        out_cell, layout, vector, after = cell, layout_of(cell), space.seed, before
 
     return LayoutResult(
         robot.name,
@@ -223,7 +231,7 @@ def optimise_layout(
         layout,
         layout_of(cell),
         space.names,
-        tuple(map(float, best[1])),
+        tuple(map(float, vector)),
         before,
         after,
         best[0],
