@@ -16,12 +16,13 @@ Sections of the report:
     (``scara_traj/data/grid4x4.yaml``, ``grid5x5.yaml``) with more and more pawns.
 
 Computing and rendering are separate: ``run_all_compute.py`` runs the benchmarks (the long
-sweeps in worker processes, :func:`scara_traj.parallel.parallel_map`) and returns plain data;
+sweeps in worker processes or on a Dask cluster, :func:`scara_traj.executor.map_ordered`) and
+returns plain data;
 ``run_all_render.py`` writes the report from that data alone, so ``--from-json`` re-renders
 the results of an earlier ``--json`` without running anything.
 
-    python benchmarks/run_all.py [--quick | --smoke] [--workers N] [--out docs/benchmarks.md]
-                                 [--json FILE]
+    python benchmarks/run_all.py [--quick | --smoke] [--workers N] [--scheduler ADDRESS]
+                                 [--out docs/benchmarks.md] [--json FILE]
     python benchmarks/run_all.py --from-json FILE [--out docs/benchmarks.md]
 
 ``--quick`` takes about two minutes on two cores; ``--smoke`` (for the tests) well under one.
@@ -59,6 +60,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--workers", type=int, default=default_workers(), help="worker processes (1: serial)"
     )
+    p.add_argument(
+        "--scheduler", metavar="ADDRESS", default=None, help="Dask scheduler (tcp://host:8786)"
+    )
     p.add_argument("--out", default=str(ROOT / "docs" / "benchmarks.md"), help="report file")
     p.add_argument("--json", default=None, metavar="FILE", help="also write the raw results")
     return p
@@ -78,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         mode = MODES["smoke" if args.smoke else "quick" if args.quick else "full"]
         try:
-            res = run(mode, args.workers)
+            res = run(mode, args.workers, args.scheduler)
         except ScaraTrajError as err:
             print(f"run_all: {err}", file=sys.stderr)
             return 2

@@ -5,8 +5,9 @@ stands), which ``run_all_render.py`` turns into ``docs/benchmarks.md`` without c
 anything. Move-time matrices cross process boundaries as :meth:`MoveTimes.to_dict` and come
 back with :meth:`MoveTimes.from_dict`.
 
-The long sweeps run in worker processes (:func:`scara_traj.parallel.parallel_map`); results
-are identical to a serial run (``--workers 1``) except for the measured compute times. The
+The long sweeps run in worker processes, or on a Dask cluster (``--scheduler ADDRESS``),
+through :func:`scara_traj.executor.map_ordered`; results are identical to a serial run
+(``--workers 1``) except for the measured compute times. The
 worker tasks are module-level functions of plain arguments, so that a worker process finds
 them by importing this module.
 """
@@ -32,8 +33,8 @@ from scara_traj.bound import minimum_time_bound  # noqa: E402
 from scara_traj.cell import Workcell, slot_name  # noqa: E402
 from scara_traj.config import CONFIG_DIR, load_cell, load_robot  # noqa: E402
 from scara_traj.errors import InfeasibleError, UnreachableError  # noqa: E402
+from scara_traj.executor import executor_from_args, map_ordered  # noqa: E402
 from scara_traj.game import Board, parse_transcript, terminal_boards  # noqa: E402
-from scara_traj.parallel import parallel_map  # noqa: E402
 from scara_traj.planner import Dwell, Place, free_place, make_leg, place_of  # noqa: E402
 from scara_traj.progress import Progress  # noqa: E402
 from scara_traj.sequencing import (  # noqa: E402
@@ -165,17 +166,29 @@ def warm_up() -> None:
     import scara_traj.timing.toppra_  # noqa: F401
 
 
+_EXECUTOR: list = [None]
+"""Where :func:`_pmap` runs its sweeps: None (a local pool of ``workers`` per sweep) or the
+executor :func:`run` opened for ``--scheduler``."""
+
+
 def _pmap(fn, items, workers: int, chunksize: int | None = None) -> list:
     items = list(items)
     # A live bar on a terminal, else a few plain lines on stderr (scara_traj.progress).
     with Progress(len(items), f"run_all {fn.__name__}") as bar:
-        return parallel_map(
+        seen = [0]
+
+        def progress(done: int, _total: int) -> None:
+            bar.update(done - seen[0])
+            seen[0] = done
+
+        return map_ordered(
             fn,
             items,
+            _EXECUTOR[0],
             workers=workers,
             chunksize=chunksize,
             initializer=warm_up,
-            progress=bar.update,
+            progress=progress,
         )
 
 
@@ -569,8 +582,24 @@ def settings(mode: Mode) -> dict:
     }
 
 
-def run(mode: Mode, workers: int) -> dict:
-    """Every benchmark of ``mode`` on ``workers`` processes, as plain data (see the module)."""
+def run(mode: Mode, workers: int, scheduler: str | None = None) -> dict:
+    """Every benchmark of ``mode`` on ``workers`` processes (or on the Dask scheduler at
+    ``scheduler``), as plain data (see the module).
+
+    Raises:
+        SchedulerError: when the scheduler does not answer.
+    """
+    if scheduler is None:
+        return _run(mode, workers)
+    with executor_from_args(scheduler) as ex:
+        _EXECUTOR[0] = ex
+        try:
+            return _run(mode, workers)
+        finally:
+            _EXECUTOR[0] = None
+
+
+def _run(mode: Mode, workers: int) -> dict:
     t_all = time.perf_counter()
     section: dict[str, float] = {}
     res: dict = {"mode": mode.name, "workers": workers, "machine": _machine()}

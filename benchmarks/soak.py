@@ -43,7 +43,6 @@ import sys
 import time
 import traceback
 from collections.abc import Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
@@ -421,8 +420,10 @@ def _run_cell_chunk(args: tuple[int, int, int]) -> list[tuple[dict, dict, list[d
     return out
 
 
-def soak_cells(cells: int, seed: int = 0, workers: int = 1) -> dict:
-    """Run ``cells`` generated cells; the ``cells`` section of the report."""
+def soak_cells(cells: int, seed: int = 0, workers: int = 1, scheduler: str | None = None) -> dict:
+    """Run ``cells`` generated cells on ``workers`` processes (or the Dask scheduler at
+    ``scheduler``, :func:`scara_traj.executor.map_ordered`); the ``cells`` section of the
+    report, the same on any executor."""
     counts = {m: dict.fromkeys(CELL_OUTCOMES, 0) for m in METHODS}
     refusals: dict[str, int] = {}
     failures: list[dict] = []
@@ -445,12 +446,14 @@ def soak_cells(cells: int, seed: int = 0, workers: int = 1) -> dict:
 
     chunk = max(1, CHUNK // 20)
     jobs = [(seed, a, min(cells, a + chunk)) for a in range(0, cells, chunk)]
-    if workers <= 1:
+    if workers <= 1 and scheduler is None:
         for job in jobs:
             absorb(_run_cell_chunk(job))
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            for part in pool.map(_run_cell_chunk, jobs):
+        from scara_traj.executor import executor_from_args, map_ordered
+
+        with executor_from_args(scheduler, workers) as ex:
+            for part in map_ordered(_run_cell_chunk, jobs, ex, chunksize=1):
                 absorb(part)
     return {
         "cells": cells,
@@ -563,7 +566,7 @@ def soak(
                 ):
                     absorb(chunk)
     bar.close()
-    generated = soak_cells(cells, seed, workers) if cells > 0 else None
+    generated = soak_cells(cells, seed, workers, scheduler) if cells > 0 else None
     wall = time.perf_counter() - t0
     report = {
         "moves": moves,
@@ -675,7 +678,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--scheduler",
         default=None,
         metavar="ADDRESS",
-        help="run the moves on this Dask scheduler (pip install 'scara-traj[distributed]')",
+        help="run the moves and cells on this Dask scheduler "
+        "(pip install 'scara-traj[distributed]')",
     )
     args = ap.parse_args(argv)
     moves = args.moves if args.moves is not None else (QUICK_MOVES if args.quick else 100_000)

@@ -147,3 +147,54 @@ def test_dask_local_cluster_equals_the_process_pool(tmp_path):
         out = map_ordered(_die_once, items, client, chunksize=1)
         assert os.path.exists(marker)
         assert out == [x * x for x in range(8)]
+
+
+def _prefilled(executor) -> list[tuple[float, list[float]]]:
+    """Twelve all-games legs timed by :func:`timing.prefill` (toppra, no store) on
+    ``executor`` (None: the local pool): each leg's duration and its mid-leg joint state."""
+    from scara_traj import Workcell, load_cell, load_robot
+    from scara_traj.bench_games import all_games_legs
+    from scara_traj.data import bundled_path
+    from scara_traj.timing import LegCache, prefill
+    from scara_traj.validate import limit_set
+
+    work = Workcell.build(
+        load_robot(bundled_path("cobra_s350.yaml")), load_cell(bundled_path("tictactoe.yaml"))
+    )
+    cache = LegCache(work, "toppra", limit_set(work, 1.0), store=False)
+    legs = all_games_legs(work)[::17][:12]
+    assert prefill([(cache, legs)], workers=2, executor=executor) == len(legs)
+    assert cache.computed == len(legs)  # all timed by the workers: none left for this process
+    out = []
+    for leg in legs:
+        traj = cache.leg(leg)
+        mid = traj.sample([traj.duration_s / 2])
+        out.append((traj.duration_s, [*mid.q[0].tolist(), *mid.qd[0].tolist()]))
+    return out
+
+
+def _worker_caches() -> int:
+    from scara_traj.timing import worker
+
+    return len(worker._CACHES)
+
+
+@pytest.mark.slow
+def test_prefill_gives_the_same_legs_on_the_pool_and_a_dask_cluster():
+    distributed = pytest.importorskip("distributed")
+    pool = _prefilled(None)
+    with SerialExecutor() as ex:
+        assert _prefilled(ex) == pool
+    with (
+        distributed.LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        assert _prefilled(client) == pool
+        # The legs were timed on the cluster's workers (their per-process caches exist).
+        assert any(client.run(_worker_caches).values())

@@ -4,7 +4,8 @@ One strategy per timing method of the registry (:mod:`scara_traj.timing.registry
 family's baseline (``seed``: trapezoids, ``seed-scurve``: S-curves) keeps the report's slot
 order and sort order; every other method gets the optimal pawn choice and the optimal sort,
 and is compared with ``seed`` and with its family's baseline. ``--all-games`` adds the
-distribution over every possible game.
+distribution over every possible game; its minimum-time legs are timed in worker processes,
+or on a Dask cluster with ``--scheduler ADDRESS`` (same numbers).
 """
 
 from __future__ import annotations
@@ -62,6 +63,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--all-games", action="store_true", help="add the distribution over all 255,168 games"
     )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="time the --all-games legs on this Dask scheduler (tcp://host:8786)",
+    )
     p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON")
     add_setup_args(p)
     add_motion_args(p)
@@ -69,18 +76,23 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-def _all_games(work, limits, caches, quiet: bool = False) -> dict:
+def _all_games(work, limits, caches, quiet: bool = False, scheduler: str | None = None) -> dict:
     from scara_traj.bench_games import (
         GAMES,
         all_games_legs,
         game_distribution,
         optimal_slot_distribution,
     )
+    from scara_traj.executor import executor_from_args
 
     slow = [cache for cache in caches.values() if cache.timing_method.persist]
     if slow:
         legs = all_games_legs(work)
-        prefill([(cache, legs) for cache in slow])
+        if scheduler is None:
+            prefill([(cache, legs) for cache in slow])
+        else:
+            with executor_from_args(scheduler) as ex:
+                prefill([(cache, legs) for cache in slow], executor=ex)
     with Progress(GAMES * len(caches), "all games", not quiet, sys.stderr) as bar:
         seed = game_distribution(work, limits, caches, progress=bar.update)
     return {
@@ -91,6 +103,14 @@ def _all_games(work, limits, caches, quiet: bool = False) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     args.moves = read_moves(args)
+    if args.scheduler is not None:
+        from scara_traj.cli import UsageError
+        from scara_traj.executor import executor_from_args
+
+        if not args.all_games or args.latency:
+            raise UsageError("bench: --scheduler is for the --all-games legs (without --latency)")
+        with executor_from_args(args.scheduler):  # refuse a dead address before any timing
+            pass
     if args.latency:
         return run_latency(args, Path(REFERENCE_GAME))
     work = load_work(args)
@@ -162,7 +182,9 @@ def run(args: argparse.Namespace) -> int:
     for name, ratio in family.items():
         doc[f"{name}_to_{baseline_of[name]}".replace("-", "_")] = ratio
     if args.all_games:
-        doc["all_games"] = _all_games(work, limits, caches, getattr(args, "quiet", False))
+        doc["all_games"] = _all_games(
+            work, limits, caches, getattr(args, "quiet", False), getattr(args, "scheduler", None)
+        )
         print(
             f"all games, game cycle [s]  {'seed slots: mean   min    max':>31}  "
             f"{'optimal slots: mean   min    max':>33}"

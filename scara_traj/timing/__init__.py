@@ -18,6 +18,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
+from typing import Any
 
 from scara_traj.cell import Workcell
 from scara_traj.planner import Dwell, Leg, Plan
@@ -113,11 +114,11 @@ def resolve_store(store: StoreChoice) -> LegStore | None:
 class LegCache:
     """Leg timings of one (workcell, method, limits), reused across cycles.
 
-    A method flagged ``persist`` in the registry (``ocp``, ``ocp-jerk``) also keeps its legs
-    in a persistent :class:`~scara_traj.timing.store.LegStore`: a leg is looked up there
-    before it is timed (trusted only after its checks and dense validation) and stored once
-    timed, so that it is solved once per machine. :meth:`prefill` times many legs at once in
-    worker processes.
+    A method flagged ``persist`` in the registry (every one but the stop-and-go baselines)
+    also keeps its legs in a persistent :class:`~scara_traj.timing.store.LegStore`: a leg is
+    looked up there before it is timed (trusted only after its checks and dense validation)
+    and stored once timed, so that it is solved once per machine. :meth:`prefill` times many
+    legs at once in worker processes.
 
     Attributes:
         work: Robot and cell.
@@ -215,15 +216,22 @@ class LegCache:
         if save and self._store is not None:
             self._store.save(leg, self.work, self.limits, self.method, traj)
 
-    def prefill(self, legs: Iterable[Leg], workers: int | None = None) -> int:
-        """Time every leg of ``legs`` not known yet, in ``workers`` processes.
+    def prefill(
+        self, legs: Iterable[Leg], workers: int | None = None, executor: Any | None = None
+    ) -> int:
+        """Time every leg of ``legs`` not known yet, in ``workers`` processes (or on
+        ``executor``).
 
         See :func:`prefill`. Returns the number of legs timed.
         """
-        return prefill([(self, legs)], workers)
+        return prefill([(self, legs)], workers, executor)
 
 
-def prefill(jobs: Iterable[tuple[LegCache, Iterable[Leg]]], workers: int | None = None) -> int:
+def prefill(
+    jobs: Iterable[tuple[LegCache, Iterable[Leg]]],
+    workers: int | None = None,
+    executor: Any | None = None,
+) -> int:
     """Time the legs of several caches at once in one pool of worker processes.
 
     For each (cache, legs): the legs in memory are skipped, those in its store are loaded
@@ -232,7 +240,9 @@ def prefill(jobs: Iterable[tuple[LegCache, Iterable[Leg]]], workers: int | None 
     count), each worker storing what it times as it goes (an interrupted prefill keeps what
     was done), then added to the cache. A leg a worker cannot time (infeasible) is left
     for :meth:`LegCache.leg` to time, and report, in this process. The caches must share one
-    workcell (robot and cell).
+    workcell (robot and cell). ``executor`` (any :class:`~concurrent.futures.Executor` or a
+    Dask ``distributed.Client``, :func:`scara_traj.executor.map_ordered`) runs the legs
+    there instead of a new pool, with the same results.
 
     Returns:
         The number of legs timed by the workers.
@@ -260,6 +270,7 @@ def prefill(jobs: Iterable[tuple[LegCache, Iterable[Leg]]], workers: int | None 
         chunksize=1,
         initializer=worker.init,
         initargs=(work.robot, work.cell, specs),
+        executor=executor,
     )
     done = 0
     for (i, leg), payload in zip(todo, results, strict=True):
