@@ -21,7 +21,9 @@ def test_the_bundled_files_are_in_the_package_folder() -> None:
     import scara_traj
 
     assert bundled_dir() == CONFIG_DIR == Path(scara_traj.__file__).parent / "data"
-    assert sorted(p.name for p in bundled_dir().iterdir() if p.suffix != ".py") == sorted(BUNDLED)
+    assert sorted(
+        p.name for p in bundled_dir().iterdir() if p.is_file() and p.suffix != ".py"
+    ) == sorted(BUNDLED)
     assert DEFAULT_ROBOT == bundled_path("cobra_s350.yaml")
     assert DEFAULT_CELL == bundled_path("tictactoe.yaml")
 

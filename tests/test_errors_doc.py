@@ -280,10 +280,9 @@ CASES: dict[str, Callable[[Path], list[str]]] = {
         "sort", "--board", "XOX.O.X..", "--start", "c10"
     ),
     # ---- timing
-    "toppra found no feasible parametrisation of move c5→s1,1 under these limits": argv(
+    # Every method checks gravity first (the first leg timed is the game's c5→s1,1, empty).
+    "gravity alone needs 2.45 N on J3, over its limit 1 N: lower the payload (0 kg)": argv(
         "export",
-        "--order",
-        "seed",  # the report's sort: the first leg timed is the game's c5→s1,1
         "--method",
         "toppra",
         "--robot",
@@ -293,21 +292,6 @@ CASES: dict[str, Callable[[Path], list[str]]] = {
         "-o",
         "x.csv",
         setup=_j3_weak,
-    ),
-    "gravity alone needs 2.45 N on J3, over its limit 1 N: lower the payload (0 kg)": argv(
-        "export",
-        "--method",
-        "ruckig",
-        "--robot",
-        FILE,
-        "--moves",
-        "5",
-        "-o",
-        "x.csv",
-        setup=_j3_weak,
-    ),
-    "toppra found no feasible parametrisation of move c5→c1 under these limits": argv(
-        "sort", "--method", "toppra", "--robot", FILE, "--board", "XOX.O.X..", setup=_j3_weak
     ),
     "sampling a 117.507 s trajectory at 100000 Hz needs 11,750,688 samples, over the budget of "
     "2,000,000: raise the speed or the limits, or lower the rate": argv(

@@ -85,7 +85,7 @@ def test_built_in_methods_and_their_families():
     }
     assert [m.name for m in methods() if m.is_baseline] == ["seed", "seed-scurve"]
     # Only the minimum-time methods (about 0.2 s of ipopt a leg) keep their legs on disk.
-    assert [m.name for m in methods() if m.persist] == ["ocp", "ocp-jerk"]
+    assert [m.name for m in methods() if m.persist] == ["toppra", "ruckig", "ocp", "ocp-jerk"]
     for m in methods():
         # A family's baseline is itself a baseline, of the same jerk class.
         base = get_method(m.baseline)
@@ -263,8 +263,8 @@ def test_cli_turns_a_parameter_error_into_one_line(monkeypatch, capsys, tmp_path
 
 def test_each_cache_owns_its_context(work, limits, carrying_leg):
     assert not hasattr(toppra_mod, "_DYNAMICS")
-    a = LegCache(work, "toppra", limits)
-    b = LegCache(work, "toppra", limits)
+    a = LegCache(work, "toppra", limits, store=False)  # timed here, not loaded from a store
+    b = LegCache(work, "toppra", limits, store=False)
     assert a.context is not b.context and a.context.robot is work.robot
     a.leg(carrying_leg)
     models = dict(a.context._dynamics)

@@ -174,7 +174,8 @@ def test_bag_start_time(tmp_path, traj):
 
 def test_cli_export_rosbag(tmp_path, capsys, traj):
     folder = tmp_path / "run_bag"
-    args = ["export", "--method", "seed", "--moves", "5 1 9", "--rate", str(RATE_HZ)]
+    args = ["export", "--method", "seed", "--order", "seed", "--moves", "5 1 9"]
+    args += ["--rate", str(RATE_HZ)]
     assert main([*args, "-o", f"{folder}/"]) == 0  # a trailing / means a rosbag
     out, err = capsys.readouterr()
     assert "(rosbag)" in out and err == ""

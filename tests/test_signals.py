@@ -3,7 +3,7 @@ and no file left at or beside the output path (docs/errors.md, output files).
 
 The CLI runs in a subprocess. To signal it while an output's temporary file exists, a wrapper
 makes ``urdf``'s writer announce that it has written and then block, so the signal lands
-mid-write; the other test signals a real long command (``bench --all-games --json``).
+mid-write; the other test signals a real long command (a sort speed sweep with ``--json``).
 """
 
 from __future__ import annotations
@@ -23,7 +23,6 @@ OLD = "old content\n"
 WRAPPER = """
 import sys, threading
 import scara_traj.cli.common as common
-import scara_traj.cli.urdf as urdf
 
 real = common.write_atomic
 
@@ -35,7 +34,7 @@ def write_atomic(path, write, binary=False):
         threading.Event().wait()  # until a signal
     return real(path, blocked, binary)
 
-urdf.write_atomic = write_atomic
+common.write_atomic = write_atomic  # write_output (urdf's writer) calls it
 from scara_traj.cli import main
 sys.exit(main(sys.argv[1:]))
 """
@@ -83,21 +82,22 @@ def test_signal_mid_write_removes_the_temporary_file(
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_signal_stops_a_long_command(tmp_path: Path, sig: int) -> None:
-    """``bench --all-games`` (minutes): signalled once it reports progress."""
+    """A sort speed sweep over 19 speed factors (about 20 s, with progress lines), signalled
+    once it reports progress; its JSON output must not appear."""
     out = tmp_path / "out"
     out.mkdir()
     cli = "import sys; from scara_traj.cli import main; sys.exit(main())"
-    proc = _start(
-        [sys.executable, "-c", cli, "bench", "--all-games", "--json", str(out / "bench.json")],
-        tmp_path,
-    )
+    speeds = ",".join(f"{k / 20:g}" for k in range(2, 21))
+    argv = ["sort", "--board", "XOX.O.X..", "--method", "toppra", "--no-cache"]
+    argv += ["--speed", speeds, "--json", str(out / "sort.json")]
+    proc = _start([sys.executable, "-c", cli, *argv], tmp_path)
     err: list[str] = []
     progress = threading.Event()
 
     def read() -> None:
         while chunk := proc.stderr.read(1):
             err.append(chunk)
-            if "games" in "".join(err[-5:]):
+            if "sweep" in "".join(err[-6:]):
                 progress.set()
         progress.set()
 

@@ -404,7 +404,9 @@ def test_cli_prints_the_programs_duration_and_one_note(tmp_path, capsys, work):
     assert code == 0, err
     lines = out.splitlines()
     assert len(lines) == 2 and lines[1].startswith("note: ruckig's profile cannot be expressed")
-    want = cycle_program(work, MOVES, "ruckig", limit_set(work)).duration_s
+    from scara_traj.cli.common import DEFAULT_ORDER  # the CLI's --order default
+
+    want = cycle_program(work, MOVES, "ruckig", limit_set(work), order=DEFAULT_ORDER).duration_s
     assert f"{want:.4f} s" in lines[0] and f"{want:.3f} s" in lines[1]
     assert path.read_text().count(".PROGRAM") == 2
     code, out, _ = _cli(capsys, "--method", "seed", "--moves", "5 1 9 3 7", "-o", str(path))

@@ -247,9 +247,12 @@ def slow_down_factor(work: Workcell, limits: LimitSet, samples: Samples, jerk: b
         tau_g = np.where(samples.magnet[:, None], g_on, g_off)
         if np.any(np.abs(tau_g) > lim.effort):
             j = int(np.argmax(np.max(np.abs(tau_g) / lim.effort, axis=0)))
+            i = int(np.argmax(np.abs(tau_g[:, j])))
+            unit = "N" if j == 2 else "N·m"
+            payload = limits.payload_kg if samples.magnet[i] else 0.0
             raise InfeasibleError(
-                f"gravity alone needs {np.max(np.abs(tau_g[:, j])):.3g} on J{j + 1}, over its "
-                f"limit {lim.effort[j]:.3g}: lower the payload ({limits.payload_kg:g} kg)"
+                f"gravity alone needs {abs(tau_g[i, j]):.3g} {unit} on J{j + 1}, over its "
+                f"limit {lim.effort[j]:.3g} {unit}: lower the payload ({payload:g} kg)"
             )
         dyn = tau - tau_g
         same = np.sign(dyn) == np.sign(tau_g)
