@@ -77,6 +77,13 @@ class Progress:
                 unit_scale=self.total >= 10_000,
             )
 
+    def start(self, total: int) -> None:
+        """Set the number of steps once it is known (after the object was made)."""
+        self.total = max(0, int(total))
+        if self._bar is not None:
+            self._bar.total = self.total or None
+            self._bar.refresh()
+
     def update(self, steps: int = 1) -> None:
         """Count ``steps`` more steps done."""
         if not self.enabled or self._closed:
@@ -111,8 +118,8 @@ class Progress:
             return
         if self._bar is not None:
             self._bar.close()
-        elif not self.total or self._written < self._lines:
-            self._line()
+        elif (self.total and self._written < self._lines) or (not self.total and self.done):
+            self._line()  # (a task that found nothing to do writes nothing)
 
     def __enter__(self) -> Progress:
         return self

@@ -387,3 +387,25 @@ def test_parallel_map_reports_each_result():
     calls: list[int] = []
     assert parallel_map(abs, [-1, -2, 3], workers=1, progress=calls.append) == [1, 2, 3]
     assert calls == [1, 1, 1]
+
+
+def test_prefill_reports_the_legs_it_times(work):
+    """A prefill (the long first part of a cold bench) counts its legs on a Progress whose
+    total it sets; a prefill with nothing to time writes nothing."""
+    from scara_traj.planner import make_leg, place_of
+    from scara_traj.timing import LegCache
+    from scara_traj.validate import limit_set
+
+    legs = [
+        make_leg(place_of(work, s), place_of(work, c), src_down=True, dst_down=True, carrying=True)
+        for s, c in (("s1,1", "c1"), ("s1,2", "c5"), ("s2,1", "c9"))
+    ]
+    cache = LegCache(work, "toppra", limit_set(work), store=False)
+    out = io.StringIO()
+    with Progress(0, "toppra legs", stream=out) as bar:
+        assert cache.prefill(legs, workers=1, progress=bar) == 3
+    assert _plain(out.getvalue())[-1] == "toppra legs: 100 % (3/3)"
+    again = io.StringIO()
+    with Progress(0, "toppra legs", stream=again) as bar:
+        assert cache.prefill(legs, workers=1, progress=bar) == 0
+    assert again.getvalue() == ""

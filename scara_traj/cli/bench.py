@@ -88,11 +88,12 @@ def _all_games(work, limits, caches, quiet: bool = False, scheduler: str | None 
     slow = [cache for cache in caches.values() if cache.timing_method.persist]
     if slow:
         legs = all_games_legs(work)
-        if scheduler is None:
-            prefill([(cache, legs) for cache in slow])
-        else:
-            with executor_from_args(scheduler) as ex:
-                prefill([(cache, legs) for cache in slow], executor=ex)
+        with Progress(0, "all-games legs", not quiet, sys.stderr) as bar:
+            if scheduler is None:
+                prefill([(cache, legs) for cache in slow], progress=bar)
+            else:
+                with executor_from_args(scheduler) as ex:
+                    prefill([(cache, legs) for cache in slow], executor=ex, progress=bar)
     with Progress(GAMES * len(caches), "all games", not quiet, sys.stderr) as bar:
         seed = game_distribution(work, limits, caches, progress=bar.update)
     return {
@@ -129,7 +130,9 @@ def run(args: argparse.Namespace) -> int:
             # The legs the other strategies asked for are the candidates of this one's
             # optimal choices too: timed at once in worker processes.
             known = [leg for other in caches.values() for leg in other.legs()]
-            cache.prefill(known or cycle_legs(work, moves, limits, policy, order))
+            legs = known or cycle_legs(work, moves, limits, policy, order)
+            with Progress(0, f"{name} legs", not args.quiet, sys.stderr) as bar:
+                cache.prefill(legs, progress=bar)
         caches[name] = cache
         timed = time_cycle(work, moves, name, limits, policy, order, cache)
         active = validate(timed.part("both"), work, limits).active() if timed.sort else ()

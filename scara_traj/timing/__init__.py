@@ -217,20 +217,25 @@ class LegCache:
             self._store.save(leg, self.work, self.limits, self.method, traj)
 
     def prefill(
-        self, legs: Iterable[Leg], workers: int | None = None, executor: Any | None = None
+        self,
+        legs: Iterable[Leg],
+        workers: int | None = None,
+        executor: Any | None = None,
+        progress: Any | None = None,
     ) -> int:
         """Time every leg of ``legs`` not known yet, in ``workers`` processes (or on
         ``executor``).
 
         See :func:`prefill`. Returns the number of legs timed.
         """
-        return prefill([(self, legs)], workers, executor)
+        return prefill([(self, legs)], workers, executor, progress)
 
 
 def prefill(
     jobs: Iterable[tuple[LegCache, Iterable[Leg]]],
     workers: int | None = None,
     executor: Any | None = None,
+    progress: Any | None = None,
 ) -> int:
     """Time the legs of several caches at once in one pool of worker processes.
 
@@ -242,7 +247,9 @@ def prefill(
     for :meth:`LegCache.leg` to time, and report, in this process. The caches must share one
     workcell (robot and cell). ``executor`` (any :class:`~concurrent.futures.Executor` or a
     Dask ``distributed.Client``, :func:`scara_traj.executor.map_ordered`) runs the legs
-    there instead of a new pool, with the same results.
+    there instead of a new pool, with the same results. ``progress`` (a
+    :class:`~scara_traj.progress.Progress`, or anything with ``start(total)`` and
+    ``update(steps)``) is told how many legs are to be timed and counts each one done.
 
     Returns:
         The number of legs timed by the workers.
@@ -263,6 +270,8 @@ def prefill(
     if not todo:
         return 0
     specs = [(c.method, c.limits, c.leg_store.root if c.leg_store else None) for c, _ in jobs]
+    if progress is not None:
+        progress.start(len(todo))
     results = parallel_map(
         worker.time_item,
         todo,
@@ -271,6 +280,7 @@ def prefill(
         initializer=worker.init,
         initargs=(work.robot, work.cell, specs),
         executor=executor,
+        progress=None if progress is None else progress.update,
     )
     done = 0
     for (i, leg), payload in zip(todo, results, strict=True):
