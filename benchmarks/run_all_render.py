@@ -7,6 +7,7 @@ tables and figures, no benchmark is run here.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import statistics
@@ -541,7 +542,131 @@ def write_report(res: dict, out: Path) -> None:
     lines += _section_c(res["games"], rel["sort_gains"])
     lines += _section_d(res["moves"], res["cycles"], res["games"], s["methods"])
     lines += _section_e(res["growth"], s, rel["sort_growth"])
+    lines += _section_f(out.parent / "data")
     out.write_text("\n".join(lines), encoding="utf-8")
+
+
+DATA_COMMANDS = {
+    "latency.json": "scara-traj bench --latency --all-games --json docs/data/latency.json",
+    "layout.json": "scara-traj layout --json docs/data/layout.json --plot docs/figures/layout.png",
+    "mutations.json": "python benchmarks/mutations.py --json docs/data/mutations.json",
+}
+"""The command that writes each results file of section (f) (``docs/data/``)."""
+
+
+def _load(folder: Path, name: str) -> dict | None:
+    path = folder / name
+    if not path.is_file():
+        return None
+    return json.loads(path.read_text(encoding="utf-8"))
+
+
+def _section_f(folder: Path) -> list[str]:
+    """Results of the other benchmark commands, read from their JSON in ``docs/data/``."""
+    lines = [
+        "## (f) Latency, layout and the suite's own check",
+        "",
+        "Read from the JSON that each command writes (`docs/data/`); rerun the command to "
+        "refresh it, then `python benchmarks/run_all.py --from-json …` to re-render.",
+        "",
+    ]
+    lat = _load(folder, "latency.json")
+    cmd = DATA_COMMANDS["latency.json"]
+    lines += ["### Response latency (docs/latency.md)", "", f"`{cmd}`", ""]
+    if lat is None:
+        lines += ["(not run)", ""]
+    else:
+        seed = lat["latency"]["seed"]
+        seed_all = seed.get("all_games", {}).get("reactive", {}).get("mean_s")
+        rows = []
+        for name, d in lat["latency"].items():
+            pre, rea = d["prepositioned"], d["reactive"]
+            agr = d.get("all_games", {}).get("reactive", {})
+            agp = d.get("all_games", {}).get("prepositioned", {})
+            nan = float("nan")
+            ratio = (
+                agp["mean_s"] / seed_all
+                if agp and seed_all
+                else pre["mean_s"] / seed["reactive"]["mean_s"]
+            )
+            rows.append(
+                [
+                    f"`{name}`",
+                    _f(rea["mean_s"]),
+                    _f(pre["mean_s"]),
+                    _f(pre["worst_s"]),
+                    _f(agr.get("mean_s", nan)),
+                    _f(agp.get("mean_s", nan)),
+                    _f(agp.get("worst_s", nan)),
+                    _f(ratio),
+                ]
+            )
+        lines += [
+            _table(
+                [
+                    "method",
+                    "reference game: reactive mean [s]",
+                    "pre-positioned mean [s]",
+                    "pre-positioned worst [s]",
+                    "all games: reactive mean [s]",
+                    "pre-positioned mean [s]",
+                    "pre-positioned worst [s]",
+                    "pre-positioned / reactive seed (all games)",
+                ],
+                rows,
+            ),
+            "",
+            "Ample think time; the waiting point minimises the expected latency over the free "
+            "circles. Methods missing from the table were not in that run.",
+            "",
+        ]
+    lay = _load(folder, "layout.json")
+    lines += ["### Cell layout (docs/layout.md)", "", f"`{DATA_COMMANDS['layout.json']}`", ""]
+    if lay is None:
+        lines += ["(not run)", ""]
+    else:
+        b, a = lay["before"], lay["after"]
+        keys = [
+            ("mean cycle [s]", "mean_s"),
+            ("worst cycle [s]", "worst_s"),
+            ("game mean [s]", "game_mean_s"),
+            ("sort mean [s]", "sort_mean_s"),
+            ("per job: transit [s]", "transit_s"),
+        ]
+        lines += [
+            f"Robot `{lay['robot']}`, method `{lay['method']}`, objective `{lay['objective']}`, "
+            f"storage `{lay['storage']}`, seed {lay['seed']}: {lay['evaluations']} evaluations "
+            f"in {lay['wall_s']:.0f} s; mean all-games cycle {lay['gain_pct']:.1f} % below the "
+            "report's layout.",
+            "",
+            _table(
+                ["", "report's layout", "optimised", "change"],
+                [
+                    [label, _f(b[k]), _f(a[k]), f"{100 * (a[k] / b[k] - 1):+.1f} %"]
+                    for label, k in keys
+                ],
+            ),
+            "",
+            "![layouts](figures/layout.png)",
+            "",
+        ]
+    mut = _load(folder, "mutations.json")
+    lines += ["### Proof that the suite can fail", "", f"`{DATA_COMMANDS['mutations.json']}`", ""]
+    if mut is None:
+        lines += ["(not run)", ""]
+    else:
+        rows = [
+            [f"`{m['name']}`", m["what"], m["outcome"], f"`{m['by']}`"] for m in mut["mutations"]
+        ]
+        caught = sum(m["outcome"] == "caught" for m in mut["mutations"])
+        lines += [
+            _table(["fault", "what it does", "outcome", "first test that failed"], rows),
+            "",
+            f"{caught} of {len(rows)} faults caught. Robustness counts (fuzzing, soak): "
+            "[robustness.md](robustness.md).",
+            "",
+        ]
+    return lines
 
 
 def _head(res: dict) -> list[str]:
