@@ -34,7 +34,6 @@ failure of either is INVALID, a refusal in more than one line or any other excep
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import math
 import os
@@ -49,7 +48,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
-from scara_traj.cell import Workcell  # noqa: E402
+from scara_traj.cell import Workcell, mirrored_cell_config  # noqa: E402
 from scara_traj.check import check_samples  # noqa: E402
 from scara_traj.config import (  # noqa: E402
     ARM_CONFIGS,
@@ -281,19 +280,6 @@ def draw_cell(seed: int, index: int) -> dict:
     }
 
 
-def _mirrored(data: dict) -> dict:
-    """The cell mirrored in its x axis (y → −y, base and yaw too), the other arm."""
-    out = copy.deepcopy(data)
-    g = data["grid"]
-    out["grid"]["y0_m"] = -(g["y0_m"] + g["pitch_m"] * (g["size"] - 1))
-    for p in ("1", "2"):
-        out["storage"]["rows"][p]["y_m"] = -data["storage"]["rows"][p]["y_m"]
-    out["base"]["y_m"] = -data["base"]["y_m"]
-    out["base"]["yaw_rad"] = -data["base"]["yaw_rad"]
-    out["arm"] = "righty" if data["arm"] == "lefty" else "lefty"
-    return out
-
-
 def cell_dict(case: dict) -> dict:
     """The cell config (a YAML mapping) of a :func:`draw_cell` case."""
     with open(CONFIG_DIR / case["template"], encoding="utf-8") as fh:
@@ -312,7 +298,7 @@ def cell_dict(case: dict) -> dict:
     how = case["mirror"]
     s = data["storage"]
     if how == "mirror":
-        data = _mirrored(data)
+        data = mirrored_cell_config(data)
     elif how == "swap rows":
         s["rows"]["1"], s["rows"]["2"] = s["rows"]["2"], s["rows"]["1"]
     elif how == "reversed slots":

@@ -7,6 +7,7 @@ origin on the J1 axis at table height; the cell frame is that of docs/models.md.
 
 from __future__ import annotations
 
+import copy
 import math
 import re
 from collections.abc import Mapping
@@ -323,3 +324,26 @@ def location_table(work: Workcell) -> tuple[LocationRow, ...]:
             )
         )
     return tuple(rows)
+
+
+def mirrored_cell_config(data: Mapping) -> dict:
+    """A cell config (the YAML mapping) mirrored in the cell frame's x axis: y → −y for the
+    grid, the storage rows and the robot base, the base yaw negated, the other arm
+    configuration. In the robot frame every location is mirrored, so J1 and J2 change sign and
+    every other joint value stays (a cell the loader accepts stays accepted).
+
+    Args:
+        data: A cell config with storage ``rows`` (not ``positions``).
+
+    Returns:
+        A new mapping; ``data`` is not changed.
+    """
+    out = copy.deepcopy(dict(data))
+    g = data["grid"]
+    out["grid"]["y0_m"] = -(g["y0_m"] + g["pitch_m"] * (g["size"] - 1))
+    for p, row in data["storage"]["rows"].items():
+        out["storage"]["rows"][p]["y_m"] = -row["y_m"]
+    out["base"]["y_m"] = -data["base"]["y_m"]
+    out["base"]["yaw_rad"] = -data["base"].get("yaw_rad", 0.0)
+    out["arm"] = "righty" if data["arm"] == "lefty" else "lefty"
+    return out

@@ -338,3 +338,26 @@ def test_location_names_parse_back():
         assert parse_slot_name(bad) == (0, 0), bad
     names = ["s2,1", "s1,10", "s1,2"]
     assert sorted(names, key=parse_slot_name) == ["s1,2", "s1,10", "s2,1"]
+
+
+def test_mirrored_cell_config_mirrors_every_location_and_negates_j1_j2(config_dict, robot):
+    """The mirror of a cell (y → −y, base yaw negated, the other arm) has a location at the
+    mirrored robot-frame point of every location (a grid row reads the other way round:
+    c1's mirror is c3), with J1 and J2 of opposite sign, J3 and J4 the same."""
+    from scara_traj.cell import Workcell, mirrored_cell_config
+    from scara_traj.config import cell_from_dict
+
+    data = config_dict("tictactoe.yaml")
+    data["base"]["yaw_rad"] = 0.3
+    work = Workcell.build(robot, cell_from_dict(data))
+    mirror = Workcell.build(robot, cell_from_dict(mirrored_cell_config(data)))
+    assert data["base"]["yaw_rad"] == 0.3  # the input is left alone
+    assert mirror.cell.arm != work.cell.arm
+    points = {name: mirror.robot_xy(name) for name in mirror.locations}
+    for name in work.locations:
+        x, y = work.robot_xy(name)
+        twin = min(points, key=lambda n: math.hypot(points[n][0] - x, points[n][1] + y))
+        assert points[twin] == pytest.approx((x, -y), abs=1e-12)
+        assert twin[0] == name[0]  # a circle's mirror is a circle, a slot's a slot
+        q, qm = work.q_pick[name], mirror.q_pick[twin]
+        np.testing.assert_allclose(qm, [-q[0], -q[1], q[2], q[3]], atol=1e-9)

@@ -9,7 +9,6 @@ every location is reached, or refuse with a one-line message naming the problem.
 
 from __future__ import annotations
 
-import copy
 import itertools
 import math
 import re
@@ -22,7 +21,13 @@ from hyp import examples
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from scara_traj.cell import PAWN_MARGIN_M, Workcell, cell_to_robot, check_pawn_spacing
+from scara_traj.cell import (
+    PAWN_MARGIN_M,
+    Workcell,
+    cell_to_robot,
+    check_pawn_spacing,
+    mirrored_cell_config,
+)
 from scara_traj.config import cell_from_dict, robot_from_dict
 from scara_traj.errors import ConfigError, ScaraTrajError, UnreachableError
 from scara_traj.kinematics import forward
@@ -172,21 +177,6 @@ def test_larger_pawns_are_refused_on_the_default_grid(config_dict) -> None:
 # --------------------------------------------------------------------------- properties
 
 
-def mirrored(data: dict) -> dict:
-    """The cell mirrored in the cell frame's x axis (y → −y), robot base and yaw too, with
-    the other arm configuration: in the robot frame every location is mirrored, so J1 and J2
-    change sign and every other joint value stays."""
-    out = copy.deepcopy(data)
-    g = out["grid"]
-    g["y0_m"] = -(data["grid"]["y0_m"] + data["grid"]["pitch_m"] * (data["grid"]["size"] - 1))
-    for p in ("1", "2"):
-        out["storage"]["rows"][p]["y_m"] = -data["storage"]["rows"][p]["y_m"]
-    out["base"]["y_m"] = -data["base"]["y_m"]
-    out["base"]["yaw_rad"] = -data["base"]["yaw_rad"]
-    out["arm"] = "righty" if data["arm"] == "lefty" else "lefty"
-    return out
-
-
 @st.composite
 def generated_cells(draw: st.DrawFn) -> tuple[str, dict]:
     """A bundled cell with other pitches, pawn size, grid offset, base yaw, arm, maybe
@@ -203,7 +193,7 @@ def generated_cells(draw: st.DrawFn) -> tuple[str, dict]:
     )
     data["arm"] = draw(st.sampled_from(["lefty", "righty"]))
     if draw(st.booleans()):
-        data = mirrored(data)
+        data = mirrored_cell_config(data)
     return draw(st.sampled_from(sorted(ROBOTS))), data
 
 
@@ -222,7 +212,7 @@ DEFAULTS = load_config_dict(CELL)
 @PROPERTY
 @given(generated_cells())
 @example(("cobra_s350.yaml", DEFAULTS))
-@example(("cobra_s600.yaml", mirrored(DEFAULTS)))
+@example(("cobra_s600.yaml", mirrored_cell_config(DEFAULTS)))
 def test_generated_cell_is_accepted_whole_or_refused_in_one_line(case) -> None:
     robot_name, data = case
     dist, _, _ = closest_pair(data)
@@ -273,4 +263,4 @@ def test_a_mirrored_cell_is_accepted_exactly_when_the_original_is(case) -> None:
             return type(err)
         return None
 
-    assert outcome(data) == outcome(mirrored(data))
+    assert outcome(data) == outcome(mirrored_cell_config(data))

@@ -28,7 +28,7 @@ from hypothesis import HealthCheck, assume, event, example, given, settings
 from hypothesis import strategies as st
 from independent import assert_valid
 
-from scara_traj.cell import Workcell
+from scara_traj.cell import Workcell, mirrored_cell_config
 from scara_traj.cli import main
 from scara_traj.config import cell_from_dict, load_robot
 from scara_traj.cycle import time_cycle
@@ -46,26 +46,12 @@ MAX_MOVES = 3
 """Moves of a random game (then its sort): enough for every kind of leg, cheap to time."""
 
 
-def mirrored(data: dict) -> dict:
-    """The cell mirrored in its x axis (y → −y, base and yaw too) with the other arm: the same
-    cell in joint space with J1 and J2 negated."""
-    out = copy.deepcopy(data)
-    g = data["grid"]
-    out["grid"]["y0_m"] = -(g["y0_m"] + g["pitch_m"] * (g["size"] - 1))
-    for p in ("1", "2"):
-        out["storage"]["rows"][p]["y_m"] = -data["storage"]["rows"][p]["y_m"]
-    out["base"]["y_m"] = -data["base"]["y_m"]
-    out["base"]["yaw_rad"] = -data["base"]["yaw_rad"]
-    out["arm"] = "righty" if data["arm"] == "lefty" else "lefty"
-    return out
-
-
 def apply_mirror(data: dict, how: str) -> dict:
     """``data`` with its rows mirrored as ``how`` (one of :data:`MIRRORS`) says."""
     out = copy.deepcopy(data)
     rows, s = out["storage"]["rows"], out["storage"]
     if how == "mirror":
-        return mirrored(data)
+        return mirrored_cell_config(data)
     if how == "swap rows":
         rows["1"], rows["2"] = rows["2"], rows["1"]
     elif how == "reversed slots":

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from vplus_interp import Interpreter, MotionRecord, SignalRecord, VplusError
 
-from scara_traj.cell import Workcell, circle_name
+from scara_traj.cell import Workcell, circle_name, mirrored_cell_config
 from scara_traj.config import cell_from_dict, robot_from_dict
 from scara_traj.cycle import time_cycle
 from scara_traj.errors import ParameterError
@@ -99,17 +99,6 @@ def _check_locations(interp: Interpreter, work: Workcell) -> None:
 # --------------------------------------------------------------------------- cells
 
 
-def _mirrored(d: dict) -> dict:
-    """The cell flipped about its x axis: storage rows and grid at negative y, righty arm."""
-    d["base"]["y_m"] = -d["base"]["y_m"]
-    rows = d["storage"]["rows"]
-    rows["2"]["y_m"] = -rows["2"]["y_m"]
-    grid = d["grid"]
-    grid["y0_m"] = -grid["y0_m"] - grid["pitch_m"] * (grid["size"] - 1)
-    d["arm"] = "righty"
-    return d
-
-
 def _swapped_rows(d: dict) -> dict:
     """Player 1's storage row where player 2's was and the other way round."""
     rows = d["storage"]["rows"]
@@ -124,7 +113,7 @@ def _rotated(d: dict) -> dict:
 
 CELLS = {
     "rotated": ("cobra_s350.yaml", "tictactoe.yaml", _rotated),
-    "mirrored": ("cobra_s350.yaml", "tictactoe.yaml", _mirrored),
+    "mirrored": ("cobra_s350.yaml", "tictactoe.yaml", mirrored_cell_config),
     "swapped-rows": ("cobra_s350.yaml", "tictactoe.yaml", _swapped_rows),
     "grid4x4": ("cobra_s350.yaml", "grid4x4.yaml", lambda d: d),
     "cobra_s600": ("cobra_s600.yaml", "tictactoe.yaml", lambda d: d),
@@ -143,7 +132,7 @@ def odd_work(request) -> Workcell:
 
 def test_mirrored_cell_really_differs(config_dict, work):
     """The mirrored cell puts the pawns elsewhere in the robot frame (else the test is void)."""
-    cell = cell_from_dict(_mirrored(config_dict("tictactoe.yaml")))
+    cell = cell_from_dict(mirrored_cell_config(config_dict("tictactoe.yaml")))
     other = Workcell.build(work.robot, cell)
     for name in ("s1,1", "s2,5"):
         assert other.robot_xy(name) != pytest.approx(work.robot_xy(name), abs=1e-3)
