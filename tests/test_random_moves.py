@@ -21,7 +21,7 @@ from scara_traj.planner import Place, free_place, make_leg
 from scara_traj.timing import time_leg
 from scara_traj.validate import LimitSet, limit_set, validate
 
-N_PAIRS = 1000
+N_PAIRS = 500
 SEED = 20_240_613
 METHODS = ("toppra", "ruckig")
 

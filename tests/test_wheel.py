@@ -121,8 +121,10 @@ def test_bench_from_another_folder(venv: Path, tmp_path: Path) -> None:
     assert done.returncode == 0, done.stderr
     assert "game 5 1 9 3 7" in done.stdout
     assert {"seed", "toppra"} <= {line.split()[0] for line in done.stdout.splitlines() if line}
-    # The default game is the bundled reference game; bundled configs by name.
-    done = _run([exe, "bench", "--robot", "cobra_s350", "--cell", "tictactoe"], tmp_path)
+    # The default game is the bundled reference game; bundled configs by name (the latency
+    # bench of the stop-and-go baseline reads the same file, in seconds rather than minutes).
+    argv = [exe, "bench", "--latency", "--latency-methods", "seed"]
+    done = _run([*argv, "--robot", "cobra_s350", "--cell", "tictactoe"], tmp_path)
     assert done.returncode == 0, done.stderr
     text = (ROOT / "scara_traj" / "data" / "reference_game.txt").read_text()
     (game,) = (line for line in text.splitlines() if line.strip() and not line.startswith("#"))
