@@ -49,7 +49,6 @@ from scara_traj.timing import (  # noqa: E402
     JERK_LIMITED,
     METHODS,
     LegCache,
-    get_method,
     time_leg,
 )
 from scara_traj.validate import limit_set, validate  # noqa: E402
@@ -68,8 +67,9 @@ DP_MAX_STATES = 2_000_000
 """The DP memoises every state (some hundred bytes each): above this many, it is skipped."""
 BOUND_OF = {m: "jerk" if JERK_LIMITED[m] else "acc" for m in METHODS}
 """Which bound each method is compared with."""
-FAST_METHODS = tuple(m for m in METHODS if not get_method(m).persist)
-"""The methods without the minimum-time ones (ipopt, about 0.2 s a leg), for the smoke run."""
+FAST_METHODS = tuple(m for m in METHODS if not m.startswith("ocp"))
+"""The methods without the minimum-time `ocp` ones (ipopt, about 0.2 s a leg), for the smoke
+run."""
 
 
 @dataclass(frozen=True)
