@@ -68,6 +68,10 @@ PATH_POSITION_TOLERANCE: tuple[float, ...] = (0.02, 0.02, 0.002, 0.05)
 _META_LINE = re.compile(r"#\s*([A-Za-z_][A-Za-z0-9_]*):\s?(.*)")
 
 
+RATE_RANGE_HZ = (1.0, 1e5)
+"""Sampling rates the exports accept [Hz]."""
+
+
 def uniform_samples(traj: Trajectory, rate_hz: float) -> Samples:
     """The samples every sampled export writes: uniform at ``rate_hz``, both ends included.
 
@@ -75,8 +79,9 @@ def uniform_samples(traj: Trajectory, rate_hz: float) -> Samples:
         InvalidMoveError: for a rate outside 1..100000 Hz or a zero-duration trajectory.
         BudgetError: when the samples would exceed the sample budget.
     """
-    if not (math.isfinite(rate_hz) and 1.0 <= rate_hz <= 1e5):
-        raise InvalidMoveError(f"rate must be in 1..100000 Hz (got {rate_hz!r})")
+    lo, hi = RATE_RANGE_HZ
+    if not (math.isfinite(rate_hz) and lo <= rate_hz <= hi):
+        raise InvalidMoveError(f"rate must be in {lo:g}..{hi:g} Hz (got {rate_hz!r})")
     if traj.duration_s <= 0.0:
         raise InvalidMoveError("nothing to export: the trajectory has zero duration")
     return traj.sample_uniform(rate_hz)

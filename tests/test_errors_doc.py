@@ -243,7 +243,7 @@ CASES: dict[str, Callable[[Path], list[str]]] = {
     "export: argument --part: invalid choice: 'whole' (choose from 'game', 'sort', 'both')": argv(
         "export", "--part", "whole"
     ),
-    "rate must be in 1..100000 Hz (got 1000000000.0)": argv(
+    "export: argument --rate: '1e9' must be in 1..100000 Hz": argv(
         "export", "--rate", "1e9", "--moves", "5", "-o", "x.csv"
     ),
     # ---- games

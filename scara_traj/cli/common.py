@@ -220,6 +220,17 @@ def dpi_value(text: str) -> float:
     return v
 
 
+def rate_value(text: str) -> float:
+    """Parse a sampling rate in :data:`scara_traj.export.RATE_RANGE_HZ` [Hz]."""
+    from scara_traj.export import RATE_RANGE_HZ
+
+    v = positive_float(text)
+    lo, hi = RATE_RANGE_HZ
+    if not lo <= v <= hi:
+        raise argparse.ArgumentTypeError(f"{text!r} must be in {lo:g}..{hi:g} Hz")
+    return v
+
+
 def speed_value(text: str) -> float:
     """Parse one speed factor in [MIN_SPEED, 1] (1 % to 100 %, V+ ``SPEED 1`` to ``100``)."""
     try:

@@ -14,7 +14,7 @@ from scara_traj.cli.common import (
     check_output,
     cycle_cache,
     load_work,
-    positive_float,
+    rate_value,
     read_moves,
     refuse_ignored,
     refuse_stdout,
@@ -44,7 +44,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "folder; else csv)",
     )
     p.add_argument(
-        "--rate", type=positive_float, default=1000.0, metavar="HZ", help="sampling rate [Hz]"
+        "--rate", type=rate_value, default=1000.0, metavar="HZ", help="sampling rate [Hz]"
     )
     p.add_argument(
         "--live",
