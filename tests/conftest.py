@@ -24,6 +24,20 @@ def pytest_report_header(config: pytest.Config) -> str:
     return f"hypothesis profile: {HYPOTHESIS_PROFILE} (set {hyp.PROFILE_ENV}=deep to explore)"
 
 
+SLOW_METHODS = frozenset({"ocp", "ocp-jerk"})
+"""Minimum-time methods (ipopt, about 0.2 s a leg): their parametrised cases are `slow`."""
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark `slow` every test case parametrised with a minimum-time method, so that
+    `make test-fast` skips them (`make test` runs everything)."""
+    slow = pytest.mark.slow
+    for item in items:
+        params = getattr(getattr(item, "callspec", None), "params", {})
+        if any(isinstance(v, str) and v in SLOW_METHODS for v in params.values()):
+            item.add_marker(slow)
+
+
 CONFIGS = Path(__file__).parent.parent / "scara_traj" / "data"
 """The bundled default configuration files (package data)."""
 

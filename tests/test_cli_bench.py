@@ -16,6 +16,8 @@ from scara_traj.cycle import time_cycle
 from scara_traj.timing import LegCache
 from scara_traj.validate import limit_set
 
+pytestmark = pytest.mark.slow  # a bench of every method, cold: about a minute
+
 MOVES = "5 1 9 3 7"
 STRATEGIES = ("seed", "seed-scurve", "toppra", "ruckig", "ocp", "ocp-jerk")
 

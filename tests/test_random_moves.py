@@ -21,6 +21,8 @@ from scara_traj.planner import Place, free_place, make_leg
 from scara_traj.timing import time_leg
 from scara_traj.validate import LimitSet, limit_set, validate
 
+pytestmark = pytest.mark.slow  # 500 random legs per method: tens of seconds
+
 N_PAIRS = 500
 SEED = 20_240_613
 METHODS = ("toppra", "ruckig")
