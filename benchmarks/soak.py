@@ -158,6 +158,23 @@ def _places(work: Workcell, move: dict) -> tuple[Place, Place]:
     return pick, put
 
 
+def _failure(err: BaseException, what: str, unreachable: bool = True) -> dict:
+    """The soak's record of an exception from ``what`` (``time_leg`` …): a typed refusal
+    (infeasible, or unreachable where ``unreachable``), INVALID for a LimitViolation, UNCAUGHT
+    with the end of the traceback for anything else. Call it inside the ``except`` block."""
+    if isinstance(err, InfeasibleError):
+        return {"outcome": "infeasible", "error": str(err)}
+    if unreachable and isinstance(err, UnreachableError):
+        return {"outcome": "unreachable", "error": str(err)}
+    if isinstance(err, LimitViolation):
+        return {"outcome": "INVALID", "error": f"{what} raised LimitViolation: {err}"}
+    return {
+        "outcome": "UNCAUGHT",
+        "error": f"{type(err).__name__}: {err}",
+        "tb": traceback.format_exc(limit=-3),
+    }
+
+
 def run_move(work: Workcell, move: dict) -> list[dict]:
     """Time one move with every method; one result per method (never raises)."""
     out = []
@@ -178,18 +195,8 @@ def run_move(work: Workcell, move: dict) -> list[dict]:
         t0 = time.perf_counter()
         try:
             traj = time_leg(leg, work, method, limits)
-        except InfeasibleError as err:
-            res.update(outcome="infeasible", error=str(err))
-        except UnreachableError as err:
-            res.update(outcome="unreachable", error=str(err))
-        except LimitViolation as err:
-            res.update(outcome="INVALID", error=f"time_leg raised LimitViolation: {err}")
-        except Exception as err:  # noqa: BLE001
-            res.update(
-                outcome="UNCAUGHT",
-                error=f"{type(err).__name__}: {err}",
-                tb=traceback.format_exc(limit=-3),
-            )
+        except Exception as err:  # noqa: BLE001 - the soak counts, it does not crash
+            res.update(_failure(err, "time_leg"))
         else:
             res["compute_s"] = time.perf_counter() - t0
             res["duration_s"] = traj.duration_s
@@ -360,16 +367,8 @@ def run_cell(case: dict) -> tuple[dict, list[dict]]:
                 work.cell.dwell_s,
             )
             traj = time_plan(plan, work, method, limits)
-        except InfeasibleError as err:
-            res.update(outcome="infeasible", error=str(err))
-        except LimitViolation as err:
-            res.update(outcome="INVALID", error=f"time_plan raised LimitViolation: {err}")
-        except Exception as err:  # noqa: BLE001
-            res.update(
-                outcome="UNCAUGHT",
-                error=f"{type(err).__name__}: {err}",
-                tb=traceback.format_exc(limit=-3),
-            )
+        except Exception as err:  # noqa: BLE001 - the soak counts, it does not crash
+            res.update(_failure(err, "time_plan", unreachable=False))
         else:
             res.update(_validate_and_check(work, traj, limits, method))
         out.append(res)
