@@ -16,12 +16,12 @@ demo: $(STAMP)
 	$(BIN)/scara-traj bench
 
 test: $(STAMP)
-	$(BIN)/ruff check scara_traj tests benchmarks
+	$(BIN)/ruff check scara_traj scara_traj_entry tests benchmarks
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
 
 # The suite without the tests marked `slow` (the quick loop while developing).
 test-fast: $(STAMP)
-	$(BIN)/ruff check scara_traj tests benchmarks
+	$(BIN)/ruff check scara_traj scara_traj_entry tests benchmarks
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q -m "not slow"
 
 # Hypothesis's exploratory profile: random draws, ten times the examples (see tests/hyp.py).

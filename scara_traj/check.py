@@ -18,8 +18,10 @@ tool) — not segments. :func:`check_samples` hands those samples, as they are, 
   state, on the cell location nearest to the tool there (a switch away from every location
   breaks ``magnet-position``); the tool must rest through the cell's dwell less one sample
   step (the true switch lies within the step before);
-* **sample-rate**: a step longer than 1 ms (below the 1 kHz that validity requires) is itself
-  a violation; every other rule is still checked on the samples as given.
+* **sample rate**: every rule is checked on the samples as given, at any step; a step longer
+  than 1 ms (coarser than the validator's 1 kHz) leaves the motion between samples unverified,
+  which :attr:`CheckReport.coarse` says (a note, not a violation: a coarse export of a valid
+  trajectory is valid at its samples).
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ import numpy as np
 from scara_traj.cell import Workcell
 from scara_traj.config import readonly_array
 from scara_traj.errors import ExportError, LimitViolation
-from scara_traj.export import read_csv_with_metadata
+from scara_traj.export import BoundedFile, open_bounded, read_csv_with_metadata
 from scara_traj.kinematics import forward
 from scara_traj.trajectory import DOF, Event, Samples, SegmentInfo, Trajectory
 from scara_traj.validate import RATE_HZ, LimitSet, validate_samples
@@ -157,35 +159,38 @@ def read_json(text: str, name: str = "<JSON text>") -> SampledFile:
     return SampledFile(name, "json", samples, meta)
 
 
-def _file_format(path: Path, text: str) -> str:
+def _file_format(path: Path, f: BoundedFile) -> str:
+    """``json`` or ``csv``: by the extension, else JSON when the text starts with ``{`` (after
+    whitespace, within the first :data:`~scara_traj.export.MAX_LINE_CHARS` bytes)."""
     if path.suffix.lower() == ".json":
         return "json"
     if path.suffix.lower() == ".csv":
         return "csv"
-    return "json" if text.lstrip().startswith("{") else "csv"
+    return "json" if f.head().lstrip().startswith("{") else "csv"
 
 
 def read_trajectory_file(path: str | os.PathLike[str]) -> SampledFile:
     """Read a CSV or JSON trajectory file (by its extension; else ``{`` starts a JSON one).
 
+    What is read is bounded before reading (:func:`scara_traj.export.open_bounded`): a device
+    (``/dev/zero``), a folder or a file over :data:`scara_traj.budget.MAX_FILE_BYTES` is refused
+    unread, a pipe is read up to that many bytes; a CSV is read a line at a time, at most
+    :data:`scara_traj.budget.MAX_SAMPLES` rows.
+
     Raises:
         ExportError: naming the file, when it cannot be read or is not a trajectory file of
-            either format (a missing column, a row that is not numbers, no samples, a
-            non-finite value, time running backwards).
+            either format (too large, a missing column, a row that is not numbers, a magnet
+            that is not 0/1, no samples, a non-finite value, time running backwards).
     """
     name = os.fspath(path)
     p = Path(name)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ExportError(name, "does not exist") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise ExportError(name, f"cannot be read ({type(err).__name__})") from None
-    if not text.strip():
-        raise ExportError(name, "is empty")
-    if _file_format(p, text) == "json":
-        return read_json(text, name)
-    samples, meta = read_csv_with_metadata(p)
+    with open_bounded(name) as f:
+        if _file_format(p, f) == "json":
+            text = f.text()
+            if not text.strip():
+                raise ExportError(name, "is empty")
+            return read_json(text, name)
+        samples, meta = read_csv_with_metadata(f)  # "is empty" for blank lines only
     return SampledFile(name, "csv", samples, meta)
 
 
@@ -318,8 +323,14 @@ class CheckReport:
 
     @property
     def ok(self) -> bool:
-        """True when no rule is broken."""
+        """True when no rule is broken at the file's samples."""
         return not self.violations
+
+    @property
+    def coarse(self) -> bool:
+        """True when a step is longer than :data:`MAX_STEP_S`: the rules hold at the samples,
+        but the motion between them is not verified (the validator samples at 1 kHz)."""
+        return self.max_step_s > MAX_STEP_S * (1 + REL_TOL)
 
 
 def _shifted(v: LimitViolation, dt_s: float) -> LimitViolation:
@@ -331,7 +342,7 @@ def _shifted(v: LimitViolation, dt_s: float) -> LimitViolation:
 def check_samples(
     work: Workcell, samples: Samples, limits: LimitSet, method: str, jerk_limited: bool
 ) -> CheckReport:
-    """Check a file's samples against every rule of the validator, and the 1 kHz rate.
+    """Check a file's samples against every rule of the validator (the step is reported).
 
     Args:
         work: Robot and cell the file is checked in.
@@ -350,15 +361,7 @@ def check_samples(
         report = validate_samples(traj, s, work, limits)
     t0 = float(samples.t[0])
     violations = [_shifted(v, t0) for v in report.violations]
-    steps = np.diff(s.t)
-    worst = int(np.argmax(steps))
-    max_step = float(steps[worst])
-    if max_step > MAX_STEP_S * (1 + REL_TOL):
-        violations.append(
-            LimitViolation(
-                "sample-rate", None, float(samples.t[worst + 1]), max_step, MAX_STEP_S, "s (step)"
-            )
-        )
+    max_step = float(np.max(np.diff(s.t)))
     return CheckReport(
         tuple(violations),
         len(s.t),

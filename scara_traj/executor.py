@@ -8,6 +8,15 @@ in input order and are the numbers the serial list comprehension gives: every pi
 function of its items (and of the per-process state ``initializer`` builds), whichever
 process computes it.
 
+An interrupted sweep (Ctrl-C, SIGTERM, or any exception unwinding through it) stops at once
+rather than waiting for the pieces under way: the pending pieces are cancelled and the pool's
+worker processes killed (:func:`stop_pool`; on Dask the futures are cancelled), so that the
+command ends within about a second (docs/user-guide.md, conventions).
+
+Each piece also brings back what the reports of its process counted while it ran (a leg
+store's rejected entries, its failed writes: :func:`scara_traj.progress.take_reports`), merged
+into this process's, so that the command tells them whichever process met them.
+
 Lost pieces are recomputed, not lost: on Dask the scheduler reruns the tasks of a worker that
 died (``retries=`` on submission, for tasks that raise); on the local pool a
 :class:`~concurrent.futures.process.BrokenProcessPool` (a worker killed by the OOM killer,
@@ -25,6 +34,7 @@ import hashlib
 import math
 import os
 import pickle
+import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import (
     CancelledError,
@@ -38,9 +48,14 @@ from contextlib import contextmanager
 from typing import Any, TypeVar
 
 from scara_traj.errors import ScaraTrajError
+from scara_traj.progress import merge_reports, take_reports
 
 T = TypeVar("T")
 R = TypeVar("R")
+
+STOP_TIMEOUT_S = 1.0
+"""How long :func:`stop_pool` waits for a terminated worker process to end before it kills it
+[s]."""
 
 CONNECT_TIMEOUT_S = 5.0
 """How long :func:`executor_from_args` waits for a Dask scheduler to answer [s]."""
@@ -75,28 +90,91 @@ def default_workers() -> int:
 
 
 class SerialExecutor(Executor):
-    """An executor that runs every task at once, in this process (``--workers 1``)."""
+    """An executor that runs every task at once, in this process (``--workers 1``).
+
+    A task's exception is delivered through its future; a ``KeyboardInterrupt`` (or another
+    exception that is not an :class:`Exception`) propagates from :meth:`submit` at once."""
 
     def submit(self, fn: Callable[..., R], /, *args: Any, **kwargs: Any) -> Future:  # type: ignore[override]
         future: Future = Future()
         try:
             future.set_result(fn(*args, **kwargs))
-        except BaseException as err:  # noqa: BLE001 (delivered through the future)
+        except Exception as err:  # noqa: BLE001 (delivered through the future)
             future.set_exception(err)
+        # KeyboardInterrupt (Ctrl-C, SIGTERM in the CLI) stops the sweep here and now: kept
+        # in a future, the pieces after it would all run first.
         return future
+
+
+_UNSTOPPABLE = 0
+"""Depth of :func:`finish_before_stop` sections this worker process is in."""
+_STOP_PENDING = False
+"""Whether a SIGTERM arrived inside such a section (the process ends at its end)."""
+
+
+def _on_worker_sigterm(signum: int, frame: object) -> None:
+    global _STOP_PENDING
+    if _UNSTOPPABLE:
+        _STOP_PENDING = True
+        return
+    os._exit(128 + signum)
 
 
 def _quiet_worker() -> None:
     """Worker processes leave Ctrl-C and SIGTERM to the parent: SIGINT ignored (the parent
-    stops the sweep), SIGTERM back to its default (end quietly)."""
+    stops the sweep), SIGTERM ends the process at once, quietly — but only once a
+    :func:`finish_before_stop` section is over."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, _on_worker_sigterm)
+
+
+@contextmanager
+def finish_before_stop() -> Iterator[None]:
+    """A short section (a file's write and rename) that a worker process being stopped
+    (:func:`stop_pool`) completes first: a SIGTERM inside it ends the process at its end, so
+    that no half-written file is left behind. Outside the pools' worker processes (in the
+    CLI's, where a signal unwinds as an exception) it changes nothing."""
+    global _UNSTOPPABLE
+    _UNSTOPPABLE += 1
+    try:
+        yield
+    finally:
+        _UNSTOPPABLE -= 1
+        if not _UNSTOPPABLE and _STOP_PENDING:
+            os._exit(143)  # 128 + SIGTERM
+
+
+def stop_pool(pool: ProcessPoolExecutor, timeout_s: float = STOP_TIMEOUT_S) -> None:
+    """Stop ``pool`` now: cancel its pending work and end its worker processes, the running
+    work with them (SIGTERM, then SIGKILL for a process still alive after ``timeout_s`` [s];
+    a worker of :class:`LocalPool` or :func:`scara_traj.parallel.parallel_map` ends on SIGTERM
+    at once, outside :func:`finish_before_stop`).
+
+    :meth:`~concurrent.futures.Executor.shutdown` waits for the running work to finish, which
+    for a long sweep is a minute of an interrupted command; this does not wait for it. The
+    pool cannot be used afterwards; its futures not done are cancelled or failed
+    (:class:`~concurrent.futures.process.BrokenProcessPool`).
+    """
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in processes:
+        if p.is_alive():
+            p.terminate()
+    deadline = time.monotonic() + timeout_s
+    for p in processes:
+        p.join(max(0.0, deadline - time.monotonic()))
+        if p.is_alive():
+            p.kill()
+            p.join(timeout_s)
 
 
 class LocalPool(Executor):
     """A process pool that can replace itself after a worker died (:meth:`renew`).
+
+    Leaving its ``with`` block through an exception (Ctrl-C included) stops it at once
+    (:meth:`terminate`) instead of waiting for the running pieces.
 
     Args:
         workers: Worker processes (default :func:`default_workers`).
@@ -118,6 +196,17 @@ class LocalPool(Executor):
 
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
         self._pool.shutdown(wait=wait, cancel_futures=cancel_futures)
+
+    def terminate(self) -> None:
+        """Stop now: cancel the pending pieces and end the worker processes
+        (:func:`stop_pool`)."""
+        stop_pool(self._pool)
+
+    def __exit__(self, exc_type: object, exc: object, tb: object) -> None:  # type: ignore[override]
+        if exc_type is None:
+            self.shutdown(wait=True)
+        else:
+            self.terminate()
 
 
 def is_dask_client(executor: object) -> bool:
@@ -179,6 +268,19 @@ def run_piece(
             initializer(*initargs)
             _READY.add(key)
     return [fn(x) for x in piece]
+
+
+def _reported_piece(
+    fn: Callable[[T], R],
+    initializer: Callable[..., Any] | None,
+    initargs: tuple,
+    piece: list[T],
+) -> tuple[list[R], dict[str, Any]]:
+    """:func:`run_piece`, and what this process's reports counted meanwhile
+    (:func:`scara_traj.progress.take_reports`), for the caller to merge: a leg store's
+    rejected entries or failed writes in a worker process are told by the command too."""
+    results = run_piece(fn, initializer, initargs, piece)
+    return results, take_reports()
 
 
 def piece_size(n_items: int, workers: int, per_worker: int = 4) -> int:
@@ -257,33 +359,53 @@ def map_ordered(
             )
     size = chunksize or piece_size(len(items), executor_workers(executor))
     pieces = [items[i : i + size] for i in range(0, len(items), size)]
-    task = functools.partial(run_piece, fn, initializer, initargs)
+    task = functools.partial(_reported_piece, fn, initializer, initargs)
     if is_dask_client(executor):
         results = _dask_map(executor, task, pieces, retries, progress, len(items))
     else:
         results = _executor_map(executor, task, pieces, retries, progress, len(items))
-    return [r for piece in results for r in piece]
+    for _, reports in results:
+        merge_reports(reports)
+    return [r for piece, _ in results for r in piece]
 
 
 def _dask_map(client: Any, task, pieces, retries, progress, total) -> list[list]:
     from distributed import as_completed as dask_completed
 
     futures = client.map(task, pieces, retries=retries, pure=False)
-    if progress is not None:
+    try:
+        # Wait here, not in gather: a Ctrl-C inside gather leaves its tasks on the client's
+        # event loop to fail once the futures are cancelled, each printing a traceback.
         index = {f.key: i for i, f in enumerate(futures)}
         done = 0
-        for f in dask_completed(futures):
+        for f in dask_completed(futures, loop=client.loop):
             if f.status == "error":
-                break
+                break  # gather raises it (the first failing piece in input order)
             done += len(pieces[index[f.key]])
-            progress(done, total)
-    try:
+            if progress is not None:
+                progress(done, total)
         return client.gather(futures)
     finally:
+        # Done, failed or interrupted: the cluster drops the tasks still pending or running.
         client.cancel(futures)
 
 
 def _executor_map(executor: Any, task, pieces, retries, progress, total) -> list[list]:
+    fresh: list[LocalPool] = []  # pools made here for lost pieces, stopped here
+    try:
+        results = _resubmitting_map(executor, task, pieces, retries, progress, total, fresh)
+    except BaseException:
+        for pool in fresh:
+            pool.terminate()
+        raise
+    for pool in fresh:
+        pool.shutdown()
+    return results
+
+
+def _resubmitting_map(
+    executor: Any, task, pieces, retries, progress, total, fresh: list[LocalPool]
+) -> list[list]:
     results: list[list | None] = [None] * len(pieces)
     todo = list(range(len(pieces)))
     done = 0
@@ -291,42 +413,45 @@ def _executor_map(executor: Any, task, pieces, retries, progress, total) -> list
         futures = {executor.submit(task, pieces[i]): i for i in todo}
         lost: list[int] = []
         failed: dict[int, BaseException] = {}
-        for f in as_completed(futures):
-            i = futures[f]
-            try:
-                results[i] = f.result()
-            except BrokenProcessPool:
-                lost.append(i)
-                continue
-            except CancelledError:
-                continue
-            except BaseException as err:  # noqa: BLE001 (re-raised below, in input order)
-                failed[i] = err
-                for other in futures:
-                    other.cancel()
-                continue
-            done += len(pieces[i])
-            if progress is not None:
-                progress(done, total)
+        try:
+            for f in as_completed(futures):
+                i = futures[f]
+                try:
+                    results[i] = f.result()
+                except BrokenProcessPool:
+                    lost.append(i)
+                    continue
+                except CancelledError:
+                    continue
+                except Exception as err:  # noqa: BLE001 (re-raised below, in input order)
+                    failed[i] = err
+                    for other in futures:
+                        other.cancel()
+                    continue
+                done += len(pieces[i])
+                if progress is not None:
+                    progress(done, total)
+        except BaseException:
+            # Interrupted (Ctrl-C, SIGTERM) or a failing progress callback: nothing pending
+            # runs any more; the owner of the pool ends the running pieces (LocalPool).
+            for f in futures:
+                f.cancel()
+            raise
         if failed:
             raise failed[min(failed)]
         if not lost:
             return results  # type: ignore[return-value]
         todo = sorted(lost)
         if attempt < retries:
-            executor = _fresh(executor)
+            if isinstance(executor, LocalPool):
+                executor.renew()
+            else:  # a fresh local pool, stopped by _executor_map
+                executor = LocalPool(executor_workers(executor))
+                fresh.append(executor)
     raise SweepError(
         f"{len(todo)} of {len(pieces)} sweep pieces lost: their worker process died "
         f"{retries + 1} times"
     )
-
-
-def _fresh(executor: Any) -> Executor:
-    """The executor to resubmit lost pieces to: the renewed pool, or a fresh local one."""
-    if isinstance(executor, LocalPool):
-        executor.renew()
-        return executor
-    return LocalPool(executor_workers(executor))
 
 
 @contextmanager
@@ -346,7 +471,8 @@ def executor_from_args(
 
     Yields:
         A ``distributed.Client``, a :class:`SerialExecutor` or a :class:`LocalPool`, shut down
-        when the block ends.
+        when the block ends; a block left through an exception (Ctrl-C) stops the local pool
+        at once, its running pieces killed (:meth:`LocalPool.terminate`).
 
     Raises:
         SchedulerError: when ``distributed`` is missing or the scheduler does not answer.
@@ -382,6 +508,7 @@ __all__ = [
     "CONNECT_TIMEOUT_S",
     "DEFAULT_RETRIES",
     "LocalPool",
+    "STOP_TIMEOUT_S",
     "SchedulerError",
     "SerialExecutor",
     "SweepError",
@@ -389,8 +516,10 @@ __all__ = [
     "executor_from_args",
     "executor_name",
     "executor_workers",
+    "finish_before_stop",
     "is_dask_client",
     "map_ordered",
     "piece_size",
     "run_piece",
+    "stop_pool",
 ]

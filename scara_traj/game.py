@@ -44,6 +44,29 @@ _CELL_OF_CHAR = MappingProxyType(
 _TOKEN_SEPARATORS = re.compile(r"[\s,]+")
 _NO_SCORE = -(10**6)
 
+MAX_CIRCLE_DIGITS = 4
+"""Most characters a circle-number token may have (boards have at most 25 circles). A longer
+token is no circle number and is never handed to ``int``, which refuses a string of more than
+4300 digits (``sys.int_info.default_max_str_digits``)."""
+_SHOWN_TOKEN_CHARS = 40
+
+
+def circle_token(token: str) -> int | None:
+    """The number a transcript or prompt token spells: 1 to :data:`MAX_CIRCLE_DIGITS` ASCII
+    digits; ``None`` for anything else (letters, signs, a longer run of digits). The number is
+    not checked against the board (0 and 10 come back as such)."""
+    if token.isascii() and token.isdigit() and len(token) <= MAX_CIRCLE_DIGITS:
+        return int(token)
+    return None
+
+
+def shown_token(token: str) -> str:
+    """``repr`` of a token for a one-line message; a token of more than 40 characters is cut
+    to its first 30, ``…`` and its length (a 5000-digit token stays readable)."""
+    if len(token) <= _SHOWN_TOKEN_CHARS:
+        return repr(token)
+    return f"{token[:30]!r}… ({len(token)} characters)"
+
 
 def _check_size(size: object) -> int:
     """Returns ``size`` if it is a supported board size, else raises."""
@@ -429,11 +452,13 @@ def parse_transcript(text: str, size: int = 3) -> tuple[int, ...]:
         tokens.extend((token, line_number) for token in _TOKEN_SEPARATORS.split(content) if token)
     moves = []
     for index, (token, line_number) in enumerate(tokens, 1):
-        if not (token.isascii() and token.isdigit() and len(token) <= 4 and 1 <= int(token) <= top):
+        number = circle_token(token)
+        if number is None or not 1 <= number <= top:
             raise InvalidMoveError(
-                f"move {index}: {token!r} is not a circle number 1-{top} (line {line_number})"
+                f"move {index}: {shown_token(token)} is not a circle number 1-{top} "
+                f"(line {line_number})"
             )
-        moves.append(int(token))
+        moves.append(number)
     return tuple(moves)
 
 

@@ -9,17 +9,23 @@ chunks, the results come back in input order, and the result equals ``[fn(x) for
 plain values (names, numbers, strings), not objects holding ``MappingProxyType`` such as a
 :class:`~scara_traj.cell.Workcell`. Per-process state that is costly to build (a workcell, a
 move-time matrix) goes through ``initializer``, which runs once in every worker — and once
-here on the serial path, so that both paths see the same state.
+here on the serial path, so that both paths see the same state. The workers ignore Ctrl-C
+(the parent stops the pool, killing them, :func:`scara_traj.executor.stop_pool`), and what
+their reports count (:func:`scara_traj.progress.take_reports`) comes back with the results.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing.context import BaseContext
 from typing import Any, TypeVar
+
+from scara_traj.executor import _quiet_worker, stop_pool
+from scara_traj.progress import merge_reports, take_reports
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -73,7 +79,8 @@ def parallel_map(
     Raises:
         ValueError: for ``workers`` or ``chunksize`` < 1.
         Exception: whatever ``fn`` raised for the first failing item (in input order); the
-            remaining work is cancelled.
+            remaining work is cancelled and the items under way stopped with their worker
+            processes, as on Ctrl-C (:func:`scara_traj.executor.stop_pool`).
     """
     if executor is not None:
         from scara_traj.executor import map_ordered
@@ -107,19 +114,41 @@ def parallel_map(
             progress(1)
         return out
     size = chunksize or chunk_size(len(items), n)
-    with ProcessPoolExecutor(
-        max_workers=n, mp_context=mp_context, initializer=initializer, initargs=initargs
-    ) as pool:
-        try:
-            out = []
-            for r in pool.map(fn, items, chunksize=size):
-                out.append(r)
-                if progress is not None:
-                    progress(1)
-            return out
-        except BaseException:
-            pool.shutdown(wait=True, cancel_futures=True)
-            raise
+    pool = ProcessPoolExecutor(
+        max_workers=n,
+        mp_context=mp_context,
+        initializer=_init_worker,
+        initargs=(initializer, initargs),
+    )
+    try:
+        out = []
+        for r, reports in pool.map(functools.partial(_reported, fn), items, chunksize=size):
+            out.append(r)
+            merge_reports(reports)
+            if progress is not None:
+                progress(1)
+    except BaseException:
+        # A failing item, Ctrl-C or SIGTERM: stop now, the items under way killed with their
+        # workers, rather than wait for them (docs/user-guide.md, conventions).
+        stop_pool(pool)
+        raise
+    pool.shutdown(wait=True)
+    return out
+
+
+def _reported(fn: Callable[[T], R], item: T) -> tuple[R, dict[str, Any]]:
+    """``fn(item)``, and what this worker's reports counted meanwhile
+    (:func:`scara_traj.progress.take_reports`), merged by the caller."""
+    result = fn(item)
+    return result, take_reports()
+
+
+def _init_worker(initializer: Callable[..., Any] | None, initargs: tuple) -> None:
+    """A worker's start: Ctrl-C left to the parent (which stops the pool), then the caller's
+    ``initializer(*initargs)``."""
+    _quiet_worker()
+    if initializer is not None:
+        initializer(*initargs)
 
 
 __all__ = ["chunk_size", "default_workers", "parallel_map"]

@@ -12,13 +12,23 @@ ending in a newline and none joined by carriage returns::
     all games: 100 % (1531008/1531008)
 
 A disabled progress (``scara-traj --quiet``, or ``enabled=False``) writes nothing.
+
+What library code has to tell once a command is over (the leg store's rejected entries, a
+store that cannot be written) it records in a *report* registered here
+(:func:`register_report`): an object that keeps counts in this process and words them as
+lines (:meth:`Report.lines`). The CLI clears the reports when a command starts
+(:func:`reset_reports`) and writes their lines at its end (:func:`report_lines`), unless
+``--quiet``. Work done in worker processes is counted there: the sweeps of
+:mod:`scara_traj.executor` and :mod:`scara_traj.parallel` send each worker's counts back with
+its results (:func:`take_reports` there, :func:`merge_reports` here).
 """
 
 from __future__ import annotations
 
+import importlib
 import sys
 from collections.abc import Iterable, Iterator
-from typing import IO, TypeVar
+from typing import IO, Any, Protocol, TypeVar
 
 T = TypeVar("T")
 
@@ -155,4 +165,79 @@ def progress(
             bar.update()
 
 
-__all__ = ["PLAIN_LINES", "Progress", "progress"]
+class Report(Protocol):
+    """What a report registered with :func:`register_report` does."""
+
+    def take(self) -> Any:
+        """Everything counted so far, as a picklable value, leaving the report empty (None
+        when there is nothing)."""
+
+    def merge(self, taken: Any) -> None:
+        """Add what :meth:`take` returned (in this or another process)."""
+
+    def clear(self) -> None:
+        """Forget everything counted."""
+
+    def lines(self) -> list[str]:
+        """One line per thing to tell (no newline), none when there is nothing."""
+
+
+_REPORTS: dict[str, Report] = {}
+"""The reports of this process by name, ``module:attribute`` (where the report lives)."""
+
+
+def register_report(name: str, report: Report) -> None:
+    """Register ``report`` as ``name``, ``"module:attribute"`` naming where it lives (so that
+    a process that has not imported the module yet can still merge its counts)."""
+    _REPORTS[name] = report
+
+
+def _report(name: str) -> Report:
+    known = _REPORTS.get(name)
+    if known is None:
+        module, _, attr = name.partition(":")
+        known = getattr(importlib.import_module(module), attr)
+        _REPORTS[name] = known
+    return known
+
+
+def take_reports() -> dict[str, Any]:
+    """What every report of this process counted (the non-empty ones), leaving them empty:
+    what a worker process sends back with its results."""
+    taken = {}
+    for name, report in list(_REPORTS.items()):
+        value = report.take()
+        if value is not None:
+            taken[name] = value
+    return taken
+
+
+def merge_reports(taken: dict[str, Any]) -> None:
+    """Add the counts of :func:`take_reports` (from a worker process, or from this one) to
+    this process's reports."""
+    for name, value in taken.items():
+        _report(name).merge(value)
+
+
+def reset_reports() -> None:
+    """Forget what every report counted (a command starts)."""
+    for report in list(_REPORTS.values()):
+        report.clear()
+
+
+def report_lines() -> list[str]:
+    """The lines of every report, in registration order (a command ends)."""
+    return [line for report in list(_REPORTS.values()) for line in report.lines()]
+
+
+__all__ = [
+    "PLAIN_LINES",
+    "Progress",
+    "Report",
+    "merge_reports",
+    "progress",
+    "register_report",
+    "report_lines",
+    "reset_reports",
+    "take_reports",
+]

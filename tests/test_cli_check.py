@@ -8,8 +8,13 @@ with the defaults (docs/errors.md, "Checking a trajectory file").
 
 from __future__ import annotations
 
+import itertools
 import json
+import os
 import re
+import subprocess
+import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +26,7 @@ from scara_traj.cli import main
 from scara_traj.config import load_cell, load_robot
 from scara_traj.cycle import time_cycle
 from scara_traj.data import bundled_path
-from scara_traj.export import CSV_COLUMNS, metadata, to_csv, to_json
+from scara_traj.export import CSV_COLUMNS, metadata, read_csv_with_metadata, to_csv, to_json
 from scara_traj.kinematics import forward
 from scara_traj.trajectory import Samples
 from scara_traj.validate import limit_set
@@ -126,20 +131,32 @@ def test_the_cli_export_checks_valid(tmp_path, capsys) -> None:
     assert code == 0 and lines[0].startswith("valid: ") and "method ruckig" in lines[0]
 
 
-def test_a_coarse_file_breaks_only_the_sample_rate(tmp_path, capsys, exports) -> None:
-    """At 200 Hz every sample-based rule still holds (their bounds scale with the step), but
-    validity needs 1 kHz: exit 1 with the one sample-rate line."""
+def test_a_coarse_file_is_valid_at_its_samples_with_a_note(tmp_path, capsys, exports) -> None:
+    """At 200 Hz every sample-based rule still holds (their bounds scale with the step): exit 0,
+    a note names the step and the summary, last, says "at its samples", coarser than 1 kHz."""
     traj, meta = exports["toppra"]
     path = tmp_path / "coarse.csv"
     path.write_text(to_csv(traj, 200.0, meta), encoding="utf-8")
     code, lines, _ = _check(capsys, path)
-    assert code == 1
-    (v,) = _violations(lines)
-    assert v["rule"] == "sample-rate" and v["joint"] == "-"
+    assert code == 0 and len(lines) == 2
+    assert lines[1].startswith("valid at its samples: ")
     step = float(np.diff(read_trajectory_file(path).samples.t).max())
-    assert 0.004 < step <= 0.005
-    assert float(v["value"]) == pytest.approx(step, rel=1e-5)
-    assert float(v["bound"]) == MAX_STEP_S
+    assert 0.004 < step <= 0.005 and step > MAX_STEP_S
+    assert lines[0].startswith(f"note: steps up to {step * 1e3:.4g} ms, coarser than the 1 kHz")
+
+
+def test_a_coarse_file_still_breaks_its_rules(tmp_path, capsys, exports) -> None:
+    """A coarse file is checked like any other: a raised velocity is a violation (exit 1)."""
+    traj, meta = exports["seed"]
+    s = to_csv(traj, 200.0, meta).splitlines()
+    path = tmp_path / "coarse_bad.csv"
+    rows = [i for i, line in enumerate(s) if line and line[0].isdigit()]
+    cells = s[rows[len(rows) // 2]].split(",")
+    cells[5] = repr(float(cells[5]) + 50.0)  # qd1 far over J1's velocity bound
+    s[rows[len(rows) // 2]] = ",".join(cells)
+    path.write_text("\n".join(s) + "\n", encoding="utf-8")
+    code, lines, _ = _check(capsys, path)
+    assert code == 1 and any(v["rule"] == "velocity" for v in _violations(lines))
 
 
 def test_a_file_shifted_in_time_reports_its_own_times(tmp_path, capsys, exports) -> None:
@@ -492,6 +509,204 @@ def test_a_pawn_carried_from_the_first_sample(tmp_path, capsys, exports) -> None
     assert code == 0, lines
 
 
+# --------------------------------------------------------------------------- bounded reading
+
+
+@pytest.mark.parametrize("value", ["0.5", "7", "-1", "2", "nan", "inf", "1e-9"])
+def test_a_magnet_that_is_not_0_or_1_is_exit_2(
+    tmp_path, monkeypatch, capsys, good_csv, value
+) -> None:
+    """As the JSON reader refuses a magnet that is not true/false (or 0/1), so does the CSV one:
+    the file, the line, the sample and the value named."""
+    monkeypatch.chdir(tmp_path)
+    row = good_csv.splitlines()[_data_line(good_csv, 2)].split(",")
+    row[-1] = value
+    Path("bad.csv").write_text(_edit(good_csv, 2, ",".join(row)), encoding="utf-8")
+    msg = _one_error_line(*_check(capsys, "bad.csv"))
+    line = _data_line(good_csv, 2) + 1
+    want = f"bad.csv line {line} (sample 3) has a magnet of {value!r}: it must be 0 (off) or 1 (on)"
+    assert msg == want
+    samples, _ = read_csv_with_metadata(good_csv)
+    doc = {
+        "samples": {
+            "t": samples.t.tolist(),
+            "q": samples.q.tolist(),
+            "qd": samples.qd.tolist(),
+            "qdd": samples.qdd.tolist(),
+            "magnet": [float(m) for m in samples.magnet],
+        }
+    }
+    doc["samples"]["magnet"][2] = float(value)
+    Path("bad.json").write_text(json.dumps(doc), encoding="utf-8")
+    msg = _one_error_line(*_check(capsys, "bad.json"))
+    assert msg == "bad.json has samples.magnet that are not all true/false (or 0/1)"
+
+
+@pytest.mark.parametrize("value", ["0", "1", "0.0", "1.0", "1e0", "-0"])
+def test_a_magnet_of_0_or_1_in_any_spelling_is_read(tmp_path, capsys, good_csv, value) -> None:
+    text = good_csv
+    for k in range(3):
+        row = text.splitlines()[_data_line(text, k)].split(",")
+        row[-1] = value
+        text = _edit(text, k, ",".join(row))
+    path = tmp_path / "ok.csv"
+    path.write_text(text, encoding="utf-8")
+    assert read_trajectory_file(path).samples.magnet[0] == (float(value) == 1.0)
+
+
+@pytest.mark.parametrize("device", ["/dev/zero", "/dev/null", "/dev/urandom"])
+def test_a_device_is_refused_unread(capsys, device) -> None:
+    if not os.path.exists(device):
+        pytest.skip(f"no {device}")
+    msg = _one_error_line(*_check(capsys, device))
+    assert msg == f"{device} is not a regular file (a character device): give a CSV or JSON file"
+
+
+def test_dev_zero_under_a_memory_limit_is_one_line_not_a_memory_error(tmp_path) -> None:
+    """``ulimit -v 2000000; scara-traj check /dev/zero`` was a MemoryError traceback."""
+    import resource
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (2_000_000 * 1024, 2_000_000 * 1024))
+
+    run = subprocess.run(
+        [sys.executable, "-m", "scara_traj", "check", "/dev/zero"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        preexec_fn=limit,
+        cwd=tmp_path,
+    )
+    assert run.returncode == 2 and run.stdout == "", run
+    assert run.stderr == (
+        "scara-traj: error: /dev/zero is not a regular file (a character device): give a CSV "
+        "or JSON file\n"
+    )
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_file_over_the_byte_cap_is_refused_from_its_size(tmp_path, capsys) -> None:
+    from scara_traj.budget import MAX_FILE_BYTES, MAX_FILE_BYTES_PER_SAMPLE, MAX_SAMPLES
+
+    assert MAX_FILE_BYTES == MAX_SAMPLES * MAX_FILE_BYTES_PER_SAMPLE
+    path = tmp_path / "big.csv"
+    with open(path, "wb") as f:  # sparse: no disk used, and nothing of it may be read
+        f.truncate(MAX_FILE_BYTES + 1_000_000)
+    msg = _one_error_line(*_check(capsys, path))
+    assert msg == (
+        f"{path} is 1,025 MB, over the 1,024 MB a trajectory file may have (the sample "
+        "budget: 2,000,000 samples of at most 512 bytes)"
+    )
+
+
+def test_rows_over_the_sample_budget_are_refused_as_read(
+    tmp_path, monkeypatch, capsys, good_csv
+) -> None:
+    monkeypatch.setattr("scara_traj.export.MAX_SAMPLES", 100)
+    path = tmp_path / "long.csv"
+    path.write_text(good_csv, encoding="utf-8")
+    first = _data_line(good_csv, 0) + 1
+    msg = _one_error_line(*_check(capsys, path))
+    assert msg == (
+        f"{path} holds more than 100 samples, over the sample budget (line {first + 100} is "
+        "sample 101)"
+    )
+
+
+def test_a_csv_is_read_a_line_at_a_time(tmp_path, good_csv) -> None:
+    """The text is never held whole: the peak is about the samples' arrays (it was 6.7 times
+    the file's size)."""
+    import tracemalloc
+
+    lines = good_csv.splitlines()
+    head = [ln for ln in lines if ln.startswith(("t,", "#"))]
+    rows = [ln.split(",") for ln in lines if ln and not ln.startswith(("t,", "#"))]
+    body = [",".join([repr(i * 1e-3), *rows[i % len(rows)][1:]]) for i in range(20_000)]
+    path = tmp_path / "mem.csv"
+    path.write_text("\n".join(head + body) + "\n", encoding="utf-8")
+    tracemalloc.start()
+    try:
+        read_trajectory_file(path)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 2 * path.stat().st_size, (peak, path.stat().st_size)
+
+
+def _feed_fifo(path: Path, chunks) -> threading.Thread:
+    """A writer thread feeding a named pipe until the chunks end or the reader leaves."""
+
+    def write() -> None:
+        try:
+            with open(path, "wb") as f:
+                for chunk in chunks:
+                    f.write(chunk)
+        except BrokenPipeError:
+            pass
+
+    thread = threading.Thread(target=write, daemon=True)
+    thread.start()
+    return thread
+
+
+def _endless(chunk: bytes):
+    while True:
+        yield chunk
+
+
+@pytest.mark.parametrize(
+    ("feed", "samples", "cap_bytes", "message"),
+    [
+        ("zeros", 1000, 10**6, "is not a scara-traj CSV: line 1 is longer than 65,536 bytes"),
+        (
+            "newlines",
+            1000,
+            10**7,
+            "is not a scara-traj CSV: more than 1,000 of its first 1,001 lines are blank, "
+            "comments or the header",
+        ),
+        (
+            "comments",
+            10**6,
+            10**6,
+            "holds more than the 1 MB a trajectory file may have (the sample budget: "
+            "1,000,000 samples of at most 512 bytes)",
+        ),
+    ],
+)
+def test_an_endless_pipe_is_refused_as_read(
+    tmp_path, monkeypatch, capsys, good_csv, feed, samples, cap_bytes, message
+) -> None:
+    """A pipe (``<(cmd)``, ``/dev/stdin``) is read, but no further than the budget allows:
+    ``<(cat /dev/zero)``, ``<(yes "")``, endless comments (budgets lowered to be quick)."""
+    monkeypatch.setattr("scara_traj.export.MAX_SAMPLES", samples)
+    monkeypatch.setattr("scara_traj.export.MAX_FILE_BYTES", cap_bytes)
+    path = tmp_path / "pipe"
+    os.mkfifo(path)
+    header = good_csv.split("\n", 1)[0].encode() + b"\n"
+    chunks = {
+        "zeros": _endless(b"\0" * 65536),
+        "newlines": _endless(b"\n" * 65536),
+        "comments": itertools.chain([header], _endless(b"# a comment line\n" * 1000)),
+    }[feed]
+    thread = _feed_fifo(path, chunks)
+    msg = _one_error_line(*_check(capsys, path))
+    thread.join(timeout=10)
+    assert msg == f"{path} {message}"
+
+
+def test_a_finite_pipe_is_checked_like_its_file(tmp_path, capsys, good_csv) -> None:
+    path = tmp_path / "pipe"
+    os.mkfifo(path)
+    thread = _feed_fifo(path, [good_csv.encode()])
+    code, lines, err = _check(capsys, path)
+    thread.join(timeout=10)
+    file = tmp_path / "same.csv"
+    file.write_text(good_csv, encoding="utf-8")
+    assert (code, err) == (0, "")
+    assert lines == _check(capsys, file)[1]
+
+
 # --------------------------------------------------------------------------- the page
 
 
@@ -501,6 +716,8 @@ DOCUMENTED = (
     "bad.csv sample 4 has a qd that is not a finite number",
     "x.json has no samples.q",
     "mine.csv names robot 'my_scara', which is not a bundled config: give --robot FILE",
+    "/dev/zero is not a regular file (a character device): give a CSV or JSON file",
+    "x.json has samples.magnet that are not all true/false (or 0/1)",
 )
 """Messages of docs/errors.md's check section, each reproduced by a test above."""
 
@@ -511,5 +728,5 @@ def test_the_check_section_is_documented() -> None:
     section = text.split("## Checking a trajectory file (`check`)")[1].split("\n## ")[0]
     for message in DOCUMENTED:
         assert f"`{message}`" in section, message
-    for rule in ("sample-rate", "consistency", "magnet-position", "magnet-rest"):
+    for rule in ("at its samples", "consistency", "magnet-position", "magnet-rest"):
         assert rule in section

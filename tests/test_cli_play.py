@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import sys
 
 import pytest
 
@@ -211,3 +212,38 @@ def test_no_preposition_prints_the_reactive_latency(play):
 def test_piped_game_prints_a_latency_per_move(play):
     code, out, _ = play("--method", "seed", stdin="5\n1\nq\n")
     assert code == 0 and len(_latencies(out)) == 2
+
+
+@pytest.mark.parametrize(
+    "token",
+    [
+        "5" * 5000,  # over int()'s 4300-digit limit: was a ValueError traceback
+        "5" * (sys.int_info.default_max_str_digits + 1),
+        "99999",  # more digits than any circle number has
+        "00005",
+    ],
+)
+def test_a_huge_digit_token_is_not_a_circle_at_the_prompt(play, token):
+    code, out, err = play("--method", "seed", stdin=f"{token}\n5\nq\n")
+    assert code == 0 and err == "" and "Traceback" not in out
+    bad = [line for line in out.splitlines() if "invalid move:" in line]
+    assert len(bad) == 1, bad
+    assert bad[0].endswith("is not a circle number 1-9 (q quits); try again")
+    assert len(bad[0]) < 200  # the token is shown cut, not 5000 digits long
+    assert "robot: s1,1 → c5 (player 1)" in out  # asked again, and played
+
+
+@pytest.mark.parametrize("how", ["--moves", "--moves-file"])
+def test_a_huge_digit_token_in_a_transcript_is_one_line(play, tmp_path, how):
+    moves = "5 " + "5" * 5000
+    if how == "--moves-file":
+        path = tmp_path / "moves.txt"
+        path.write_text(moves + "\n", encoding="utf-8")
+        moves = str(path)
+    code, out, err = play(how, moves)
+    assert code == 2 and out == ""
+    line = one_line(err)
+    assert line.startswith(
+        "scara-traj: error: move 2: '555555555555555555555555555555'… (5000 characters) is "
+        "not a circle number 1-9 (line 1)"
+    )

@@ -4,8 +4,13 @@ recomputed (a dead pool worker, a dead Dask worker), an unreachable scheduler re
 from __future__ import annotations
 
 import functools
+import multiprocessing
 import os
+import signal
+import threading
+import time
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import pytest
 
@@ -15,9 +20,12 @@ from scara_traj.executor import (
     SerialExecutor,
     SweepError,
     executor_from_args,
+    finish_before_stop,
     map_ordered,
+    stop_pool,
 )
 from scara_traj.parallel import parallel_map
+from scara_traj.progress import register_report, report_lines
 
 
 def _square(x: int) -> int:
@@ -198,3 +206,184 @@ def test_prefill_gives_the_same_legs_on_the_pool_and_a_dask_cluster():
         assert _prefilled(client) == pool
         # The legs were timed on the cluster's workers (their per-process caches exist).
         assert any(client.run(_worker_caches).values())
+
+
+# --------------------------------------------------------------------------- stopped at once
+
+LONG_S = 60.0
+"""How long one piece of the interrupted sweeps below would take [s]."""
+
+
+def _long(x: int) -> int:
+    time.sleep(LONG_S)
+    return x
+
+
+def _interrupt_after(delay_s: float, before=None) -> threading.Timer:
+    """Ctrl-C in this process in ``delay_s`` (``before()`` called first): a real SIGINT to
+    the main thread, which interrupts its wait for the pieces."""
+
+    def fire() -> None:
+        if before is not None:
+            before()
+        signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+
+    timer = threading.Timer(delay_s, fire)
+    timer.start()
+    return timer
+
+
+def _eventually(condition, timeout_s: float = 10.0) -> bool:
+    """Whether ``condition()`` holds within ``timeout_s`` (a process's end is seen by its
+    parent a moment after it happens; a loaded machine makes that moment longer)."""
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
+
+
+@pytest.mark.skipif(not hasattr(signal, "pthread_kill"), reason="needs pthread_kill")
+def test_an_interrupted_sweep_kills_its_pool_at_once():
+    """Ctrl-C while two pool workers run 60 s pieces: the block of the pool is left within
+    seconds (the running pieces are not awaited), its workers killed."""
+    workers: list = []
+    started = time.monotonic()
+    with pytest.raises(KeyboardInterrupt), LocalPool(2) as pool:
+        _interrupt_after(1.0, lambda: workers.extend(pool._pool._processes.values()))
+        map_ordered(_long, range(4), pool, chunksize=1)
+    assert time.monotonic() - started < LONG_S / 3
+    assert len(workers) == 2
+    assert _eventually(lambda: not any(p.is_alive() for p in workers))
+
+
+@pytest.mark.skipif(not hasattr(signal, "pthread_kill"), reason="needs pthread_kill")
+def test_an_interrupted_map_stops_its_own_pool_and_parallel_maps_too():
+    for run in (
+        lambda: map_ordered(_long, range(4), workers=2, chunksize=1),
+        lambda: parallel_map(_long, range(4), workers=2, chunksize=1),
+    ):
+        started = time.monotonic()
+        with pytest.raises(KeyboardInterrupt):
+            _interrupt_after(1.0)
+            run()
+        assert time.monotonic() - started < LONG_S / 3
+        assert _eventually(lambda: multiprocessing.active_children() == [])  # none left running
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not hasattr(signal, "pthread_kill"), reason="needs pthread_kill")
+def test_an_interrupted_dask_sweep_cancels_its_tasks():
+    """On a cluster whose client is not the default one (as the CLI makes it), a sweep runs
+    and, on Ctrl-C, stops at once, its tasks dropped by the scheduler (one line from the
+    CLI, no tracebacks of the client's event loop)."""
+    distributed = pytest.importorskip("distributed")
+    with (
+        distributed.LocalCluster(
+            n_workers=1,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+        ) as cluster,
+        distributed.Client(cluster, set_as_default=False) as client,
+    ):
+        assert map_ordered(_square, range(5), client, chunksize=1) == [0, 1, 4, 9, 16]
+        started = time.monotonic()
+        with pytest.raises(KeyboardInterrupt):
+            _interrupt_after(2.0)
+            map_ordered(_long, range(4), client, chunksize=1)
+        assert time.monotonic() - started < LONG_S / 3
+        deadline = time.monotonic() + 30
+        while any(client.processing().values()):
+            assert time.monotonic() < deadline, client.processing()
+            time.sleep(0.1)
+
+
+def _interrupt_on_two(x: int, seen: list[int]) -> int:
+    seen.append(x)
+    if x == 2:
+        raise KeyboardInterrupt
+    return x
+
+
+def test_a_serial_sweep_stops_at_the_interrupt():
+    """In this process, Ctrl-C in a piece stops the sweep there (it is not kept in the
+    piece's future while every later piece runs)."""
+    seen: list[int] = []
+    with pytest.raises(KeyboardInterrupt), SerialExecutor() as ex:
+        map_ordered(functools.partial(_interrupt_on_two, seen=seen), range(8), ex, chunksize=1)
+    assert seen == [0, 1, 2]
+
+
+def _write_slowly(path: str) -> None:
+    with finish_before_stop():
+        Path(path).write_text("started")
+        time.sleep(1.5)
+        Path(path).write_text("whole")
+
+
+def test_a_stopped_worker_finishes_its_write_first(tmp_path):
+    """stop_pool's SIGTERM ends a worker at once, but not inside finish_before_stop (a leg
+    store's write and rename): it ends right after it, leaving no half-written file."""
+    marker = tmp_path / "entry"
+    pool = LocalPool(1)
+    future = pool.submit(_write_slowly, str(marker))
+    deadline = time.monotonic() + 60
+    while not marker.exists():
+        assert time.monotonic() < deadline
+        time.sleep(0.01)
+    stop_pool(pool._pool, timeout_s=30)
+    assert marker.read_text() == "whole"
+    assert _eventually(future.done)  # failed by the pool's manager thread, which notices later
+
+
+# --------------------------------------------------------------------------- reports come back
+
+
+class _Tally:
+    """A report counting calls of _counted, in whichever process."""
+
+    def __init__(self) -> None:
+        self.n = 0
+
+    def take(self) -> int | None:
+        n, self.n = self.n, 0
+        return n or None
+
+    def merge(self, taken: int | None) -> None:
+        self.n += taken or 0
+
+    def clear(self) -> None:
+        self.n = 0
+
+    def lines(self) -> list[str]:
+        return [f"tally: {self.n}"] if self.n else []
+
+
+TALLY = _Tally()
+register_report(f"{__name__}:TALLY", TALLY)
+
+
+def _counted(x: int) -> int:
+    TALLY.n += 1
+    return x
+
+
+def test_what_the_workers_report_comes_back():
+    """Every piece's counts reach this process's report, once, on every executor."""
+    items = list(range(9))
+    runs = [
+        lambda: map_ordered(_counted, items, workers=2, chunksize=2),
+        lambda: parallel_map(_counted, items, workers=2, chunksize=2),
+        lambda: map_ordered(_counted, items, workers=1),
+    ]
+    with ThreadPoolExecutor(2) as ex:
+        runs.append(lambda: map_ordered(_counted, items, ex, chunksize=2))
+        for run in runs:
+            TALLY.clear()
+            assert run() == items
+            assert TALLY.n == len(items)
+            assert f"tally: {len(items)}" in report_lines()
+    TALLY.clear()

@@ -184,6 +184,43 @@ def test_read_csv_rejects_other_headers():
         read_csv("# only: 1\n\n")
 
 
+@pytest.mark.parametrize("value", ["0.5", "7", "nan", "-1"])
+def test_read_csv_refuses_a_magnet_that_is_not_0_or_1(tmp_path, traj, value):
+    lines = to_csv(traj, 20).splitlines()
+    cells = lines[3].split(",")  # the header, the units line, then samples 1, 2 ...
+    cells[-1] = value
+    lines[3] = ",".join(cells)
+    text = "\n".join(lines) + "\n"
+    path = tmp_path / "mag.csv"
+    path.write_text(text, encoding="utf-8")
+    want = f"line 4 (sample 2) has a magnet of '{value}': it must be 0 (off) or 1 (on)"
+    with open(path, encoding="utf-8") as f:
+        for source, name in ((path, str(path)), (text, "<CSV text>"), (f, str(path))):
+            with pytest.raises(ExportError, match=re.escape(f"{name} {want}")):
+                read_csv(source)
+
+
+def test_read_csv_bounds_what_it_reads(tmp_path, traj, monkeypatch):
+    import io
+
+    from scara_traj.export import MAX_LINE_CHARS, open_bounded
+
+    long_line = "# " + "x" * MAX_LINE_CHARS + "\n"
+    with pytest.raises(ExportError, match="line 2 is longer than 65,536 characters"):
+        read_csv(io.StringIO(to_csv(traj, 20).replace("\n", "\n" + long_line, 1)))
+    with pytest.raises(ExportError, match="is not a regular file"):
+        read_csv("/dev/zero")
+    monkeypatch.setattr("scara_traj.export.MAX_SAMPLES", 5)
+    with pytest.raises(ExportError, match="holds more than 5 samples"):
+        read_csv(to_csv(traj, 20))
+    path = tmp_path / "run.csv"
+    path.write_text(to_csv(traj, 20), encoding="utf-8")
+    with open_bounded(str(path)) as f:  # the reader takes an opened bounded file too
+        assert f.head().startswith("t,q1")
+        with pytest.raises(ExportError, match="holds more than 5 samples"):
+            read_csv(f)
+
+
 @pytest.mark.parametrize("rate", [0.0, math.nan, -5.0, math.inf])
 def test_bad_rate_raises(traj, meta, rate):
     with pytest.raises(InvalidMoveError):

@@ -120,7 +120,9 @@ def _assert_clean(code: int, out: str, err: str) -> None:
     else:
         assert err == "", err
         last = out.splitlines()[-1]
-        assert last.startswith("valid: " if code == 0 else "invalid: "), out
+        assert last.startswith(
+            ("valid: ", "valid at its samples: ") if code == 0 else "invalid: "
+        ), out
 
 
 @FUZZ
@@ -147,3 +149,26 @@ def test_random_bytes_are_refused_in_one_line(content: bytes, name: str) -> None
 def test_the_unmutated_export_is_valid(fmt: str) -> None:
     code, out, err = _run_check(f"run.{fmt}", TEXTS[fmt].encode())
     assert code == 0 and out.startswith("valid: "), out + err
+
+
+@settings(FUZZ, max_examples=examples(40))
+@given(
+    st.floats(allow_nan=True, allow_infinity=True).filter(lambda v: v not in (0.0, 1.0)),
+    st.integers(0, 10**6),
+)
+def test_a_magnet_that_is_not_0_or_1_is_refused_in_csv_as_in_json(value: float, k: int) -> None:
+    """Any magnet value but 0 and 1, in any row: the CSV reader refuses it as the JSON one
+    does (it was read as on above 0.5)."""
+    lines = TEXTS["csv"].splitlines()
+    rows = [i for i, line in enumerate(lines) if line[:1].isdigit()]
+    i = rows[k % len(rows)]
+    lines[i] = lines[i].rsplit(",", 1)[0] + f",{value!r}"
+    code, out, err = _run_check("run.csv", ("\n".join(lines) + "\n").encode())
+    _assert_clean(code, out, err)
+    assert code == 2
+    assert f"run.csv line {i + 1} (sample {rows.index(i) + 1}) has a magnet of " in err, err
+    doc = json.loads(TEXTS["json"])
+    doc["samples"]["magnet"][rows.index(i)] = value
+    code, out, err = _run_check("run.json", json.dumps(doc).encode())
+    _assert_clean(code, out, err)
+    assert "run.json has samples.magnet that are not all true/false (or 0/1)" in err, err

@@ -16,7 +16,14 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from scara_traj.errors import InvalidMoveError
-from scara_traj.game import SIZES, Board, parse_transcript, replay
+from scara_traj.game import (
+    MAX_CIRCLE_DIGITS,
+    SIZES,
+    Board,
+    circle_token,
+    parse_transcript,
+    replay,
+)
 
 FUZZ = settings(max_examples=examples(300), deadline=None)
 
@@ -173,3 +180,21 @@ def test_huge_digit_token_is_invalid_move() -> None:
     digits = sys.int_info.default_max_str_digits + 1
     with pytest.raises(InvalidMoveError, match="move 2"):
         parse_transcript("5 " + "1" * digits)
+
+
+@FUZZ
+@given(st.integers(0, 2 * sys.int_info.default_max_str_digits), st.sampled_from("0159"))
+@example(sys.int_info.default_max_str_digits + 1, "5")
+def test_a_run_of_digits_of_any_length_is_a_circle_or_refused_in_short(n: int, digit: str):
+    """``circle_token`` never hands more than 4 digits to ``int`` (which refuses 4300+), and
+    the message shows a long token cut, so it stays one short line."""
+    token = digit * n
+    number = circle_token(token)
+    assert number == (int(token) if 1 <= n <= MAX_CIRCLE_DIGITS else None)
+    try:
+        moves = parse_transcript(f"5 {token}")
+    except InvalidMoveError as err:
+        assert "\n" not in str(err) and len(str(err)) < 120, str(err)
+        assert f"({n} characters)" in str(err) or n <= 40
+        return
+    assert moves == ((5, number) if n else (5,))

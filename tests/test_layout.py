@@ -132,7 +132,7 @@ def test_an_optimised_cell_loads_reaches_and_plays_a_valid_game(tmp_path):
         res = optimise_layout(
             ROBOT, CELL, spec, "seed", evaluations=20, seed=3, executor=ex, exact=False
         )
-    assert res.evaluations == 21  # two generations of 10, and the seed
+    assert res.evaluations == 20  # two generations of 10 (the seed evaluated besides)
     path = tmp_path / "cell_opt.yaml"
     path.write_text(cell_yaml(res.cell))
     cell = load_cell(path)  # the loader's own spacing check passes
@@ -148,6 +148,64 @@ def test_an_optimised_cell_loads_reaches_and_plays_a_valid_game(tmp_path):
     timed = time_cycle(work, [5, 1, 9, 3, 7], "toppra", limits, "optimal", "optimal")
     assert_valid(timed.part("both"), work, limits)
     assert timed.sort is not None and len(timed.plan.sort_jobs) == 5
+
+
+def _stub_search(monkeypatch) -> list[tuple[float, ...]]:
+    """Cheap stand-ins for the leg timing of every evaluation and of the figures (what is
+    tested is the counting); returns the list of the vectors evaluated, in order."""
+    from scara_traj.layout import optimise
+    from scara_traj.layout.evaluate import Evaluation, Figures
+
+    fig = Figures(10.0, 11.0, 5.0, 5.0, 0.6, 0.25, 0.1, 0.25, False)
+    seen: list[tuple[float, ...]] = []
+
+    def evaluate(x: tuple[float, ...]) -> Evaluation:
+        seen.append(x)
+        return Evaluation(10.0 + 1e-3 * float(np.sum(np.square(x))), True, "", fig)
+
+    monkeypatch.setattr(optimise, "evaluate_vector", evaluate)
+    monkeypatch.setattr(optimise, "init_search", lambda *args: None)
+    monkeypatch.setattr(optimise, "estimate_figures", lambda *args, **kw: fig)
+    monkeypatch.setattr(optimise, "exact_figures", lambda cells, *args, **kw: [fig] * len(cells))
+    return seen
+
+
+@pytest.mark.parametrize(("budget", "generations"), [(10, 1), (13, 2), (20, 2)])
+def test_the_evaluations_reported_are_the_budget(monkeypatch, budget, generations):
+    """``--evaluations N`` evaluates N candidates and says N (it said N + 1: the input cell's
+    evaluation was counted); the input cell is evaluated once besides, with the first
+    generation; a budget that is not whole generations cuts the last one."""
+    seen = _stub_search(monkeypatch)
+    spec = LayoutSpec("rows", reach_table(ROBOT, CELL))
+    calls: list[tuple[int, int]] = []
+    with SerialExecutor() as ex:
+        res = optimise_layout(
+            ROBOT,
+            CELL,
+            spec,
+            "seed",
+            evaluations=budget,
+            executor=ex,
+            exact=False,
+            progress=lambda done, total, best: calls.append((done, total)),
+        )
+    assert res.evaluations == budget and res.generations == generations
+    assert calls[0] == (10, budget) and calls[-1] == (budget, budget) and len(calls) == generations
+    assert len(seen) == budget + 1  # the candidates, and the input cell's layout
+    np.testing.assert_array_equal(seen[10], build_space(CELL, spec).seed)
+
+
+def test_the_cli_reports_the_evaluations_asked_for(monkeypatch, capsys, tmp_path):
+    import json
+
+    _stub_search(monkeypatch)
+    doc = tmp_path / "layout.json"
+    args = ["layout", "--method", "seed", "--evaluations", "10", "--workers", "1"]
+    assert main([*args, "--json", str(doc)]) == 0
+    out, err = capsys.readouterr()
+    assert "cobra_s350: 10 evaluations (1 generations) and the input cell's, " in out
+    assert "layout cobra_s350: 10/10 evaluations" in err
+    assert json.loads(doc.read_text())["evaluations"] == 10
 
 
 def test_bad_requests_are_one_line_exit_2(capsys):

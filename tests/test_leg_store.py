@@ -347,3 +347,143 @@ def test_cli_cache_and_no_cache_exclude_each_other(tmp_path, capsys):
     args = ["export", "--moves", "5", "-o", str(tmp_path / "x.csv")]
     assert main([*args, "--cache", str(tmp_path), "--no-cache"]) == 2
     assert "not allowed with" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- said, once
+
+
+def _export(tmp_path: Path, *argv: str) -> tuple[int, str]:
+    """``scara-traj [argv…] export`` of a short game with the test method: exit code, CSV."""
+    out = tmp_path / "game.csv"
+    moves = ["--moves", "5 1 9", "--method", STORED, "-o", str(out)]
+    pre = [a for a in argv if a == "-q"]
+    code = main([*pre, "export", *moves, *(a for a in argv if a != "-q")])
+    return code, out.read_text() if code == 0 else ""
+
+
+def _store_lines(err: str) -> list[str]:
+    return [line for line in err.splitlines() if "leg store" in line]
+
+
+@pytest.fixture
+def reference_csv(tmp_path_factory) -> str:
+    """The game's CSV timed without any store."""
+    code, text = _export(tmp_path_factory.mktemp("reference"), "--no-cache")
+    assert code == 0
+    return text
+
+
+def test_cli_says_once_that_the_store_cannot_be_written(tmp_path, capsys, reference_csv):
+    """The store's folder cannot be made (its parent is a file; chmod does not stop root):
+    one line at the end, written by the CLI although the legs were timed, and their writes
+    failed, in worker processes; nothing under -q; the results unchanged."""
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    store = blocker / "store"
+    capsys.readouterr()
+    code, text = _export(tmp_path, "--cache", str(store))
+    assert code == 0 and text == reference_csv
+    assert _store_lines(capsys.readouterr().err) == [
+        f"scara-traj: leg store: {store} cannot be written (NotADirectoryError): legs are not "
+        "kept, every run recomputes them"
+    ]
+    code, text = _export(tmp_path, "-q", "--cache", str(store))
+    assert code == 0 and text == reference_csv
+    assert capsys.readouterr().err == ""
+
+
+def test_cli_says_once_that_the_disk_is_full(tmp_path, capsys, monkeypatch, reference_csv):
+    import errno
+    import os
+
+    from scara_traj.timing import store as store_mod
+
+    def full(path, text):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(store_mod, "_write_atomic", full)  # the forked workers' too
+    capsys.readouterr()
+    code, text = _export(tmp_path, "--cache", str(tmp_path / "store"))
+    assert code == 0 and text == reference_csv
+    assert _store_lines(capsys.readouterr().err) == [
+        f"scara-traj: leg store: {tmp_path / 'store'} cannot be written (OSError: "
+        f"{os.strerror(errno.ENOSPC)}): legs are not kept, every run recomputes them"
+    ]
+    assert not list((tmp_path / "store").glob("*/*.json"))
+
+
+def _make_invalid(path: Path, work, limits) -> bool:
+    """Rewrite the entry at ``path`` twice as fast, its checksum matching: whether the
+    trajectory then fails validation (a leg far from every limit would not)."""
+    from scara_traj.timing.store import payload_checksum
+
+    header, payload = (json.loads(line) for line in path.read_text().splitlines())
+    traj = from_payload(payload)
+    if not all(isinstance(s, PolySegment) for s in traj.segments):
+        return False
+    fast = replace(traj, segments=tuple(_twice_as_fast(s) for s in traj.segments))
+    if validate(fast, work, limits).ok:
+        return False
+    body = json.dumps(to_payload(fast))
+    header["checksum"] = payload_checksum(body)
+    path.write_text(f"{json.dumps(header)}\n{body}\n")
+    return True
+
+
+def _tamper(root: Path, work, limits) -> list[Path]:
+    """One entry truncated, another made invalid (consistent, but breaking a limit)."""
+    entries = sorted(root.glob("*/*.json"))
+    truncated = entries[0]
+    text = truncated.read_text()
+    truncated.write_text(text[: len(text) // 2])
+    invalid = next(p for p in entries[1:] if _make_invalid(p, work, limits))
+    return [truncated, invalid]
+
+
+def test_cli_says_once_how_many_entries_it_rejected(tmp_path, capsys, work, limits, reference_csv):
+    """Two tampered entries: rejected by this process and again by the worker that
+    recomputes each, counted once each, in one line; the entries are overwritten (the next
+    run says nothing) and the results unchanged; nothing under -q."""
+    store = tmp_path / "store"
+    assert _export(tmp_path, "--cache", str(store)) == (0, reference_csv)
+    assert _store_lines(capsys.readouterr().err) == []
+    tampered = _tamper(store, work, limits)
+    code, text = _export(tmp_path, "--cache", str(store))
+    assert code == 0 and text == reference_csv
+    assert _store_lines(capsys.readouterr().err) == [
+        "scara-traj: leg store: 2 entries rejected (1 failed validation, 1 corrupt) and recomputed"
+    ]
+    assert _export(tmp_path, "--cache", str(store)) == (0, reference_csv)
+    assert _store_lines(capsys.readouterr().err) == []  # overwritten by whole, valid entries
+    _make_invalid(tampered[1], work, limits)
+    assert _export(tmp_path, "-q", "--cache", str(store)) == (0, reference_csv)
+    assert capsys.readouterr().err == ""
+
+
+def test_the_report_counts_what_worker_processes_met(work, limits, legs, tmp_path):
+    """prefill's workers write (and fail to write) the legs they time: their counts come back
+    to this process's report; an entry rejected here and in a worker counts once."""
+    from scara_traj.progress import report_lines, reset_reports
+    from scara_traj.timing.store import REPORT
+
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    reset_reports()
+    cache = LegCache(work, STORED, limits, store=blocker / "store")
+    assert cache.prefill(legs, workers=2) == len(legs)
+    assert cache.leg_store.stats.write_errors == 0  # every write failed in a worker
+    assert report_lines() == [
+        f"leg store: {blocker / 'store'} cannot be written (NotADirectoryError): legs are not "
+        "kept, every run recomputes them"
+    ]
+    reset_reports()
+    _fill(work, limits, legs, tmp_path / "good")
+    entry = _entry(work, limits, legs[0], tmp_path / "good")
+    entry.write_text("not json")
+    reset_reports()
+    again = LegCache(work, STORED, limits, store=tmp_path / "good")
+    assert again.prefill(legs, workers=2) == 1  # the rejected leg, timed by a worker
+    assert again.leg_store.stats.rejected == 1 and REPORT.entries_rejected() == 1
+    assert report_lines() == ["leg store: 1 entry rejected (corrupt) and recomputed"]
+    reset_reports()
+    assert report_lines() == []

@@ -10,7 +10,8 @@ line on stderr and exit code 130 or 143 (128 + the signal's number).
 Conventions of every subcommand (docs/user-guide.md): ``--help`` shows every default; ``-o -``
 (or ``--json -``) writes a text output to stdout, the messages then going to stderr; an option
 that has no effect with the others given is refused; ``-q``/``--quiet`` silences the progress
-of long work on stderr.
+of long work on stderr, and the lines the library reports at the end of a command (the leg
+store's rejected entries, a store that cannot be written: :mod:`scara_traj.progress`).
 """
 
 from __future__ import annotations
@@ -115,6 +116,13 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{sub}: {message}" if sub else message)
 
 
+def preload() -> None:
+    """Import every subcommand's module (the heavy imports of the command: CasADi, toppra …),
+    as :func:`build_parser` does; the console script's entry point (:mod:`scara_traj_entry`)
+    does it while it holds the stop signals."""
+    _available()
+
+
 def _available() -> list[tuple[str, object]]:
     mods = []
     for name in SUBCOMMANDS:
@@ -137,7 +145,7 @@ def version() -> str:
         return "unknown"
 
 
-QUIET_HELP = "no progress bars or progress lines on stderr"
+QUIET_HELP = "no progress bars, progress lines or end-of-command notes on stderr"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -171,11 +179,24 @@ class Interrupted(KeyboardInterrupt):
 _STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
+_received: int | None = None
+"""The stop signal this command received (None: none)."""
+
+
 def _on_signal(signum: int, frame: object) -> None:
     # The first signal stops the command; later ones must not interrupt its cleanup.
+    global _received
     for sig in _STOP_SIGNALS:
         signal.signal(sig, signal.SIG_IGN)
+    _received = _received or signum
     raise Interrupted(signum)
+
+
+def _stopped(signum: int) -> int:
+    """The one line of a stopped command on stderr; its exit code, 128 + ``signum``."""
+    word = "terminated" if signum == signal.SIGTERM else "interrupted"
+    print(f"scara-traj: {word}", file=sys.stderr)
+    return 128 + int(signum)
 
 
 def _install_handlers() -> dict[int, object]:
@@ -186,29 +207,56 @@ def _install_handlers() -> dict[int, object]:
     return {sig: signal.signal(sig, _on_signal) for sig in _STOP_SIGNALS}
 
 
+def _tell_reports(args: argparse.Namespace) -> None:
+    """Write the lines of the library's reports (:func:`scara_traj.progress.report_lines`:
+    the leg store's rejected entries, a store that cannot be written) on stderr, once at the
+    end of the command; nothing under ``--quiet``."""
+    from scara_traj.progress import report_lines
+
+    if getattr(args, "quiet", False):
+        return
+    for line in report_lines():
+        print(f"scara-traj: {line}", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (0 success, 2 bad input, 130 SIGINT, 143 SIGTERM)."""
+    """Run the CLI; returns the exit code (0 success, 2 bad input, 130 SIGINT, 143 SIGTERM).
+
+    The console script enters through :func:`scara_traj_entry.main`, which handles SIGINT and
+    SIGTERM from before the first import of the package."""
+    global _received
     os.environ.setdefault("MPLBACKEND", "Agg")
+    _received = None
     previous = _install_handlers()
     try:
+        from scara_traj.progress import reset_reports
+
+        reset_reports()  # what an earlier command of this process counted is not this one's
         args = build_parser().parse_args(argv)
         from scara_traj.cli.common import data_on_stdout
 
         with data_on_stdout(args):
-            return int(args.run(args))
+            code = int(args.run(args))
+        _tell_reports(args)
+        return code
+    except KeyboardInterrupt as stop:
+        return _stopped(int(getattr(stop, "signum", signal.SIGINT)))
     except ScaraTrajError as err:
+        if _received is not None:
+            return _stopped(_received)
         msg = " ".join(str(err).splitlines())  # one line, whatever separators it holds
         print(f"scara-traj: error: {msg}", file=sys.stderr)
         return 2
     except SystemExit as exit_:  # --help and --version exit through argparse
         return exit_.code if isinstance(exit_.code, int) else 0
-    except KeyboardInterrupt as stop:
-        signum = getattr(stop, "signum", signal.SIGINT)
-        word = "terminated" if signum == signal.SIGTERM else "interrupted"
-        print(f"scara-traj: {word}", file=sys.stderr)
-        return 128 + int(signum)
     except BrokenPipeError:
         return 0
+    except Exception:
+        # Raised inside an extension module (an import's initialisation …), the signal's
+        # exception can come out as another one (an ImportError): still the signal's stop.
+        if _received is None:
+            raise
+        return _stopped(_received)
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, signal.SIG_DFL if handler is None else handler)

@@ -1,6 +1,7 @@
 """``scara-traj check FILE``: validate a CSV or JSON trajectory file by the validator's rules.
 
-Exit 0 when the file is a valid trajectory (one summary line), 1 when it is not (one line per
+Exit 0 when the file is a valid trajectory (one summary line, after a note on a step
+coarser than 1 ms, whose motion between samples is not verified), 1 when it is not (one line per
 violation), 2 when it cannot be read or is not a trajectory file (one line on stderr). The
 file's metadata (robot, cell, method, speed, payload) is used unless overridden; a file without
 any is checked with the defaults (docs/errors.md, "Checking a trajectory file").
@@ -141,8 +142,15 @@ def run(args: argparse.Namespace) -> int:
     method, jerk = _method(sampled, args.jerk)
     report = check_samples(work, sampled.samples, limits, method, jerk)
     if report.ok:
+        if report.coarse:
+            print(
+                f"note: steps up to {report.max_step_s * 1e3:.4g} ms, coarser than the 1 kHz "
+                "the validator samples at: the motion between samples is not verified (export "
+                "at --rate 1000 or more to verify it)"
+            )
+        where = " at its samples" if report.coarse else ""
         print(
-            f"valid: {report.samples} samples, {report.duration_s:.4f} s, method {method} "
+            f"valid{where}: {report.samples} samples, {report.duration_s:.4f} s, method {method} "
             f"(jerk {'checked' if jerk else 'not checked'}), speed {limits.speed:g}, payload "
             f"{limits.payload_kg:g} kg, robot {robot.name}, cell {cell.name}"
         )

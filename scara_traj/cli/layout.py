@@ -88,7 +88,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         type=int,
         default=DEFAULT_EVALUATIONS,
         metavar="N",
-        help=f"evaluation budget per robot (default {DEFAULT_EVALUATIONS})",
+        help=f"evaluation budget per robot: candidates evaluated, the input cell besides "
+        f"(default {DEFAULT_EVALUATIONS})",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the search (default 0)")
     p.add_argument(
@@ -253,8 +254,9 @@ def _print_table(cell_name: str, results, where: str) -> None:
         print(line)
     for _, _, res in results:
         print(
-            f"{res.robot}: {res.evaluations} evaluations ({res.generations} generations), "
-            f"{res.wall_s:.0f} s on {where}; per-job vertical time estimated as 4 pure rises"
+            f"{res.robot}: {res.evaluations} evaluations ({res.generations} generations) and "
+            f"the input cell's, {res.wall_s:.0f} s on {where}; per-job vertical time estimated "
+            "as 4 pure rises"
         )
 
 

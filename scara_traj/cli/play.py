@@ -27,7 +27,7 @@ from scara_traj.cli.common import (
     read_transcript_file,
 )
 from scara_traj.errors import InvalidMoveError
-from scara_traj.game import Board, best_move, parse_transcript
+from scara_traj.game import Board, best_move, circle_token, parse_transcript, shown_token
 from scara_traj.latency import MoveLatency, WaitingPointSearch, game_latency
 from scara_traj.tasks import (
     SLOT_POLICIES,
@@ -168,16 +168,19 @@ def _read_circle(board: Board) -> int | None:
         if text.lower() in _QUIT:
             print("quit")
             return None
-        if not (text.isascii() and text.isdigit()):
-            shown = repr(text) if text else "an empty line"
+        # circle_token refuses a run of more than 4 digits before int() could (int refuses
+        # more than 4300 digits): such a token is not a circle number, like any other.
+        circle = circle_token(text)
+        if circle is None:
+            shown = shown_token(text) if text else "an empty line"
             print(f"invalid move: {shown} is not a circle number 1-{top} (q quits); try again")
             continue
         try:
-            board.play(int(text))
+            board.play(circle)
         except InvalidMoveError as err:
             print(f"invalid move: {err}; try again")
             continue
-        return int(text)
+        return circle
 
 
 def _interactive(

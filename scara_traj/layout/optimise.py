@@ -38,7 +38,9 @@ DEFAULT_EVALUATIONS = 200
 """Default evaluation budget of the search (20 generations of 10 for the rows)."""
 
 Progress = Callable[[int, int, float], None]
-"""``progress(evaluations_done, budget, best_objective_s)`` after each generation."""
+"""``progress(evaluations_done, budget, best_objective_s)`` after each generation; the
+evaluations done are the search's candidates, as the budget counts them (the input cell's
+evaluation is not one of them)."""
 
 
 @dataclass(frozen=True)
@@ -56,8 +58,10 @@ class LayoutResult:
         before: Exact figures of the input cell.
         after: Exact figures of the optimised cell.
         search_best_s: The search's estimate of the optimum's objective.
-        evaluations: Candidates evaluated.
-        generations: CMA-ES generations.
+        evaluations: Candidates of the search evaluated: the budget asked for, exactly. The
+            input cell's layout is evaluated besides, once, and is not counted.
+        generations: CMA-ES generations (the last one cut to the budget when the budget is
+            not a whole number of generations).
         wall_s: Wall time of the whole run [s].
         method: Timing method.
         speed: Speed factor.
@@ -134,8 +138,9 @@ def optimise_layout(
         payload_kg: Carried mass (default the pawn's).
         objective: ``mean``, ``worst`` or ``latency`` (the mean pre-positioned latency,
             :data:`~scara_traj.layout.objective.OBJECTIVES`).
-        evaluations: Budget of candidates (at least one generation); the seed layout is
-            evaluated once more, with the first generation.
+        evaluations: Budget of candidates, evaluated exactly (at least one generation; a
+            last generation is cut to what remains of it, and not told to CMA-ES); the seed
+            layout is evaluated once more, with the first generation, outside the budget.
         seed: Seed of the search (the same seed gives the same run on any executor).
         executor: Where the evaluations run (:func:`~scara_traj.executor.map_ordered`).
         progress: Called after every generation.
@@ -176,12 +181,16 @@ def optimise_layout(
     es = cma.CMAEvolutionStrategy(space.seed.tolist(), 1.0, opts)
     es.inject([space.seed.tolist()], force=True)
     best: tuple[float, np.ndarray, Evaluation] | None = None
-    done = generations = 0
+    done = generations = 0  # done: the search's candidates, which the budget counts
     initargs = (robot, cell, spec, method, speed, payload_kg, objective)
-    while generations * popsize + popsize <= evaluations:
+    while done < evaluations:
         xs = es.ask()
+        # The last generation may be cut to the budget: evaluated, never told (the search
+        # ends with it), so a budget of whole generations runs as it always did.
+        xs = xs[: evaluations - done]
         # The seed itself rides along with the first generation (cma's bound handling moves
         # an injected point slightly): the search never returns worse than where it started.
+        # It is the input cell, not a candidate: outside the budget and the count.
         extra = [space.seed] if generations == 0 else []
         evals: list[Evaluation] = map_ordered(
             evaluate_vector,
@@ -191,11 +200,12 @@ def optimise_layout(
             initializer=init_search,
             initargs=initargs,
         )
-        es.tell(xs, [e.objective_s for e in evals[: len(xs)]])
+        if len(xs) == popsize:
+            es.tell(xs, [e.objective_s for e in evals[: len(xs)]])
         for x, e in zip([*xs, *extra], evals, strict=True):
             if e.feasible and (best is None or e.objective_s < best[0]):
                 best = (e.objective_s, np.array(x, float), e)
-        done += len(evals)
+        done += len(xs)
         generations += 1
         if progress is not None:
             progress(done, evaluations, best[0] if best else float("nan"))

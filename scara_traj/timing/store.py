@@ -22,6 +22,13 @@ passes dense validation (:func:`~scara_traj.validate.validate`). Anything else â
 tampered or foreign file â€” counts as a miss: the leg is recomputed and the entry overwritten.
 A store that cannot be written (a read-only folder, a full disk) only costs the recomputation.
 
+Neither passes unsaid: every store of the process counts, in :data:`REPORT`, the entries it
+rejected (by reason) and the writes that failed, in worker processes too (their counts come
+back with their results, :mod:`scara_traj.progress`), and the CLI says so in a line at the end
+of the command (docs/user-guide.md, conventions): ``leg store: 3 entries rejected (failed
+validation) and recomputed``, ``leg store: DIR cannot be written (PermissionError): legs are
+not kept, every run recomputes them``.
+
 Every segment the timing methods make can be stored: a
 :class:`~scara_traj.trajectory.PolySegment` as its breaks and coefficients, a toppra
 :class:`~scara_traj.trajectory.PathSegment` as its grid, path velocities and times with the
@@ -39,6 +46,7 @@ import math
 import os
 import sys
 import tempfile
+import threading
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -376,6 +384,147 @@ class StoreStats:
     write_errors: int = 0
 
 
+UNREADABLE = "unreadable"
+"""A reason of rejection: the entry's file cannot be read."""
+CORRUPT = "corrupt"
+"""A reason of rejection: truncated, not JSON, a wrong checksum, wrong shapes or numbers."""
+FOREIGN = "foreign"
+"""A reason of rejection: another key, package version, format, method or leg."""
+INVALID = "failed validation"
+"""A reason of rejection: a consistent entry whose trajectory fails dense validation."""
+REASONS: tuple[str, ...] = (INVALID, CORRUPT, FOREIGN, UNREADABLE)
+"""Every reason an entry is rejected for, in the order the report words them."""
+
+
+class _Rejected(Exception):
+    """An entry not to be trusted, and why (one of :data:`REASONS`)."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+def _error_name(err: OSError) -> str:
+    """``PermissionError``, or for a plain OSError its message (``No space left on device``)."""
+    if type(err) is not OSError:
+        return type(err).__name__
+    return f"OSError: {err.strerror}" if err.strerror else "OSError"
+
+
+@dataclass
+class _RootCounts:
+    rejected: dict[str, set[str]] = field(default_factory=dict)  # reason -> keys
+    writes: int = 0
+    write_errors: int = 0
+    error: str = ""  # the first write error's name
+
+    def empty(self) -> bool:
+        return not self.rejected and not self.writes and not self.write_errors
+
+
+class StoreReport:
+    """What the leg stores of this process did worth telling, per store folder: the entries
+    rejected (each counted once, by reason, however many processes read it) and the writes
+    done and failed (with the first error's name). Thread-safe; registered with
+    :func:`scara_traj.progress.register_report` (the CLI writes :meth:`lines` at the end of a
+    command). The one instance is :data:`REPORT`."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._roots: dict[str, _RootCounts] = {}
+
+    def _counts(self, root: Path) -> _RootCounts:
+        return self._roots.setdefault(str(root), _RootCounts())
+
+    def rejected(self, root: Path, key: str, reason: str) -> None:
+        """The entry of ``key`` in ``root`` was not trusted, for ``reason``."""
+        with self._lock:
+            self._counts(root).rejected.setdefault(reason, set()).add(key)
+
+    def written(self, root: Path) -> None:
+        """An entry was written to ``root``."""
+        with self._lock:
+            self._counts(root).writes += 1
+
+    def write_failed(self, root: Path, err: OSError) -> None:
+        """An entry could not be written to ``root``."""
+        with self._lock:
+            counts = self._counts(root)
+            counts.write_errors += 1
+            counts.error = counts.error or _error_name(err)
+
+    def entries_rejected(self) -> int:
+        """Entries rejected, over every folder."""
+        with self._lock:
+            return sum(len(set().union(*c.rejected.values())) for c in self._roots.values())
+
+    def take(self) -> dict | None:
+        """Everything counted, leaving the report empty (None when there is nothing)."""
+        with self._lock:
+            roots = {root: c for root, c in self._roots.items() if not c.empty()}
+            self._roots = {}
+        return roots or None
+
+    def merge(self, taken: dict | None) -> None:
+        """Add what :meth:`take` returned, here or in another process."""
+        with self._lock:
+            for root, other in (taken or {}).items():
+                mine = self._roots.setdefault(root, _RootCounts())
+                for reason, keys in other.rejected.items():
+                    mine.rejected.setdefault(reason, set()).update(keys)
+                mine.writes += other.writes
+                mine.write_errors += other.write_errors
+                mine.error = mine.error or other.error
+
+    def clear(self) -> None:
+        """Forget everything counted."""
+        with self._lock:
+            self._roots = {}
+
+    def lines(self) -> list[str]:
+        """The report's lines (no newline), in folder order: entries rejected and recomputed,
+        a folder that cannot be written."""
+        with self._lock:
+            roots = {root: c for root, c in self._roots.items() if not c.empty()}
+            out = []
+            for root, c in roots.items():
+                where = f"leg store {root}" if len(roots) > 1 else "leg store"
+                if c.rejected:
+                    keys: set[str] = set().union(*c.rejected.values())
+                    reasons = [r for r in REASONS if r in c.rejected]
+                    reasons += sorted(set(c.rejected) - set(REASONS))
+                    if len(reasons) == 1:
+                        why = reasons[0]
+                    else:
+                        why = ", ".join(f"{len(c.rejected[r])} {r}" for r in reasons)
+                    noun = "entry" if len(keys) == 1 else "entries"
+                    out.append(f"{where}: {len(keys)} {noun} rejected ({why}) and recomputed")
+                if c.write_errors and not c.writes:
+                    out.append(
+                        f"leg store: {root} cannot be written ({c.error}): legs are not kept, "
+                        "every run recomputes them"
+                    )
+                elif c.write_errors:
+                    out.append(
+                        f"leg store: {c.write_errors} of {c.writes + c.write_errors} legs could "
+                        f"not be written to {root} ({c.error}): those are recomputed next run"
+                    )
+        return out
+
+
+REPORT = StoreReport()
+"""What every :class:`LegStore` of this process reports (see :class:`StoreReport`)."""
+
+
+def _register_report() -> None:
+    from scara_traj.progress import register_report
+
+    register_report(f"{__name__}:REPORT", REPORT)
+
+
+_register_report()
+
+
 @dataclass
 class LegStore:
     """Timed legs on disk, one file per leg (see the module's description).
@@ -422,53 +571,67 @@ class LegStore:
 
     def load(self, leg: Leg, work: Workcell, limits: LimitSet, method: str) -> Trajectory | None:
         """The stored timing of ``leg``, checked and densely validated; None if there is none
-        or it is not to be trusted (then :attr:`stats` counts it as rejected)."""
+        or it is not to be trusted (then :attr:`stats` counts it as rejected, and
+        :data:`REPORT` why)."""
         key = self.key(leg, work, limits, method)
         try:
             data = self.path(key).read_bytes()
-        except FileNotFoundError:
+        except (FileNotFoundError, NotADirectoryError):  # no entry (or no folder) there
             self.stats.misses += 1
             return None
         except OSError:
-            self.stats.rejected += 1
-            return None
-        traj = self._trusted(data, key, leg, work, limits, method)
-        if traj is None:
-            self.stats.rejected += 1
-        else:
-            self.stats.hits += 1
+            return self._reject(key, UNREADABLE)
+        try:
+            traj = self._trusted(data, key, leg, work, limits, method)
+        except _Rejected as why:
+            return self._reject(key, why.reason)
+        self.stats.hits += 1
         return traj
+
+    def _reject(self, key: str, reason: str) -> None:
+        self.stats.rejected += 1
+        REPORT.rejected(self.root, key, reason)
+        return None
 
     def _trusted(
         self, data: bytes, key: str, leg: Leg, work: Workcell, limits: LimitSet, method: str
-    ) -> Trajectory | None:
+    ) -> Trajectory:
+        """The entry's trajectory, once everything checks.
+
+        Raises:
+            _Rejected: naming the first check that fails.
+        """
         from scara_traj import __version__
 
         head, sep, body = data.partition(b"\n")
         if not sep:
-            return None
+            raise _Rejected(CORRUPT)
         body = body.removesuffix(b"\n")
         try:
             header = json.loads(head)
+            if not isinstance(header, dict):
+                raise _Rejected(CORRUPT)
             if (
-                not isinstance(header, dict)
-                or header.get("format") != FORMAT
+                header.get("format") != FORMAT
                 or header.get("key") != key
                 or header.get("package") != __version__
                 or header.get("method") != method
-                or header.get("checksum") != payload_checksum(body)
             ):
-                return None
+                raise _Rejected(FOREIGN)
+            if header.get("checksum") != payload_checksum(body):
+                raise _Rejected(CORRUPT)
             traj = from_payload(json.loads(body))
         except (ValueError, TypeError, KeyError, AttributeError, IndexError, RecursionError):
-            return None  # UnicodeDecodeError and JSONDecodeError are ValueErrors
+            raise _Rejected(CORRUPT) from None  # UnicodeDecodeError, JSONDecodeError: ValueError
         if not _matches_leg(traj, leg, method):
-            return None
+            raise _Rejected(FOREIGN)
         try:
             ok = validate(traj, work, limits).ok
         except (ScaraTrajError, ValueError, FloatingPointError):
-            return None
-        return traj if ok else None
+            ok = False
+        if not ok:
+            raise _Rejected(INVALID)
+        return traj
 
     def save(
         self, leg: Leg, work: Workcell, limits: LimitSet, method: str, traj: Trajectory
@@ -498,36 +661,49 @@ class LegStore:
         }
         try:
             _write_atomic(self.path(key), f"{json.dumps(header)}\n{body}\n")
-        except OSError:
+        except OSError as err:
             self.stats.write_errors += 1
+            REPORT.write_failed(self.root, err)
             return False
         self.stats.writes += 1
+        REPORT.written(self.root)
         return True
 
 
 def _write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in its folder and a rename."""
+    """Write ``text`` to ``path`` through a temporary file in its folder and a rename (in a
+    worker process being stopped, completed first: no temporary file is left behind)."""
+    from scara_traj.executor import finish_before_stop
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem[:16]}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with finish_before_stop():
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem[:16]}.", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as f:
+                f.write(text)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
 
 
 __all__ = [
     "APP_NAME",
+    "CORRUPT",
     "ENV_VAR",
+    "FOREIGN",
     "FORMAT",
+    "INVALID",
     "LegStore",
+    "REASONS",
+    "REPORT",
     "SOURCES",
     "StoreError",
+    "StoreReport",
     "StoreStats",
+    "UNREADABLE",
     "default_root",
     "from_payload",
     "context_material",
