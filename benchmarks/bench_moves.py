@@ -24,7 +24,8 @@ from scara_traj.cell import Workcell  # noqa: E402
 from scara_traj.config import CONFIG_DIR, load_cell, load_robot  # noqa: E402
 from scara_traj.planner import make_leg, place_of  # noqa: E402
 from scara_traj.progress import progress  # noqa: E402
-from scara_traj.timing import METHODS, time_leg  # noqa: E402
+from scara_traj.timing import time_leg  # noqa: E402
+from scara_traj.timing.registry import method_names  # noqa: E402
 from scara_traj.validate import limit_set, validate  # noqa: E402
 
 BASELINE = {"toppra": "seed", "ruckig": "seed-scurve"}
@@ -56,7 +57,7 @@ def run(speed: float, payload: float | None, show: bool = True) -> dict:
         "jobs": len(legs),
         "methods": {},
     }
-    for method in METHODS:
+    for method in method_names():
         times, compute, checks = [], [], []
         for leg in progress(legs, desc=f"bench_moves {method}", enabled=show):
             t0 = time.perf_counter()

@@ -20,9 +20,10 @@ import time
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
-from scara_traj.cell import Workcell, slot_name  # noqa: E402
+from scara_traj.cell import Workcell  # noqa: E402
 from scara_traj.config import CONFIG_DIR, load_cell, load_robot  # noqa: E402
-from scara_traj.game import terminal_boards  # noqa: E402
+from scara_traj.config.cell import slot_name  # noqa: E402
+from scara_traj.game_search import terminal_boards  # noqa: E402
 from scara_traj.progress import progress  # noqa: E402
 from scara_traj.sequencing import (  # noqa: E402
     FORMULATIONS,
@@ -32,7 +33,8 @@ from scara_traj.sequencing import (  # noqa: E402
     optimise_sort,
     seed_sort_time,
 )
-from scara_traj.timing import METHODS, LegCache  # noqa: E402
+from scara_traj.timing import LegCache  # noqa: E402
+from scara_traj.timing.registry import method_names  # noqa: E402
 from scara_traj.validate import limit_set  # noqa: E402
 
 AGREE_S = 1e-6
@@ -154,7 +156,7 @@ def print_table(out: dict) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--method", choices=METHODS, default="toppra", help="timing method")
+    p.add_argument("--method", choices=method_names(), default="toppra", help="timing method")
     p.add_argument("--quick", action="store_true", help="only the first 50 boards")
     p.add_argument("--solver", choices=SOLVERS, default="highs", help="MILP solver")
     p.add_argument("--formulation", choices=FORMULATIONS, default="flow", help="MILP formulation")

@@ -30,11 +30,13 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 import numpy as np  # noqa: E402
 
 from scara_traj.bound import minimum_time_bound  # noqa: E402
-from scara_traj.cell import Workcell, slot_name  # noqa: E402
+from scara_traj.cell import Workcell  # noqa: E402
 from scara_traj.config import CONFIG_DIR, load_cell, load_robot  # noqa: E402
+from scara_traj.config.cell import slot_name  # noqa: E402
 from scara_traj.errors import InfeasibleError, UnreachableError  # noqa: E402
 from scara_traj.executor import executor_from_args, map_ordered  # noqa: E402
-from scara_traj.game import Board, parse_transcript, terminal_boards  # noqa: E402
+from scara_traj.game import Board, parse_transcript  # noqa: E402
+from scara_traj.game_search import terminal_boards  # noqa: E402
 from scara_traj.planner import Dwell, Place, free_place, make_leg, place_of  # noqa: E402
 from scara_traj.progress import Progress  # noqa: E402
 from scara_traj.sequencing import (  # noqa: E402
@@ -45,12 +47,8 @@ from scara_traj.sequencing import (  # noqa: E402
     seed_sort_time,
     sort_times,
 )
-from scara_traj.timing import (  # noqa: E402
-    JERK_LIMITED,
-    METHODS,
-    LegCache,
-    time_leg,
-)
+from scara_traj.timing import LegCache, time_leg  # noqa: E402
+from scara_traj.timing.registry import get_method, method_names  # noqa: E402
 from scara_traj.validate import limit_set, validate  # noqa: E402
 
 S350 = str(CONFIG_DIR / "cobra_s350.yaml")
@@ -65,9 +63,9 @@ on it; the seed's trapezoids are the cheapest to time)."""
 AGREE_S = 1e-6
 DP_MAX_STATES = 2_000_000
 """The DP memoises every state (some hundred bytes each): above this many, it is skipped."""
-BOUND_OF = {m: "jerk" if JERK_LIMITED[m] else "acc" for m in METHODS}
+BOUND_OF = {m: "jerk" if get_method(m).jerk_limited else "acc" for m in method_names()}
 """Which bound each method is compared with."""
-FAST_METHODS = tuple(m for m in METHODS if not m.startswith("ocp"))
+FAST_METHODS = tuple(m for m in method_names() if not m.startswith("ocp"))
 """The methods without the minimum-time `ocp` ones (ipopt, about 0.2 s a leg), for the smoke
 run."""
 
@@ -93,13 +91,13 @@ class Mode:
 MODES = {
     "full": Mode(
         name="full",
-        methods=METHODS,
+        methods=method_names(),
         jobs=None,
         random_moves=200,
         bound_nodes=60,
         speeds=(0.25, 0.5, 0.75, 1.0),
         cycle_bound=True,
-        game_methods=METHODS,
+        game_methods=method_names(),
         boards=None,
         growth={4: tuple(range(2, 15)), 5: (*range(2, 15), 16, 18, 20)},
         growth_boards=3,
@@ -107,13 +105,13 @@ MODES = {
     ),
     "quick": Mode(
         name="quick",
-        methods=METHODS,
+        methods=method_names(),
         jobs=None,
         random_moves=20,
         bound_nodes=60,
         speeds=(0.5, 1.0),
         cycle_bound=False,
-        game_methods=METHODS,
+        game_methods=method_names(),
         boards=50,
         growth={4: (2, 4, 6, 8, 10), 5: (2, 4, 6, 8, 10, 12)},
         growth_boards=1,

@@ -64,9 +64,10 @@ from scara_traj.errors import (  # noqa: E402
     ScaraTrajError,
     UnreachableError,
 )
-from scara_traj.export import metadata, read_csv_with_metadata, to_csv  # noqa: E402
+from scara_traj.export import metadata, to_csv  # noqa: E402
 from scara_traj.planner import Place, free_place, make_leg, place_of, plan_moves  # noqa: E402
 from scara_traj.progress import Progress  # noqa: E402
+from scara_traj.reading import read_csv_with_metadata  # noqa: E402
 from scara_traj.timing import time_leg, time_plan  # noqa: E402
 from scara_traj.timing.registry import get_method  # noqa: E402
 from scara_traj.validate import limit_set, validate  # noqa: E402

@@ -1,83 +1,47 @@
 """scara-traj: plan, time, check and export SCARA pick-and-place motions.
 
-The public API: configs and the workcell, kinematics, the game and its jobs, planning, the
-timing methods, the Trajectory type and its validation, and the game+sort cycle. The sort
-optimiser lives in :mod:`scara_traj.sequencing` (it imports CasADi), plotting in
-:mod:`scara_traj.plotting` (matplotlib), exports in :mod:`scara_traj.export`.
+The public API is what a user needs to run the main job and extend it — load the configs,
+build the workcell, plan and time a game and its sort, validate and export the trajectory,
+register a timing method of one's own (docs/user-guide.md, "As a library"). Everything else is
+reached through its module: the game rules in :mod:`scara_traj.game`, planning in
+:mod:`scara_traj.planner`, the sort optimiser in :mod:`scara_traj.sequencing` (CasADi),
+plotting in :mod:`scara_traj.plotting` (matplotlib), every export format in
+:mod:`scara_traj.export`, the errors in :mod:`scara_traj.errors`.
 """
 
-from scara_traj.cell import Location, Workcell
-from scara_traj.config import Cell, JointLimits, Robot, load_cell, load_robot
+from scara_traj._version import __version__
+from scara_traj.cell import Workcell
+from scara_traj.config import Cell, Robot, load_cell, load_robot
 from scara_traj.cycle import CycleTiming, plan_cycle, time_cycle
-from scara_traj.errors import (
-    BudgetError,
-    ConfigError,
-    ExportError,
-    InfeasibleError,
-    InvalidMoveError,
-    LatencyError,
-    LimitViolation,
-    ParameterError,
-    ScaraTrajError,
-    UnreachableError,
-)
-from scara_traj.game import Board, Game, best_move, parse_transcript, replay
-from scara_traj.kinematics import forward, inverse
-from scara_traj.planner import Leg, Plan, make_leg, place_of, plan_jobs, plan_moves
-from scara_traj.tasks import Job, game_jobs, sort_jobs_seed
-from scara_traj.timing import METHODS, LegCache, time_leg, time_plan
-from scara_traj.trajectory import SegmentInfo, Trajectory, concatenate
+from scara_traj.errors import ScaraTrajError
+from scara_traj.export import to_csv, to_json
+from scara_traj.timing import LegCache, time_leg, time_plan
+from scara_traj.timing.registry import TimingMethod, method_names, register
+from scara_traj.trajectory import Trajectory
 from scara_traj.validate import LimitSet, ValidationReport, limit_set, validate
 
-__version__ = "0.2.0"
-
 __all__ = [
-    "METHODS",
-    "Board",
-    "BudgetError",
     "Cell",
-    "ConfigError",
     "CycleTiming",
-    "ExportError",
-    "Game",
-    "InfeasibleError",
-    "InvalidMoveError",
-    "Job",
-    "JointLimits",
-    "LatencyError",
-    "Leg",
     "LegCache",
     "LimitSet",
-    "LimitViolation",
-    "Location",
-    "ParameterError",
-    "Plan",
     "Robot",
     "ScaraTrajError",
-    "SegmentInfo",
+    "TimingMethod",
     "Trajectory",
-    "UnreachableError",
     "ValidationReport",
     "Workcell",
     "__version__",
-    "best_move",
-    "concatenate",
-    "forward",
-    "game_jobs",
-    "inverse",
     "limit_set",
     "load_cell",
     "load_robot",
-    "make_leg",
-    "parse_transcript",
-    "place_of",
+    "method_names",
     "plan_cycle",
-    "plan_jobs",
-    "plan_moves",
-    "replay",
-    "sort_jobs_seed",
+    "register",
     "time_cycle",
     "time_leg",
     "time_plan",
+    "to_csv",
+    "to_json",
     "validate",
 ]

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 
-from scara_traj.cell import Workcell, circle_name, slot_name
+from scara_traj.cell import Workcell
+from scara_traj.config.cell import circle_name, slot_name
 from scara_traj.game import win_lines
 from scara_traj.planner import Leg, make_leg, place_of
 from scara_traj.timing import LegCache
@@ -150,7 +151,7 @@ def optimal_slot_distribution(work: Workcell, cache: LegCache) -> dict[str, floa
 
     import numpy as np
 
-    from scara_traj.game import all_games
+    from scara_traj.game_search import all_games
 
     if work.cell.grid_size != 3:
         raise ValueError("the all-games distribution is for the 3x3 game")

@@ -28,7 +28,7 @@ the JSON export (``indent=1``, a number a line) about 430."""
 MAX_FILE_BYTES = MAX_SAMPLES * MAX_FILE_BYTES_PER_SAMPLE
 """Most bytes a trajectory file may have (1,024 MB): the sample budget's samples at
 :data:`MAX_FILE_BYTES_PER_SAMPLE` each. A larger file, or a device that never ends
-(``/dev/zero``), is refused before it is read (:func:`scara_traj.export.open_bounded`)."""
+(``/dev/zero``), is refused before it is read (:func:`scara_traj.reading.open_bounded`)."""
 
 
 def sample_count(duration_s: float, rate_hz: float, extra: int = 0) -> int:

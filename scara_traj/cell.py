@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import copy
 import math
-import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -17,155 +16,12 @@ from types import MappingProxyType
 import numpy as np
 
 from scara_traj.config import Cell, Robot
+from scara_traj.config.cell import Location, build_locations
 from scara_traj.errors import ConfigError, InvalidMoveError, UnreachableError
 from scara_traj.kinematics import check_joint_ranges, inverse, joint_margins
 
 TOOL_J4_RAD = 0.0
 """J4 value used at every location: pawns are round, so the tool orientation is free."""
-
-
-@dataclass(frozen=True)
-class Location:
-    """A place a pawn can stand on.
-
-    Attributes:
-        name: ``c5`` for a circle, ``s1,3`` for player 1's third slot.
-        kind: ``circle`` or ``slot``.
-        index: Circle number (1..n²) or slot number (1..slots).
-        player: Owner of a slot (1 or 2); 0 for a circle.
-        x_m: x in the cell frame [m].
-        y_m: y in the cell frame [m].
-    """
-
-    name: str
-    kind: str
-    index: int
-    player: int
-    x_m: float
-    y_m: float
-
-
-def circle_name(number: int) -> str:
-    """``c5`` for circle 5."""
-    return f"c{number}"
-
-
-def slot_name(player: int, slot: int) -> str:
-    """``s1,3`` for player 1's slot 3."""
-    return f"s{player},{slot}"
-
-
-_CIRCLE_NAME = re.compile(r"c([0-9]+)")
-_SLOT_NAME = re.compile(r"s([0-9]+),([0-9]+)")
-
-
-def parse_circle_name(name: object, circles: int | None = None) -> int:
-    """Circle number n of ``c<n>`` (the inverse of :func:`circle_name`), else 0.
-
-    Args:
-        name: A location name (anything else gives 0).
-        circles: Number of circles of the grid; when given, n must also be at most this.
-
-    Returns:
-        n >= 1, or 0 when ``name`` is not a circle name (in range).
-    """
-    match = _CIRCLE_NAME.fullmatch(name) if isinstance(name, str) else None
-    number = int(match[1]) if match else 0
-    return number if number >= 1 and (circles is None or number <= circles) else 0
-
-
-def parse_slot_name(name: object, slots: int | None = None) -> tuple[int, int]:
-    """(player, slot) of ``s<p>,<k>`` (the inverse of :func:`slot_name`), else (0, 0).
-
-    Args:
-        name: A location name (anything else gives (0, 0)).
-        slots: Storage slots per player; when given, k must also be at most this.
-
-    Returns:
-        (p, k) with p in 1, 2 and k >= 1, or (0, 0) when ``name`` is not a slot name (in
-        range). Sorting slot names by this key orders them player 1 first, then by slot.
-    """
-    match = _SLOT_NAME.fullmatch(name) if isinstance(name, str) else None
-    if not match:
-        return 0, 0
-    player, k = int(match[1]), int(match[2])
-    if player in (1, 2) and k >= 1 and (slots is None or k <= slots):
-        return player, k
-    return 0, 0
-
-
-def build_locations(cell: Cell) -> tuple[Location, ...]:
-    """Every circle (in number order), then player 1's and player 2's slots, cell frame."""
-    out: list[Location] = []
-    n = cell.grid_size
-    for i in range(1, n + 1):
-        for j in range(1, n + 1):
-            number = n * (i - 1) + j
-            out.append(
-                Location(
-                    circle_name(number),
-                    "circle",
-                    number,
-                    0,
-                    cell.grid_x0_m + cell.grid_pitch_m * (i - 1),
-                    cell.grid_y0_m + cell.grid_pitch_m * (j - 1),
-                )
-            )
-    for player, (x0, y0) in enumerate(cell.storage_rows, start=1):
-        for k in range(1, cell.slots_per_player + 1):
-            if cell.storage_xy:  # listed slot by slot (storage.positions)
-                x, y = cell.storage_xy[player - 1][k - 1]
-            else:
-                x, y = x0 + cell.storage_pitch_m * (k - 1), y0
-            out.append(Location(slot_name(player, k), "slot", k, player, x, y))
-    return tuple(out)
-
-
-PAWN_MARGIN_M = 0.002
-"""Smallest gap between two pawns standing on neighbouring locations [m] (docs/models.md, the
-cell): room for placement error and pawn tolerances (estimate)."""
-
-_SPACING_TOLERANCE_M = 1e-9
-"""Rounding allowance of the spacing check [m]: a pitch of exactly the bound passes."""
-
-
-def check_pawn_spacing(cell: Cell) -> None:
-    """Refuse a cell on which two pawns would touch.
-
-    Every pair of locations (circles and slots, cell frame) must be at least
-    ``2 · pawn_radius_m + PAWN_MARGIN_M`` apart, centre to centre; this also refuses a
-    circle on a slot and two rows that overlap. The closest offending pair is named.
-
-    Raises:
-        ConfigError: naming the key that places them (``grid.pitch_m``, ``storage.pitch_m``,
-            ``storage.rows`` or ``grid``), both locations, their distance and the bound.
-    """
-    locs = build_locations(cell)
-    xy = np.array([(loc.x_m, loc.y_m) for loc in locs])
-    dist = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
-    dist[np.tril_indices(len(locs))] = np.inf  # each pair once, no location with itself
-    need = 2.0 * cell.pawn_radius_m + PAWN_MARGIN_M
-    closest = float(dist.min())
-    if closest >= need - _SPACING_TOLERANCE_M:
-        return
-    # The first pair (in location order) of the closest distance, rounding aside: c1 and c2
-    # rather than whichever pair of a regular row rounds lowest.
-    first = int(np.argmax(dist.ravel() <= closest + _SPACING_TOLERANCE_M))
-    i, j = np.unravel_index(first, dist.shape)
-    a, b = locs[i], locs[j]
-    if a.kind == b.kind == "circle":
-        key = "grid.pitch_m"
-    elif a.kind == b.kind == "slot":
-        key = "storage.pitch_m" if a.player == b.player else "storage.rows"
-    else:
-        key = "grid"
-    raise ConfigError(
-        cell.source or "cell",
-        key,
-        f"places {a.name} and {b.name} {dist[i, j] * 1e3:.1f} mm apart; pawns need "
-        f"{need * 1e3:.1f} mm (2 × {cell.pawn_radius_m * 1e3:g} mm radius + "
-        f"{PAWN_MARGIN_M * 1e3:g} mm margin)",
-    )
 
 
 def cell_to_robot(cell: Cell, x_m: float, y_m: float) -> tuple[float, float]:

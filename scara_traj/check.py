@@ -40,8 +40,8 @@ import numpy as np
 from scara_traj.cell import Workcell
 from scara_traj.config import readonly_array
 from scara_traj.errors import ExportError, LimitViolation
-from scara_traj.export import BoundedFile, open_bounded, read_csv_with_metadata
 from scara_traj.kinematics import forward
+from scara_traj.reading import BoundedFile, open_bounded, read_csv_with_metadata
 from scara_traj.trajectory import DOF, Event, Samples, SegmentInfo, Trajectory
 from scara_traj.validate import RATE_HZ, LimitSet, validate_samples
 from scara_traj.validate_rules import JUMP_S, REL_TOL
@@ -172,7 +172,7 @@ def _file_format(path: Path, f: BoundedFile) -> str:
 def read_trajectory_file(path: str | os.PathLike[str]) -> SampledFile:
     """Read a CSV or JSON trajectory file (by its extension; else ``{`` starts a JSON one).
 
-    What is read is bounded before reading (:func:`scara_traj.export.open_bounded`): a device
+    What is read is bounded before reading (:func:`scara_traj.reading.open_bounded`): a device
     (``/dev/zero``), a folder or a file over :data:`scara_traj.budget.MAX_FILE_BYTES` is refused
     unread, a pipe is read up to that many bytes; a CSV is read a line at a time, at most
     :data:`scara_traj.budget.MAX_SAMPLES` rows.

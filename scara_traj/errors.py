@@ -142,3 +142,45 @@ class ExportError(ScaraTrajError):
 class LatencyError(ScaraTrajError):
     """Pre-positioning is impossible: the slot policy needs the circle to choose the slot
     (docs/latency.md)."""
+
+
+class UsageError(ScaraTrajError):
+    """A bad command-line argument (argparse's errors are routed to it)."""
+
+
+class SchedulerError(ScaraTrajError):
+    """The Dask scheduler cannot be used: no ``distributed`` installed, or no answer at the
+    address within :data:`scara_traj.executor.CONNECT_TIMEOUT_S`.
+
+    Attributes:
+        address: The address given.
+    """
+
+    def __init__(self, address: str, problem: str) -> None:
+        self.address = address
+        super().__init__(f"scheduler {address}: {problem}")
+
+
+class SweepError(ScaraTrajError):
+    """A sweep lost pieces it could not recompute (every retry's worker died too)."""
+
+
+class LayoutError(ScaraTrajError):
+    """A layout request that cannot be met: an empty table, a board too large for it, no
+    feasible layout found."""
+
+
+class TranscriptFileError(ScaraTrajError):
+    """A transcript file (``--moves-file``) cannot be read."""
+
+
+class OutputError(ScaraTrajError):
+    """An output file cannot be written."""
+
+
+class PlotArgError(ScaraTrajError):
+    """A plot argument that argparse cannot check (output extension, job number)."""
+
+
+class StoreError(ScaraTrajError):
+    """The leg store's folder is unusable (it names a file)."""

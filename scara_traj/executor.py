@@ -47,7 +47,7 @@ from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from typing import Any, TypeVar
 
-from scara_traj.errors import ScaraTrajError
+from scara_traj.errors import SchedulerError, SweepError
 from scara_traj.progress import merge_reports, take_reports
 
 T = TypeVar("T")
@@ -65,23 +65,6 @@ DEFAULT_RETRIES = 2
 
 Progress = Callable[[int, int], None]
 """``progress(items_done, items_total)``, called as pieces complete."""
-
-
-class SweepError(ScaraTrajError):
-    """A sweep lost pieces it could not recompute (every retry's worker died too)."""
-
-
-class SchedulerError(ScaraTrajError):
-    """The Dask scheduler cannot be used: no ``distributed`` installed, or no answer at the
-    address within :data:`CONNECT_TIMEOUT_S`.
-
-    Attributes:
-        address: The address given.
-    """
-
-    def __init__(self, address: str, problem: str) -> None:
-        self.address = address
-        super().__init__(f"scheduler {address}: {problem}")
 
 
 def default_workers() -> int:
@@ -509,9 +492,7 @@ __all__ = [
     "DEFAULT_RETRIES",
     "LocalPool",
     "STOP_TIMEOUT_S",
-    "SchedulerError",
     "SerialExecutor",
-    "SweepError",
     "default_workers",
     "executor_from_args",
     "executor_name",

@@ -24,14 +24,9 @@ from math import isqrt
 from types import MappingProxyType
 from typing import Protocol, runtime_checkable
 
-from scara_traj.cell import (
-    Workcell,
-    circle_name,
-    parse_circle_name,
-    parse_slot_name,
-    slot_name,
-)
+from scara_traj.cell import Workcell
 from scara_traj.config import Cell
+from scara_traj.config.cell import circle_name, parse_circle_name, parse_slot_name, slot_name
 from scara_traj.errors import InvalidMoveError, ParameterError, ScaraTrajError
 from scara_traj.game import Board, Game, replay
 

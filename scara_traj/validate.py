@@ -347,29 +347,9 @@ def validate(
     return validate_samples(traj, with_peaks(traj, dense, work, limits), work, limits)
 
 
-def validate_samples(
-    traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet
-) -> ValidationReport:
-    """Check the samples ``s`` of ``traj`` against every rule of :func:`validate`.
-
-    :func:`validate` passes the dense samples of ``traj``; a sampled file's own samples are
-    passed as they are (:mod:`scara_traj.check`). ``traj`` gives the magnet events (sampled
-    through :meth:`Trajectory.sample` over their dwells), the places and whether jerk is
-    limited.
-
-    Args:
-        traj: The trajectory the samples are of.
-        s: Samples in time order; both sides of every junction and knot included.
-        work: Robot and cell.
-        limits: The limits it was timed for (speed, payload).
-
-    Returns:
-        A report; ``report.ok`` tells whether the samples are valid.
-    """
-    cell = work.cell
-    geo = work.robot.geometry
+def _position_violations(s: Samples, limits: LimitSet) -> list[LimitViolation]:
+    """The worst sample of every joint outside its range by more than REL_TOL of its span."""
     violations: list[LimitViolation] = []
-
     span = limits.joints.position_max - limits.joints.position_min
     for j, name in enumerate(JOINT_NAMES):
         below = limits.joints.position_min[j] - s.q[:, j]
@@ -393,16 +373,15 @@ def validate_samples(
                 )
             )
 
-    ratios = dynamic_ratios(work, limits, s, traj.jerk_limited)
-    for key, r in ratios.items():
-        if r.ratio > 1 + REL_TOL:
-            rule, _, joint = key.partition(" ")
-            unit = "m/s^2" if rule == "retention" else _unit(rule, JOINT_NAMES.index(joint))
-            violations.append(LimitViolation(rule, joint or None, r.time_s, r.value, r.bound, unit))
+    return violations
 
-    pose = forward(geo, s.q)
-    # Magnet events: at rest, on the location, at pick height (clearance height for a pawn
-    # held above it), through the dwell.
+
+def _event_violations(traj: Trajectory, s: Samples, work: Workcell) -> list[LimitViolation]:
+    """Magnet events: at rest, on the location, at pick height (clearance height for a pawn
+    held above it), through the dwell."""
+    cell = work.cell
+    geo = work.robot.geometry
+    violations: list[LimitViolation] = []
     for ev in traj.events:
         xr, yr = _place_xy(traj, work, ev.location)
         inside = (s.t >= ev.time_s - 1e-12) & (s.t <= ev.time_s + ev.dwell_s + 1e-12)
@@ -423,6 +402,44 @@ def validate_samples(
             violations.append(
                 LimitViolation("magnet-rest", None, ev.time_s, speed, REST_TOL, "(joint speed)")
             )
+
+    return violations
+
+
+def validate_samples(
+    traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet
+) -> ValidationReport:
+    """Check the samples ``s`` of ``traj`` against every rule of :func:`validate`.
+
+    :func:`validate` passes the dense samples of ``traj``; a sampled file's own samples are
+    passed as they are (:mod:`scara_traj.check`). ``traj`` gives the magnet events (sampled
+    through :meth:`Trajectory.sample` over their dwells), the places and whether jerk is
+    limited.
+
+    Args:
+        traj: The trajectory the samples are of.
+        s: Samples in time order; both sides of every junction and knot included.
+        work: Robot and cell.
+        limits: The limits it was timed for (speed, payload).
+
+    Returns:
+        A report; ``report.ok`` tells whether the samples are valid.
+    """
+    cell = work.cell
+    geo = work.robot.geometry
+    violations: list[LimitViolation] = []
+
+    violations += _position_violations(s, limits)
+
+    ratios = dynamic_ratios(work, limits, s, traj.jerk_limited)
+    for key, r in ratios.items():
+        if r.ratio > 1 + REL_TOL:
+            rule, _, joint = key.partition(" ")
+            unit = "m/s^2" if rule == "retention" else _unit(rule, JOINT_NAMES.index(joint))
+            violations.append(LimitViolation(rule, joint or None, r.time_s, r.value, r.bound, unit))
+
+    pose = forward(geo, s.q)
+    violations += _event_violations(traj, s, work)
 
     # Vertical rule: below clearance, within the drift radius of some location.
     locs = _places(traj, work)

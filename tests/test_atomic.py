@@ -26,7 +26,8 @@ import pytest
 import scara_traj.cli.common as common
 import scara_traj.cli.export as cli_export
 from scara_traj.cli import main
-from scara_traj.cli.common import OutputError, write_atomic
+from scara_traj.cli.common import write_atomic
+from scara_traj.errors import OutputError
 
 OLD = "old content\n"
 

@@ -28,7 +28,8 @@ from scara_traj.bound.constraints import drift
 from scara_traj.errors import InfeasibleError, InvalidMoveError
 from scara_traj.kinematics import forward
 from scara_traj.planner import make_leg, place_of
-from scara_traj.timing import JERK_LIMITED, METHODS, time_leg
+from scara_traj.timing import time_leg
+from scara_traj.timing.registry import get_method, method_names
 from scara_traj.validate import limit_set, validate
 
 MOVES = (("s1,1", "c5"), ("s2,5", "c9"))
@@ -45,7 +46,7 @@ def cases(work, limits):
     out = {}
     for pick, place in MOVES:
         leg = carry_leg(work, pick, place)
-        timed = {m: time_leg(leg, work, m, limits) for m in METHODS}
+        timed = {m: time_leg(leg, work, m, limits) for m in method_names()}
         bounds = {
             jerk: minimum_time_bound(leg, work, limits, jerk=jerk, initial=timed["ruckig"])
             for jerk in (False, True)
@@ -58,7 +59,7 @@ def cases(work, limits):
 def test_bound_below_every_method(cases, move):
     _, timed, bounds = cases[move]
     for method, traj in timed.items():
-        bound = bounds[JERK_LIMITED[method]]
+        bound = bounds[get_method(method).jerk_limited]
         assert bound.duration_s <= traj.duration_s + 1e-9, method
     assert bounds[False].duration_s <= bounds[True].duration_s + 1e-9
 

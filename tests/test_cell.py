@@ -11,16 +11,12 @@ from hyp import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from scara_traj.cell import (
-    TOOL_J4_RAD,
-    Workcell,
+from scara_traj.cell import TOOL_J4_RAD, Workcell, cell_to_robot, location_table, robot_to_cell
+from scara_traj.config.cell import (
     build_locations,
-    cell_to_robot,
     circle_name,
-    location_table,
     parse_circle_name,
     parse_slot_name,
-    robot_to_cell,
     slot_name,
 )
 from scara_traj.errors import ConfigError, InvalidMoveError, ScaraTrajError, UnreachableError

@@ -21,14 +21,9 @@ from hyp import examples
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from scara_traj.cell import (
-    PAWN_MARGIN_M,
-    Workcell,
-    cell_to_robot,
-    check_pawn_spacing,
-    mirrored_cell_config,
-)
+from scara_traj.cell import Workcell, cell_to_robot, mirrored_cell_config
 from scara_traj.config import cell_from_dict, robot_from_dict
+from scara_traj.config.cell import PAWN_MARGIN_M, check_pawn_spacing
 from scara_traj.errors import ConfigError, ScaraTrajError, UnreachableError
 from scara_traj.kinematics import forward
 

@@ -26,8 +26,9 @@ from scara_traj.cli import main
 from scara_traj.config import load_cell, load_robot
 from scara_traj.cycle import time_cycle
 from scara_traj.data import bundled_path
-from scara_traj.export import CSV_COLUMNS, metadata, read_csv_with_metadata, to_csv, to_json
+from scara_traj.export import CSV_COLUMNS, metadata, to_csv, to_json
 from scara_traj.kinematics import forward
+from scara_traj.reading import read_csv_with_metadata
 from scara_traj.trajectory import Samples
 from scara_traj.validate import limit_set
 
@@ -602,7 +603,7 @@ def test_a_file_over_the_byte_cap_is_refused_from_its_size(tmp_path, capsys) -> 
 def test_rows_over_the_sample_budget_are_refused_as_read(
     tmp_path, monkeypatch, capsys, good_csv
 ) -> None:
-    monkeypatch.setattr("scara_traj.export.MAX_SAMPLES", 100)
+    monkeypatch.setattr("scara_traj.reading.MAX_SAMPLES", 100)
     path = tmp_path / "long.csv"
     path.write_text(good_csv, encoding="utf-8")
     first = _data_line(good_csv, 0) + 1
@@ -679,8 +680,8 @@ def test_an_endless_pipe_is_refused_as_read(
 ) -> None:
     """A pipe (``<(cmd)``, ``/dev/stdin``) is read, but no further than the budget allows:
     ``<(cat /dev/zero)``, ``<(yes "")``, endless comments (budgets lowered to be quick)."""
-    monkeypatch.setattr("scara_traj.export.MAX_SAMPLES", samples)
-    monkeypatch.setattr("scara_traj.export.MAX_FILE_BYTES", cap_bytes)
+    monkeypatch.setattr("scara_traj.reading.MAX_SAMPLES", samples)
+    monkeypatch.setattr("scara_traj.reading.MAX_FILE_BYTES", cap_bytes)
     path = tmp_path / "pipe"
     os.mkfifo(path)
     header = good_csv.split("\n", 1)[0].encode() + b"\n"

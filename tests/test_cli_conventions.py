@@ -16,9 +16,10 @@ from scara_traj.bench_games import GAMES, game_distribution
 from scara_traj.cell import location_table
 from scara_traj.cli import HelpFormatter, build_parser, main, version
 from scara_traj.cli.common import DEFAULT_ORDER
-from scara_traj.export import read_csv
 from scara_traj.progress import PLAIN_LINES, Progress, progress
+from scara_traj.reading import read_csv
 from scara_traj.timing import LegCache
+from scara_traj.timing.fill import fill_cache
 from scara_traj.validate import limit_set
 
 MOVES = "5 1 9 3 7"
@@ -403,9 +404,9 @@ def test_prefill_reports_the_legs_it_times(work):
     cache = LegCache(work, "toppra", limit_set(work), store=False)
     out = io.StringIO()
     with Progress(0, "toppra legs", stream=out) as bar:
-        assert cache.prefill(legs, workers=1, progress=bar) == 3
+        assert fill_cache(cache, legs, workers=1, progress=bar) == 3
     assert _plain(out.getvalue())[-1] == "toppra legs: 100 % (3/3)"
     again = io.StringIO()
     with Progress(0, "toppra legs", stream=again) as bar:
-        assert cache.prefill(legs, workers=1, progress=bar) == 0
+        assert fill_cache(cache, legs, workers=1, progress=bar) == 0
     assert again.getvalue() == ""

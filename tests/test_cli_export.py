@@ -10,8 +10,10 @@ import pytest
 import yaml
 
 from scara_traj.cli import main
-from scara_traj.cli.common import OutputError, write_atomic
-from scara_traj.export import CSV_COLUMNS, CSV_UNITS, read_csv
+from scara_traj.cli.common import write_atomic
+from scara_traj.errors import OutputError
+from scara_traj.export import CSV_COLUMNS, CSV_UNITS
+from scara_traj.reading import read_csv
 
 MOVES = "5 1 9 3 7"
 BASE = ["export", "--method", "seed", "--moves", MOVES]

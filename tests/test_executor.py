@@ -14,11 +14,10 @@ from pathlib import Path
 
 import pytest
 
+from scara_traj.errors import SchedulerError, SweepError
 from scara_traj.executor import (
     LocalPool,
-    SchedulerError,
     SerialExecutor,
-    SweepError,
     executor_from_args,
     finish_before_stop,
     map_ordered,
@@ -163,7 +162,7 @@ def _prefilled(executor) -> list[tuple[float, list[float]]]:
     from scara_traj import Workcell, load_cell, load_robot
     from scara_traj.bench_games import all_games_legs
     from scara_traj.data import bundled_path
-    from scara_traj.timing import LegCache, prefill
+    from scara_traj.timing import LegCache, fill_caches
     from scara_traj.validate import limit_set
 
     work = Workcell.build(
@@ -171,7 +170,7 @@ def _prefilled(executor) -> list[tuple[float, list[float]]]:
     )
     cache = LegCache(work, "toppra", limit_set(work, 1.0), store=False)
     legs = all_games_legs(work)[::17][:12]
-    assert prefill([(cache, legs)], workers=2, executor=executor) == len(legs)
+    assert fill_caches([(cache, legs)], workers=2, executor=executor) == len(legs)
     assert cache.computed == len(legs)  # all timed by the workers: none left for this process
     out = []
     for leg in legs:

@@ -21,13 +21,12 @@ from scara_traj.export import (
     PATH_POSITION_TOLERANCE,
     magnet_switches,
     metadata,
-    read_csv,
-    read_csv_with_metadata,
     to_csv,
     to_json,
     to_ros,
     to_ros_goal,
 )
+from scara_traj.reading import read_csv, read_csv_with_metadata
 from scara_traj.trajectory import Event
 from scara_traj.validate import limit_set
 
@@ -203,14 +202,14 @@ def test_read_csv_refuses_a_magnet_that_is_not_0_or_1(tmp_path, traj, value):
 def test_read_csv_bounds_what_it_reads(tmp_path, traj, monkeypatch):
     import io
 
-    from scara_traj.export import MAX_LINE_CHARS, open_bounded
+    from scara_traj.reading import MAX_LINE_CHARS, open_bounded
 
     long_line = "# " + "x" * MAX_LINE_CHARS + "\n"
     with pytest.raises(ExportError, match="line 2 is longer than 65,536 characters"):
         read_csv(io.StringIO(to_csv(traj, 20).replace("\n", "\n" + long_line, 1)))
     with pytest.raises(ExportError, match="is not a regular file"):
         read_csv("/dev/zero")
-    monkeypatch.setattr("scara_traj.export.MAX_SAMPLES", 5)
+    monkeypatch.setattr("scara_traj.reading.MAX_SAMPLES", 5)
     with pytest.raises(ExportError, match="holds more than 5 samples"):
         read_csv(to_csv(traj, 20))
     path = tmp_path / "run.csv"

@@ -13,15 +13,13 @@ from scara_traj.errors import InvalidMoveError, ScaraTrajError
 from scara_traj.game import (
     Board,
     Game,
-    all_games,
-    best_move,
     circle_at,
     circle_position,
     parse_transcript,
     replay,
-    terminal_boards,
     win_lines,
 )
+from scara_traj.game_search import all_games, best_move, terminal_boards
 
 DRAW = "XOXXOOOXX"
 DRAW_MOVES = (1, 2, 3, 5, 4, 6, 8, 7, 9)

@@ -12,9 +12,9 @@ import yaml
 from independent import assert_valid
 
 from scara_traj import Workcell, load_cell, load_robot
-from scara_traj.cell import PAWN_MARGIN_M, build_locations
 from scara_traj.cli import main
 from scara_traj.config import cell_from_dict
+from scara_traj.config.cell import PAWN_MARGIN_M, build_locations
 from scara_traj.cycle import time_cycle
 from scara_traj.data import bundled_path
 from scara_traj.errors import ParameterError

@@ -27,15 +27,10 @@ from scara_traj.timing import (
     time_leg,
     unregister,
 )
+from scara_traj.timing.fill import fill_cache
+from scara_traj.timing.payload import from_payload, to_payload
 from scara_traj.timing.ruckig_ import time_leg_ruckig
-from scara_traj.timing.store import (
-    ENV_VAR,
-    default_root,
-    from_payload,
-    leg_key,
-    to_payload,
-    user_cache_dir,
-)
+from scara_traj.timing.store import ENV_VAR, default_root, leg_key, user_cache_dir
 from scara_traj.trajectory import PathSegment, PolySegment
 from scara_traj.validate import limit_set, validate
 
@@ -190,7 +185,7 @@ def test_a_tampered_value_fails_the_checksum(work, limits, legs, tmp_path):
 
 def test_a_consistent_but_invalid_entry_fails_validation(work, limits, legs, tmp_path):
     """Even with a matching checksum, a trajectory that breaks a limit is not trusted."""
-    from scara_traj.timing.store import payload_checksum
+    from scara_traj.timing.payload import payload_checksum
 
     _fill(work, limits, legs[:1], tmp_path)
     path = _entry(work, limits, legs[0], tmp_path)
@@ -275,15 +270,15 @@ def test_two_concurrent_writers_leave_a_valid_entry(work, limits, legs, tmp_path
 @pytest.mark.skipif(sys.platform == "win32", reason="needs the fork start method")
 def test_prefill_in_worker_processes_equals_timing_here(work, limits, legs, tmp_path):
     cache = LegCache(work, STORED, limits, store=tmp_path)
-    assert cache.prefill(legs, workers=2) == len(legs)
-    assert cache.prefill(legs, workers=2) == 0  # all in memory now
+    assert fill_cache(cache, legs, workers=2) == len(legs)
+    assert fill_cache(cache, legs, workers=2) == 0  # all in memory now
     assert len(list(tmp_path.glob("*/*.json"))) == len(legs)  # stored by the workers
     here = LegCache(work, STORED, limits, store=False)
     for leg in legs:
         assert_identical(cache.leg(leg), here.leg(leg))
     assert cache.computed == len(legs)  # the workers' legs, none timed again here
     loaded = LegCache(work, STORED, limits, store=tmp_path)
-    assert loaded.prefill(legs, workers=2) == 0 and loaded.leg_store.stats.hits == len(legs)
+    assert fill_cache(loaded, legs, workers=2) == 0 and loaded.leg_store.stats.hits == len(legs)
 
 
 # --------------------------------------------------------------------------- payloads
@@ -415,7 +410,7 @@ def test_cli_says_once_that_the_disk_is_full(tmp_path, capsys, monkeypatch, refe
 def _make_invalid(path: Path, work, limits) -> bool:
     """Rewrite the entry at ``path`` twice as fast, its checksum matching: whether the
     trajectory then fails validation (a leg far from every limit would not)."""
-    from scara_traj.timing.store import payload_checksum
+    from scara_traj.timing.payload import payload_checksum
 
     header, payload = (json.loads(line) for line in path.read_text().splitlines())
     traj = from_payload(payload)
@@ -464,13 +459,13 @@ def test_the_report_counts_what_worker_processes_met(work, limits, legs, tmp_pat
     """prefill's workers write (and fail to write) the legs they time: their counts come back
     to this process's report; an entry rejected here and in a worker counts once."""
     from scara_traj.progress import report_lines, reset_reports
-    from scara_traj.timing.store import REPORT
+    from scara_traj.timing.store_report import REPORT
 
     blocker = tmp_path / "file"
     blocker.write_text("")
     reset_reports()
     cache = LegCache(work, STORED, limits, store=blocker / "store")
-    assert cache.prefill(legs, workers=2) == len(legs)
+    assert fill_cache(cache, legs, workers=2) == len(legs)
     assert cache.leg_store.stats.write_errors == 0  # every write failed in a worker
     assert report_lines() == [
         f"leg store: {blocker / 'store'} cannot be written (NotADirectoryError): legs are not "
@@ -482,7 +477,7 @@ def test_the_report_counts_what_worker_processes_met(work, limits, legs, tmp_pat
     entry.write_text("not json")
     reset_reports()
     again = LegCache(work, STORED, limits, store=tmp_path / "good")
-    assert again.prefill(legs, workers=2) == 1  # the rejected leg, timed by a worker
+    assert fill_cache(again, legs, workers=2) == 1  # the rejected leg, timed by a worker
     assert again.leg_store.stats.rejected == 1 and REPORT.entries_rejected() == 1
     assert report_lines() == ["leg store: 1 entry rejected (corrupt) and recomputed"]
     reset_reports()

@@ -1,4 +1,4 @@
-"""``ocp`` and ``ocp-jerk`` (scara_traj.timing.ocp): the minimum-time collocation motion as a
+"""``ocp`` and ``ocp-jerk`` (scara_traj.bound.ocp): the minimum-time collocation motion as a
 timing method — valid by an independent check, within 1 % of the bound, never slower than the
 warm start (toppra, ruckig), and reachable from every CLI command that takes ``--method``."""
 
@@ -14,11 +14,11 @@ from independent import assert_valid
 
 import scara_traj.bound as bound_pkg
 from scara_traj.bound import minimum_time_bound
+from scara_traj.bound.ocp import collocated
 from scara_traj.cli import main
 from scara_traj.errors import InfeasibleError
 from scara_traj.planner import make_leg, place_of
 from scara_traj.timing import LegCache, get_method, time_leg
-from scara_traj.timing.ocp import collocated
 from scara_traj.trajectory import PolySegment
 from scara_traj.validate import limit_set
 
@@ -112,7 +112,7 @@ def test_slowed_down_only_as_validation_requires(work, limits):
     """Where the raw collocated motion breaks torque or retention between knots, the kept
     slow-down is no larger than check_solution's (bisected back towards 1)."""
     from scara_traj.bound import build_bound_problem, check_solution, solve_bound, start_from
-    from scara_traj.timing.ocp import OCP_NODES, SOLVER_OPTIONS, WARM_PUSHES
+    from scara_traj.bound.ocp import OCP_NODES, SOLVER_OPTIONS, WARM_PUSHES
 
     leg = make_leg(
         place_of(work, "s1,3"), place_of(work, "c4"), src_down=True, dst_down=True, carrying=True

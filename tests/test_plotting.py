@@ -16,7 +16,8 @@ from scara_traj import plotting
 from scara_traj.cycle import time_cycle
 from scara_traj.moves import with_dwells
 from scara_traj.tasks import CellState
-from scara_traj.timing import METHODS, time_leg
+from scara_traj.timing import time_leg
+from scara_traj.timing.registry import method_names
 from scara_traj.validate import limit_set
 
 MOVES = [5, 1, 9, 3, 7]
@@ -93,7 +94,8 @@ def test_top_figure_colorbar_and_aspect(timed, work, limits):
 def test_compare_figure_legend_has_every_method(timed, work, limits):
     leg = next(leg for leg in timed.plan.game.legs if leg.carrying)
     moves = {
-        m: with_dwells(time_leg(leg, work, m, limits), leg, work.cell.dwell_s) for m in METHODS
+        m: with_dwells(time_leg(leg, work, m, limits), leg, work.cell.dwell_s)
+        for m in method_names()
     }
     for m, traj in moves.items():
         bare = time_leg(leg, work, m, limits).duration_s
@@ -102,8 +104,8 @@ def test_compare_figure_legend_has_every_method(timed, work, limits):
     fig = plotting.compare_figure(moves, work, limits, "job 1")
     legend = fig.get_axes()[0].get_legend()
     texts = [t.get_text() for t in legend.get_texts()]
-    assert len(texts) == len(METHODS)
-    for m in METHODS:
+    assert len(texts) == len(method_names())
+    for m in method_names():
         assert any(t.startswith(f"{m}: ") and t.endswith(" s") for t in texts)
 
 

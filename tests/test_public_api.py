@@ -8,6 +8,14 @@ import sys
 import scara_traj
 
 
+def test_the_public_api_is_small_and_holds_the_extension_point():
+    """About twenty names: load, build, time, validate, export, and register a method."""
+    assert len(scara_traj.__all__) <= 25
+    for name in ("load_robot", "Workcell", "time_cycle", "validate", "to_csv", "register"):
+        assert name in scara_traj.__all__, name
+    assert scara_traj.__version__ != "unknown"  # read from the installed package's metadata
+
+
 def test_every_name_in_all_resolves():
     for name in scara_traj.__all__:
         assert getattr(scara_traj, name) is not None, name

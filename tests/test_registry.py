@@ -93,16 +93,13 @@ def test_built_in_methods_and_their_families():
         assert base.jerk_limited == m.jerk_limited
 
 
-def test_derived_views_follow_the_registry(toy):
-    assert timing.METHODS == method_names() == (*(m.name for m in BUILT_IN), TOY)
-    assert dict(timing.JERK_LIMITED) == {m.name: m.jerk_limited for m in methods()}
-    assert timing.JERK_LIMITED[TOY] is True
-    with pytest.raises(TypeError):
-        timing.JERK_LIMITED["seed"] = True  # type: ignore[index]
+def test_the_names_follow_the_registry(toy):
+    assert method_names() == (*(m.name for m in BUILT_IN), TOY)
+    assert get_method(TOY).jerk_limited is True
     with pytest.raises(TypeError):
         REGISTRY["x"] = toy  # type: ignore[index]
     with pytest.raises(AttributeError):
-        timing.NO_SUCH_NAME  # noqa: B018
+        timing.METHODS  # noqa: B018  (no module-level views: the registry is the one table)
 
 
 def test_unknown_method_is_a_parameter_error(work, limits, carrying_leg):

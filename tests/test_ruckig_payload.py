@@ -18,13 +18,8 @@ from scara_traj.cycle import plan_cycle
 from scara_traj.errors import InfeasibleError
 from scara_traj.planner import Leg
 from scara_traj.timing import LegCache, time_leg
-from scara_traj.timing.ruckig_ import (
-    CANDIDATES,
-    TORQUE_MARGIN,
-    best_candidate,
-    j3_acceleration_bounds,
-    ruckig_candidates,
-)
+from scara_traj.timing.ruckig_ import CANDIDATES, best_candidate, ruckig_candidates
+from scara_traj.timing.ruckig_chain import TORQUE_MARGIN, j3_acceleration_bounds
 from scara_traj.validate import LimitSet, limit_set
 
 DRAW = (5, 1, 3, 7, 4, 6, 2, 8, 9)

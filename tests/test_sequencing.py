@@ -12,9 +12,11 @@ import pytest
 
 from scara_traj import sequencing as sq
 from scara_traj import tasks
-from scara_traj.cell import Workcell, circle_name, slot_name
+from scara_traj.cell import Workcell
+from scara_traj.config.cell import circle_name, slot_name
 from scara_traj.errors import InfeasibleError, InvalidMoveError, ParameterError
-from scara_traj.game import Board, all_games, replay, terminal_boards
+from scara_traj.game import Board, replay
+from scara_traj.game_search import all_games, terminal_boards
 from scara_traj.planner import make_leg, place_of, plan_jobs
 from scara_traj.tasks import Job
 from scara_traj.timing import LegCache, time_plan

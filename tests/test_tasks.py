@@ -10,7 +10,8 @@ import pytest
 
 from scara_traj.cell import Workcell
 from scara_traj.errors import InvalidMoveError, ParameterError, ScaraTrajError, UnreachableError
-from scara_traj.game import Board, replay, terminal_boards
+from scara_traj.game import Board, replay
+from scara_traj.game_search import terminal_boards
 from scara_traj.tasks import (
     SEED_POLICY,
     SLOT_POLICIES,

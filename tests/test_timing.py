@@ -19,9 +19,10 @@ from scara_traj.errors import InfeasibleError
 from scara_traj.game import replay
 from scara_traj.kinematics import forward
 from scara_traj.planner import Leg, Plan, make_leg, place_of, plan_moves
-from scara_traj.timing import JERK_LIMITED, METHODS, LegCache, time_leg, time_plan
+from scara_traj.timing import LegCache, time_leg, time_plan
 from scara_traj.timing import toppra_ as toppra_mod
 from scara_traj.timing.common import leg_trajectory
+from scara_traj.timing.registry import get_method, method_names
 from scara_traj.trajectory import SegmentInfo, Trajectory
 from scara_traj.validate import LimitSet, limit_set, validate
 
@@ -206,11 +207,11 @@ def _assert_cycle(traj: Trajectory, plan: Plan, pairs, work: Workcell, limits: L
 
 @pytest.mark.parametrize("cycle", CYCLES)
 @pytest.mark.parametrize("speed", SPEEDS)
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", method_names())
 def test_cycle_is_valid(work, timings, plans, names, method, speed, cycle) -> None:
     traj = timings.cycle(cycle, method, speed)
     limits = timings.limits(speed)
-    assert traj.method == method and traj.jerk_limited == JERK_LIMITED[method]
+    assert traj.method == method and traj.jerk_limited == get_method(method).jerk_limited
     _assert_cycle(traj, plans[cycle], names[cycle], work, limits)
     cache = timings.cache(method, speed)
     legs = sum(cache.leg_duration(leg) for leg in plans[cycle].legs)
@@ -243,10 +244,10 @@ def test_toppra_cycle_beats_seed(timings, cycle, speed) -> None:
 def test_cycle_method_and_speed_order(timings, cycle) -> None:
     """ruckig beats the S-curve stop-and-go and durations never grow with the speed."""
     for speed in SPEEDS:
-        d = {m: timings.cycle(cycle, m, speed).duration_s for m in METHODS}
+        d = {m: timings.cycle(cycle, m, speed).duration_s for m in method_names()}
         assert d["ruckig"] <= d["seed-scurve"] + TOL, d
         assert d["seed"] <= d["seed-scurve"] + TOL, d
-    for method in METHODS:
+    for method in method_names():
         d = [timings.cycle(cycle, method, k).duration_s for k in SPEEDS]
         assert d[0] >= d[1] >= d[2], (method, d)
 
@@ -254,7 +255,7 @@ def test_cycle_method_and_speed_order(timings, cycle) -> None:
 # --------------------------------------------------------------------------- payload
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", method_names())
 def test_two_kilogram_payload_is_valid(work, timings, plans, names, method) -> None:
     limits = timings.limits(1.0, 2.0)
     assert limits.payload_kg == 2.0
@@ -313,7 +314,7 @@ MAGNET_EDGE_BUG = (
 
 @pytest.mark.parametrize(
     "method",
-    METHODS,
+    method_names(),
 )
 def test_heavy_payload_cycle_valid_and_slower(work, timings, plans, names, method) -> None:
     limits = timings.limits(1.0, HEAVY_KG)
@@ -390,7 +391,7 @@ def test_toppra_overshoot_between_grid_points_is_caught(work, timings) -> None:
     assert raw_invalid, "the coarse toppra grid never overshot: pitfall not exercised"
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", method_names())
 def test_torque_below_gravity_is_infeasible(work, timings, method) -> None:
     limits = timings.limits()
     effort = limits.joints.effort.copy()
@@ -437,7 +438,7 @@ def test_ruckig_keeps_j3_inside_its_range(work, timings, pair) -> None:
     assert traj.duration_s >= free.duration_s - TOL
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", method_names())
 def test_j1_range_end_is_respected(work, timings, method) -> None:
     """J1's range shrunk to exactly the leg's J1 span: no overshoot past either end."""
     limits = timings.limits()
@@ -478,7 +479,7 @@ SPEED_LEGS = (
 )
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", method_names())
 def test_durations_non_increasing_in_speed(work, timings, method) -> None:
     for a, b, carrying, src_down in SPEED_LEGS:
         leg = _leg(work, a, b, carrying, src_down)

@@ -10,9 +10,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from scara_traj.planner import make_leg, place_of, plan_moves
-from scara_traj.timing import METHODS, time_leg, time_plan
+from scara_traj.timing import time_leg, time_plan
 from scara_traj.timing.common import scurve_line, trapezoid_line
 from scara_traj.timing.paths import leg_path
+from scara_traj.timing.registry import method_names
 from scara_traj.timing.toppra_ import parametrize
 from scara_traj.trajectory import (
     DOF,
@@ -537,7 +538,7 @@ def test_concatenate_keeps_every_segments_info(work):
     assert cat.then(cat).info == tuple(infos) * 2
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", method_names())
 def test_every_method_sets_each_segments_places_and_kind(work, method):
     # Every method tags its segments with the leg's places and carrying flag; a piece kind
     # only where the leg has that piece, and whole-leg kinds only for a single segment.

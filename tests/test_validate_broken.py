@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 
 from scara_traj.planner import free_place, make_leg, place_of, plan_moves
-from scara_traj.timing import METHODS, time_leg, time_plan
+from scara_traj.timing import time_leg, time_plan
 from scara_traj.timing.common import scurve_line, trapezoid_line
+from scara_traj.timing.registry import method_names
 from scara_traj.trajectory import DOF, Event, PolySegment, SegmentInfo, Trajectory
 from scara_traj.validate import LimitSet, limit_set, validate
 from scara_traj.validate_rules import JUMP_S, pair_violations
@@ -306,7 +307,7 @@ def _finite_difference_problems(traj: Trajectory, limits: LimitSet) -> list[str]
     return out
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", method_names())
 def test_every_method_passes_the_new_rules_independently(work, lim, method):
     for leg in _legs(work):
         traj = time_leg(leg, work, method, lim)
@@ -315,7 +316,7 @@ def test_every_method_passes_the_new_rules_independently(work, lim, method):
             assert independent.problems(traj, work, lim, torque=False) == [], leg.label
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", method_names())
 def test_every_method_cycle_is_continuous_at_its_dwells(work, lim, method):
     plan = plan_moves(
         [

@@ -19,8 +19,9 @@ import numpy as np
 import pytest
 from vplus_interp import Interpreter, MotionRecord, SignalRecord, VplusError
 
-from scara_traj.cell import Workcell, circle_name, mirrored_cell_config
+from scara_traj.cell import Workcell, mirrored_cell_config
 from scara_traj.config import cell_from_dict, robot_from_dict
+from scara_traj.config.cell import circle_name
 from scara_traj.cycle import time_cycle
 from scara_traj.errors import ParameterError
 from scara_traj.game import Board
@@ -240,10 +241,7 @@ def test_order_and_slots_follow_the_options(work):
     assert c.family == "seed-scurve" and "ACCEL (1)" in c.text and "ACCEL (0)" not in c.text
 
 
-def test_to_vplus_still_exported_and_checks_family(work):
-    from scara_traj.export import to_vplus as old
-
-    assert old is to_vplus
+def test_to_vplus_checks_family(work):
     limits = limit_set(work)
     plan = time_cycle(work, MOVES, "seed", limits).plan.game
     with pytest.raises(ParameterError):

@@ -52,8 +52,9 @@ least 2 % above the bound on every carrying leg benchmarked (``docs/benchmarks.m
 
 The package is split as pink's and mink's ``build_ik`` / ``solve_ik`` are:
 
-* :mod:`~scara_traj.bound.problem` — :func:`build_bound_problem` returns a :class:`BoundProblem`
-  (the ``Opti``, its variables, the leg's numbers) and resamples any timed trajectory of the
+* :mod:`~scara_traj.bound.problem` and :mod:`~scara_traj.bound.build` —
+  :func:`build_bound_problem` returns a :class:`BoundProblem` (the ``Opti``, its variables,
+  the leg's numbers) and resamples any timed trajectory of the
   leg into a :class:`WarmStart`;
 * :mod:`~scara_traj.bound.constraints` — one function per constraint family (rates and rest,
   integration, joint ranges, transit, drift, dynamics, retention), :data:`CONSTRAINTS` in order;
@@ -70,6 +71,7 @@ ipopt's default start, then from the stop-and-go timing, before raising
 :class:`~scara_traj.errors.InfeasibleError`.
 """
 
+from scara_traj.bound.build import build_bound_problem
 from scara_traj.bound.constraints import CONSTRAINTS
 from scara_traj.bound.integration import corrected_controls, end_map, propagate
 from scara_traj.bound.problem import (
@@ -79,7 +81,6 @@ from scara_traj.bound.problem import (
     BoundVariables,
     Constraint,
     WarmStart,
-    build_bound_problem,
     phase_nodes,
     phase_split,
 )

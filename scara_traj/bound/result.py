@@ -13,7 +13,8 @@ import math
 import time
 from dataclasses import dataclass
 
-from scara_traj.bound.problem import DEFAULT_NODES, DEFAULT_REGULARISATION, build_bound_problem
+from scara_traj.bound.build import build_bound_problem
+from scara_traj.bound.problem import DEFAULT_NODES, DEFAULT_REGULARISATION
 from scara_traj.bound.solve import DEFAULT_MAX_ITER, BoundSolution, default_restarts, solve_bound
 from scara_traj.cell import Workcell
 from scara_traj.errors import InfeasibleError, InvalidMoveError

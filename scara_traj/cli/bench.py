@@ -17,7 +17,6 @@ import time
 from pathlib import Path
 from types import MappingProxyType
 
-from scara_traj.cell import circle_name
 from scara_traj.cli.common import (
     add_motion_args,
     add_moves_args,
@@ -29,11 +28,12 @@ from scara_traj.cli.common import (
 )
 from scara_traj.cli.latency_bench import add_latency_args, run_latency
 from scara_traj.config import CONFIG_DIR
+from scara_traj.config.cell import circle_name
 from scara_traj.cycle import time_cycle
+from scara_traj.cycle_legs import cycle_legs
 from scara_traj.game import parse_transcript
-from scara_traj.prefill import cycle_legs
 from scara_traj.progress import Progress
-from scara_traj.timing import LegCache, TimingMethod, methods, prefill
+from scara_traj.timing import LegCache, TimingMethod, fill_cache, fill_caches, methods
 from scara_traj.validate import limit_set, validate
 
 REFERENCE_GAME = CONFIG_DIR / "reference_game.txt"
@@ -90,10 +90,10 @@ def _all_games(work, limits, caches, quiet: bool = False, scheduler: str | None 
         legs = all_games_legs(work)
         with Progress(0, "all-games legs", not quiet, sys.stderr) as bar:
             if scheduler is None:
-                prefill([(cache, legs) for cache in slow], progress=bar)
+                fill_caches([(cache, legs) for cache in slow], progress=bar)
             else:
                 with executor_from_args(scheduler) as ex:
-                    prefill([(cache, legs) for cache in slow], executor=ex, progress=bar)
+                    fill_caches([(cache, legs) for cache in slow], executor=ex, progress=bar)
     with Progress(GAMES * len(caches), "all games", not quiet, sys.stderr) as bar:
         seed = game_distribution(work, limits, caches, progress=bar.update)
     return {
@@ -105,7 +105,7 @@ def _all_games(work, limits, caches, quiet: bool = False, scheduler: str | None 
 def run(args: argparse.Namespace) -> int:
     args.moves = read_moves(args)
     if args.scheduler is not None:
-        from scara_traj.cli import UsageError
+        from scara_traj.errors import UsageError
         from scara_traj.executor import executor_from_args
 
         if not args.all_games or args.latency:
@@ -132,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
             known = [leg for other in caches.values() for leg in other.legs()]
             legs = known or cycle_legs(work, moves, limits, policy, order)
             with Progress(0, f"{name} legs", not args.quiet, sys.stderr) as bar:
-                cache.prefill(legs, progress=bar)
+                fill_cache(cache, legs, progress=bar)
         caches[name] = cache
         timed = time_cycle(work, moves, name, limits, policy, order, cache)
         active = validate(timed.part("both"), work, limits).active() if timed.sort else ()

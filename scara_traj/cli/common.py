@@ -14,9 +14,10 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING
 
 from scara_traj.cell import Workcell
+from scara_traj.cli.args import given
 from scara_traj.config import MIN_SPEED, load_cell, load_robot
 from scara_traj.data import BUNDLED, bundled_path
-from scara_traj.errors import ScaraTrajError
+from scara_traj.errors import OutputError, TranscriptFileError, UsageError
 
 if TYPE_CHECKING:
     from scara_traj.timing import LegCache, StoreChoice
@@ -34,14 +35,6 @@ _TMP_EXTRA = len(".") + len(".") + 8 + len(".tmp")
 
 STDOUT = "-"
 """The output name that means standard output (``-o -``, ``--json -``)."""
-
-
-class OutputError(ScaraTrajError):
-    """An output file cannot be written."""
-
-
-class TranscriptFileError(ScaraTrajError):
-    """A transcript file (``--moves-file``) cannot be read."""
 
 
 def config_file(text: str) -> str:
@@ -146,18 +139,18 @@ def cycle_cache(
 ) -> LegCache:
     """The leg cache a command times a game and its sort with: the store of ``--cache`` /
     ``--no-cache``, and, for a method that persists, the legs the cycle will ask for timed
-    beforehand in worker processes (:func:`scara_traj.prefill.prefill_cycle`).
+    beforehand in worker processes (:func:`scara_traj.cycle_legs.fill_cycle`).
 
     Raises:
         StoreError: when ``--cache`` names a file.
         InvalidMoveError: for an illegal transcript.
         ParameterError: for an unknown method, policy or order.
     """
-    from scara_traj.prefill import prefill_cycle
+    from scara_traj.cycle_legs import fill_cycle
     from scara_traj.timing import LegCache
 
     cache = LegCache(work, method, limits, store=leg_store(args))
-    prefill_cycle(cache, moves, policy, order)
+    fill_cycle(cache, moves, policy, order)
     return cache
 
 
@@ -488,8 +481,6 @@ def refuse_ignored(args: argparse.Namespace, options: Iterable[str], reason: str
     Raises:
         UsageError: naming the first such option.
     """
-    from scara_traj.cli import UsageError, given
-
     for opt in options:
         if given(args, opt.lstrip("-").replace("-", "_")):
             where = f"{args.command}: " if getattr(args, "command", None) else ""

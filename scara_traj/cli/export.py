@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 import os
 
-from scara_traj.cell import circle_name
 from scara_traj.cli.common import (
     add_cycle_args,
     add_method_arg,
@@ -20,6 +19,7 @@ from scara_traj.cli.common import (
     refuse_stdout,
     write_output,
 )
+from scara_traj.config.cell import circle_name
 from scara_traj.cycle import PARTS, time_cycle
 from scara_traj.errors import InvalidMoveError
 from scara_traj.export import metadata, to_csv, to_json, to_ros, to_ros_goal

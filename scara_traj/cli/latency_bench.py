@@ -16,9 +16,9 @@ import sys
 import time
 from pathlib import Path
 
-from scara_traj.cell import circle_name
-from scara_traj.cli import UsageError
 from scara_traj.cli.common import load_work, write_output
+from scara_traj.config.cell import circle_name
+from scara_traj.errors import UsageError
 from scara_traj.game import parse_transcript
 from scara_traj.latency import WaitingPointSearch, game_latency
 from scara_traj.timing import LegCache, method_names

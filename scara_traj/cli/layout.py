@@ -18,7 +18,6 @@ import sys
 import time
 from pathlib import Path
 
-from scara_traj.cli import UsageError
 from scara_traj.cli.common import (
     DEFAULT_CELL,
     DEFAULT_ROBOT,
@@ -30,15 +29,10 @@ from scara_traj.cli.common import (
     write_output,
 )
 from scara_traj.config import load_cell, load_robot
+from scara_traj.errors import LayoutError, UsageError
 from scara_traj.layout.objective import OBJECTIVES
 from scara_traj.layout.optimise import DEFAULT_EVALUATIONS
-from scara_traj.layout.space import (
-    ARRANGEMENTS,
-    DEFAULT_GAP_M,
-    DEFAULT_JOINT_MARGIN_RAD,
-    LayoutError,
-    Table,
-)
+from scara_traj.layout.space import ARRANGEMENTS, DEFAULT_GAP_M, DEFAULT_JOINT_MARGIN_RAD, Table
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

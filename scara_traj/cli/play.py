@@ -14,10 +14,6 @@ import sys
 import time
 
 from scara_traj.cell import Workcell, robot_to_cell
-from scara_traj.cli import UsageError
-from scara_traj.cli.common import (
-    TranscriptFileError as TranscriptFileError,  # re-exported: docs/errors.md names it here
-)
 from scara_traj.cli.common import (
     add_method_arg,
     add_motion_args,
@@ -26,8 +22,10 @@ from scara_traj.cli.common import (
     load_work,
     read_transcript_file,
 )
-from scara_traj.errors import InvalidMoveError
-from scara_traj.game import Board, best_move, circle_token, parse_transcript, shown_token
+from scara_traj.errors import InvalidMoveError, UsageError
+from scara_traj.errors import TranscriptFileError as TranscriptFileError
+from scara_traj.game import Board, circle_token, parse_transcript, shown_token
+from scara_traj.game_search import best_move
 from scara_traj.latency import MoveLatency, WaitingPointSearch, game_latency
 from scara_traj.tasks import (
     SLOT_POLICIES,

@@ -26,7 +26,7 @@ from scara_traj.cli.common import (
 )
 from scara_traj.cli.common import check_output as check_output_path
 from scara_traj.cycle import PARTS, CycleTiming, plan_cycle, time_cycle
-from scara_traj.errors import ScaraTrajError
+from scara_traj.errors import PlotArgError
 from scara_traj.game import Board, parse_transcript
 from scara_traj.moves import job_move, with_dwells
 from scara_traj.timing import LegCache, method_names, time_leg
@@ -36,10 +36,6 @@ KINDS = ("joints", "top", "compare", "speed")
 PLOT_PARTS = ("move", *PARTS)
 IMAGE_FORMATS = ("png", "svg")
 DEFAULT_SPEEDS = tuple(round(0.1 * i, 1) for i in range(1, 11))
-
-
-class PlotArgError(ScaraTrajError):
-    """A plot argument that argparse cannot check (output extension, job number)."""
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

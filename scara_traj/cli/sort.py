@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import json
 
-from scara_traj.cell import circle_name, parse_slot_name
 from scara_traj.cli.common import (
     DEFAULT_ORDER,
     add_method_arg,
@@ -23,6 +22,7 @@ from scara_traj.cli.common import (
     write_output,
 )
 from scara_traj.cli.sweep import SweepRow, sort_speed_sweep
+from scara_traj.config.cell import circle_name, parse_slot_name
 from scara_traj.errors import ConfigError, InvalidMoveError
 from scara_traj.game import PLAYER_1, PLAYER_2, Board
 from scara_traj.sequencing import SOLVERS

@@ -10,10 +10,10 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 from scara_traj.cell import Workcell
+from scara_traj.cycle_legs import fill_sort
 from scara_traj.errors import InvalidMoveError
 from scara_traj.game import Board
 from scara_traj.planner import plan_jobs
-from scara_traj.prefill import prefill_sort
 from scara_traj.progress import progress as progress_of
 from scara_traj.sequencing import (
     MoveTimes,
@@ -81,7 +81,7 @@ def sort_speed_sweep(
         solver: MILP solver.
         store: The persistent leg store of a method that persists (see
             :class:`~scara_traj.timing.LegCache`); its legs are timed in worker
-            processes first (:func:`scara_traj.prefill.prefill_sort`).
+            processes first (:func:`scara_traj.cycle_legs.fill_sort`).
         progress: Show the sweep's progress on stderr (:mod:`scara_traj.progress`).
 
     Raises:
@@ -99,7 +99,7 @@ def sort_speed_sweep(
     for k in progress_of(speeds, len(speeds), "sort speed sweep", progress):
         limits = limit_set(work, k, payload)
         cache = LegCache(work, method, limits, store=store)
-        prefill_sort(cache, board, start, slots)
+        fill_sort(cache, board, start, slots)
         times = sort_times(work, board, cache, start, slots)
         seed = seed_sort(work, board, times, slots)
         if order == "seed":

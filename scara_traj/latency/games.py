@@ -13,8 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scara_traj.cell import Workcell, circle_name, slot_name
-from scara_traj.game import all_games
+from scara_traj.cell import Workcell
+from scara_traj.config.cell import circle_name, slot_name
+from scara_traj.game_search import all_games
 from scara_traj.latency.moves import leg_s
 from scara_traj.latency.waiting import WaitingPointSearch
 from scara_traj.planner import place_of

@@ -21,7 +21,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from scara_traj.cell import Workcell, circle_name
+from scara_traj.cell import Workcell
+from scara_traj.config.cell import circle_name
 from scara_traj.errors import InvalidMoveError, LatencyError
 from scara_traj.game import replay
 from scara_traj.latency.waiting import WaitingPoint, WaitingPointSearch

@@ -17,7 +17,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from scara_traj.cell import Workcell, circle_name
+from scara_traj.cell import Workcell
+from scara_traj.config.cell import circle_name
 from scara_traj.errors import InvalidMoveError
 from scara_traj.latency.moves import GameLatency, game_latency
 from scara_traj.latency.waiting import WAIT_PLACE, WaitingPointSearch

@@ -18,7 +18,8 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
-from scara_traj.cell import Workcell, cell_to_robot, circle_name
+from scara_traj.cell import Workcell, cell_to_robot
+from scara_traj.config.cell import circle_name
 from scara_traj.errors import InfeasibleError, InvalidMoveError, UnreachableError
 from scara_traj.game import circle_position
 from scara_traj.planner import Place, free_place, make_leg, place_of

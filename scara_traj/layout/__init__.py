@@ -11,6 +11,7 @@
 
 from __future__ import annotations
 
+from scara_traj.errors import LayoutError
 from scara_traj.layout.cell_yaml import cell_dict, cell_yaml
 from scara_traj.layout.constraints import Violation, violation
 from scara_traj.layout.evaluate import Figures, exact_figures
@@ -26,7 +27,6 @@ from scara_traj.layout.space import (
     DEFAULT_GAP_M,
     DEFAULT_JOINT_MARGIN_RAD,
     Layout,
-    LayoutError,
     LayoutSpec,
     Table,
     build_space,

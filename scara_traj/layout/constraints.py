@@ -52,7 +52,7 @@ class Violation:
 
 def locations_xy(cell: Cell, layout: Layout) -> tuple[tuple[str, ...], np.ndarray]:
     """Names and table-frame (x, y) of every circle then slot of ``layout`` [m]."""
-    from scara_traj.cell import circle_name, slot_name
+    from scara_traj.config.cell import circle_name, slot_name
 
     k = cell.slots_per_player
     names = [circle_name(i + 1) for i in range(cell.grid_size**2)]

@@ -227,7 +227,7 @@ def estimate_figures(
 def exact_legs(item: tuple) -> tuple[GameMatrix, dict]:
     """The game matrix and the sort's :class:`~scara_traj.sequencing.MoveTimes` (as a
     dict) of ``item = (robot, cell, method, speed, payload_kg)``."""
-    from scara_traj.cell import slot_name
+    from scara_traj.config.cell import slot_name
     from scara_traj.sequencing import move_times
 
     robot, cell, method, speed, payload = item

@@ -20,9 +20,11 @@ from functools import cache
 
 import numpy as np
 
-from scara_traj.cell import Workcell, circle_name, slot_name
+from scara_traj.cell import Workcell
 from scara_traj.config import Cell, Robot
-from scara_traj.game import Board, all_games, terminal_boards
+from scara_traj.config.cell import circle_name, slot_name
+from scara_traj.game import Board
+from scara_traj.game_search import all_games, terminal_boards
 from scara_traj.planner import make_leg, place_of
 from scara_traj.timing import LegCache
 from scara_traj.validate import limit_set

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from scara_traj.config import Cell, Robot
-from scara_traj.errors import ParameterError
+from scara_traj.errors import LayoutError, ParameterError
 from scara_traj.layout.evaluate import (
     Evaluation,
     Figures,
@@ -32,7 +32,7 @@ from scara_traj.layout.evaluate import (
     init_search,
 )
 from scara_traj.layout.objective import OBJECTIVES
-from scara_traj.layout.space import Layout, LayoutError, LayoutSpec, build_space, layout_cell
+from scara_traj.layout.space import Layout, LayoutSpec, build_space, layout_cell
 
 DEFAULT_EVALUATIONS = 200
 """Default evaluation budget of the search (20 generations of 10 for the rows)."""
@@ -113,6 +113,99 @@ def check_objective(objective: str) -> None:
         )
 
 
+def _search(
+    es: Any,
+    space: Any,
+    popsize: int,
+    evaluations: int,
+    executor: Any,
+    initargs: tuple,
+    progress: Progress | None,
+) -> tuple[tuple[float, np.ndarray, Evaluation] | None, int, int, list[Evaluation]]:
+    """Run CMA-ES ``es`` over ``space`` for ``evaluations`` candidates (the input cell rides
+    along with the first generation, outside the budget): (best (objective [s], vector,
+    evaluation) or None, candidates evaluated, generations, the last generation's evaluations).
+    """
+    from scara_traj.executor import map_ordered
+
+    best: tuple[float, np.ndarray, Evaluation] | None = None
+    done = generations = 0  # done: the search's candidates, which the budget counts
+    while done < evaluations:
+        xs = es.ask()
+        # The last generation may be cut to the budget: evaluated, never told (the search
+        # ends with it), so a budget of whole generations runs as it always did.
+        xs = xs[: evaluations - done]
+        # The seed itself rides along with the first generation (cma's bound handling moves
+        # an injected point slightly): the search never returns worse than where it started.
+        # It is the input cell, not a candidate: outside the budget and the count.
+        extra = [space.seed] if generations == 0 else []
+        evals: list[Evaluation] = map_ordered(
+            evaluate_vector,
+            [tuple(map(float, x)) for x in [*xs, *extra]],
+            executor,
+            chunksize=1,
+            initializer=init_search,
+            initargs=initargs,
+        )
+        if len(xs) == popsize:
+            es.tell(xs, [e.objective_s for e in evals[: len(xs)]])
+        for x, e in zip([*xs, *extra], evals, strict=True):
+            if e.feasible and (best is None or e.objective_s < best[0]):
+                best = (e.objective_s, np.array(x, float), e)
+        done += len(xs)
+        generations += 1
+        if progress is not None:
+            progress(done, evaluations, best[0] if best else float("nan"))
+    return best, done, generations, evals
+
+
+def _figures(
+    robot: Robot,
+    cell: Cell,
+    out_cell: Cell,
+    method: str,
+    speed: float,
+    payload_kg: float | None,
+    objective: str,
+    executor: Any,
+    exact: bool,
+) -> tuple[Any, Any]:
+    """The before/after figures of the input and the found cell: exact (the DP sort over the
+    958 terminal boards, on ``executor``) or the search's estimate."""
+    latency = objective == "latency"
+    if exact:
+        before, after = exact_figures(
+            [(robot, cell), (robot, out_cell)],
+            method,
+            speed,
+            payload_kg,
+            executor,
+            latency=latency,
+        )
+    else:
+        before, after = (
+            estimate_figures(robot, c, method, speed, payload_kg, latency) for c in (cell, out_cell)
+        )
+    return before, after
+
+
+def _strategy(space: Any, popsize: int, seed: int) -> Any:
+    """CMA-ES over ``space`` (its scales and bounds) from its seed vector, which is injected
+    so that the first generation evaluates it."""
+    import cma
+
+    opts = {
+        "CMA_stds": space.scale.tolist(),
+        "bounds": [space.lower.tolist(), space.upper.tolist()],
+        "seed": int(seed) + 1,  # cma takes 0 as "seed from the clock"
+        "popsize": popsize,
+        "verbose": -9,
+    }
+    es = cma.CMAEvolutionStrategy(space.seed.tolist(), 1.0, opts)
+    es.inject([space.seed.tolist()], force=True)
+    return es
+
+
 def optimise_layout(
     robot: Robot,
     cell: Cell,
@@ -152,9 +245,7 @@ def optimise_layout(
         LayoutError: for a 3×3-only request on another grid, a board that cannot fit, or
             no feasible layout within the budget.
     """
-    import cma
 
-    from scara_traj.executor import map_ordered
     from scara_traj.timing import get_method
 
     t0 = time.perf_counter()
@@ -171,44 +262,11 @@ def optimise_layout(
         raise LayoutError(
             f"--evaluations must be at least one generation of {popsize} (got {evaluations})"
         )
-    opts = {
-        "CMA_stds": space.scale.tolist(),
-        "bounds": [space.lower.tolist(), space.upper.tolist()],
-        "seed": int(seed) + 1,  # cma takes 0 as "seed from the clock"
-        "popsize": popsize,
-        "verbose": -9,
-    }
-    es = cma.CMAEvolutionStrategy(space.seed.tolist(), 1.0, opts)
-    es.inject([space.seed.tolist()], force=True)
-    best: tuple[float, np.ndarray, Evaluation] | None = None
-    done = generations = 0  # done: the search's candidates, which the budget counts
+    es = _strategy(space, popsize, seed)
     initargs = (robot, cell, spec, method, speed, payload_kg, objective)
-    while done < evaluations:
-        xs = es.ask()
-        # The last generation may be cut to the budget: evaluated, never told (the search
-        # ends with it), so a budget of whole generations runs as it always did.
-        xs = xs[: evaluations - done]
-        # The seed itself rides along with the first generation (cma's bound handling moves
-        # an injected point slightly): the search never returns worse than where it started.
-        # It is the input cell, not a candidate: outside the budget and the count.
-        extra = [space.seed] if generations == 0 else []
-        evals: list[Evaluation] = map_ordered(
-            evaluate_vector,
-            [tuple(map(float, x)) for x in [*xs, *extra]],
-            executor,
-            chunksize=1,
-            initializer=init_search,
-            initargs=initargs,
-        )
-        if len(xs) == popsize:
-            es.tell(xs, [e.objective_s for e in evals[: len(xs)]])
-        for x, e in zip([*xs, *extra], evals, strict=True):
-            if e.feasible and (best is None or e.objective_s < best[0]):
-                best = (e.objective_s, np.array(x, float), e)
-        done += len(xs)
-        generations += 1
-        if progress is not None:
-            progress(done, evaluations, best[0] if best else float("nan"))
+    best, done, generations, evals = _search(
+        es, space, popsize, evaluations, executor, initargs, progress
+    )
     if best is None:
         reason = min(evals, key=lambda e: e.objective_s).reason
         raise LayoutError(f"no feasible layout in {done} evaluations (closest: {reason})")
@@ -216,20 +274,9 @@ def optimise_layout(
 
     layout = space.decode(best[1])
     out_cell = layout_cell(cell, layout)
-    latency = objective == "latency"
-    if exact:
-        before, after = exact_figures(
-            [(robot, cell), (robot, out_cell)],
-            method,
-            speed,
-            payload_kg,
-            executor,
-            latency=latency,
-        )
-    else:
-        before, after = (
-            estimate_figures(robot, c, method, speed, payload_kg, latency) for c in (cell, out_cell)
-        )
+    before, after = _figures(
+        robot, cell, out_cell, method, speed, payload_kg, objective, executor, exact
+    )
     vector = best[1]
     if after.value(objective) > before.value(objective):
         # The estimates ranked a worse cell first: the input cell is the best one known.

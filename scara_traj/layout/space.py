@@ -25,7 +25,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from scara_traj.config import Cell, Robot
-from scara_traj.errors import ParameterError, ScaraTrajError
+from scara_traj.errors import LayoutError, ParameterError
 
 ARRANGEMENTS: tuple[str, ...] = ("rows", "columns", "arc", "free")
 """Storage arrangements ``--storage`` takes."""
@@ -36,11 +36,6 @@ DEFAULT_GAP_M = 0.005
 DEFAULT_JOINT_MARGIN_RAD = 0.05
 """Default distance every location keeps from the J1/J2 range ends and from J2 = 0 (the
 stretched arm) [rad] (about 3°)."""
-
-
-class LayoutError(ScaraTrajError):
-    """A layout request that cannot be met: an empty table, a board too large for it, no
-    feasible layout found."""
 
 
 @dataclass(frozen=True)
@@ -179,7 +174,7 @@ def to_board(layout: Layout, xy: np.ndarray) -> np.ndarray:
 
 def layout_of(cell: Cell) -> Layout:
     """The layout of ``cell`` (whose frame is the table frame)."""
-    from scara_traj.cell import build_locations
+    from scara_traj.config.cell import build_locations
 
     n, p = cell.grid_size, cell.grid_pitch_m
     slots = tuple((loc.x_m, loc.y_m) for loc in build_locations(cell) if loc.kind == "slot")

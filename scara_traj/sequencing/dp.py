@@ -7,7 +7,7 @@ import time
 from collections.abc import Iterable
 from functools import cache
 
-from scara_traj.cell import circle_name, parse_slot_name
+from scara_traj.config.cell import circle_name, parse_slot_name
 from scara_traj.game import Board
 from scara_traj.sequencing.problem import SortResult, check_empty_slots, pawns, sort_result
 from scara_traj.sequencing.times import MoveTimes

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scara_traj.cell import Workcell, circle_name, parse_slot_name
+from scara_traj.cell import Workcell
+from scara_traj.config.cell import circle_name, parse_slot_name
 from scara_traj.errors import InfeasibleError, InvalidMoveError, ParameterError
 from scara_traj.game import Board
 from scara_traj.sequencing.problem import (

@@ -10,7 +10,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
-from scara_traj.cell import Workcell, parse_slot_name
+from scara_traj.cell import Workcell
+from scara_traj.config.cell import parse_slot_name
 from scara_traj.errors import InvalidMoveError
 from scara_traj.game import EMPTY, PLAYER_1, PLAYER_2, Board
 from scara_traj.sequencing.times import MoveTimes, circle_of, move_times

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 from functools import cache
 from types import MappingProxyType
 
-from scara_traj.cell import Workcell, circle_name, slot_name
+from scara_traj.cell import Workcell
+from scara_traj.config.cell import circle_name, slot_name
 from scara_traj.errors import InvalidMoveError
 from scara_traj.game import PLAYER_1, PLAYER_2, replay
 from scara_traj.planner import Dwell, make_leg, place_of, plan_jobs

@@ -10,7 +10,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
 
-from scara_traj.cell import circle_name, parse_circle_name, parse_slot_name
+from scara_traj.config.cell import circle_name, parse_circle_name, parse_slot_name
 from scara_traj.errors import InvalidMoveError
 from scara_traj.planner import make_leg, place_of
 from scara_traj.tasks import Job

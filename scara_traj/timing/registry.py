@@ -61,7 +61,7 @@ class TimingMethod:
         persist: Whether a :class:`~scara_traj.timing.LegCache` keeps its legs in the
             persistent leg store (:mod:`scara_traj.timing.store`) — for methods too slow to
             recompute on every run (a trajectory is stored when the store knows its
-            segments, :func:`~scara_traj.timing.store.to_payload`).
+            segments, :func:`~scara_traj.timing.payload.to_payload`).
     """
 
     name: str
@@ -142,7 +142,7 @@ BUILT_IN: tuple[TimingMethod, ...] = (
     ),
     TimingMethod(
         "ocp",
-        "scara_traj.timing.ocp:time_leg_ocp",
+        "scara_traj.bound.ocp:time_leg_ocp",
         False,
         "seed",
         "minimum time over all paths (collocation warm-started from toppra), exact "
@@ -151,7 +151,7 @@ BUILT_IN: tuple[TimingMethod, ...] = (
     ),
     TimingMethod(
         "ocp-jerk",
-        "scara_traj.timing.ocp:time_leg_ocp_jerk",
+        "scara_traj.bound.ocp:time_leg_ocp_jerk",
         True,
         "seed-scurve",
         "jerk-limited minimum time over all paths (collocation warm-started from ruckig), "

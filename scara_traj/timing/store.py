@@ -42,11 +42,9 @@ import dataclasses
 import functools
 import hashlib
 import json
-import math
 import os
 import sys
 import tempfile
-import threading
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -54,17 +52,21 @@ from typing import Any
 
 import numpy as np
 
+from scara_traj._version import __version__
 from scara_traj.cell import Workcell
-from scara_traj.errors import ScaraTrajError
+from scara_traj.errors import ScaraTrajError, StoreError
 from scara_traj.planner import Leg
-from scara_traj.timing.paths import LegPath, PathPiece
+from scara_traj.timing.payload import from_payload, payload_checksum, to_payload
+from scara_traj.timing.store_report import (
+    CORRUPT,
+    FOREIGN,
+    INVALID,
+    REPORT,
+    UNREADABLE,
+    Rejected,
+    StoreStats,
+)
 from scara_traj.trajectory import (
-    DOF,
-    Event,
-    PathSegment,
-    PolySegment,
-    Segment,
-    SegmentInfo,
     Trajectory,
 )
 from scara_traj.validate import LimitSet, validate
@@ -75,10 +77,6 @@ ENV_VAR = "SCARA_TRAJ_CACHE"
 """Environment variable naming the store's folder."""
 APP_NAME = "scara-traj"
 """Folder name under the user's cache folder."""
-
-
-class StoreError(ScaraTrajError):
-    """The leg store's folder is unusable (it names a file)."""
 
 
 def user_cache_dir(environ: Mapping[str, str] | None = None) -> Path:
@@ -148,7 +146,7 @@ SOURCES: tuple[str, ...] = (
     "bound",
     "budget.py",
     "cell.py",
-    "config.py",
+    "config",
     "dynamics.py",
     "kinematics.py",
     "planner.py",
@@ -178,7 +176,6 @@ def context_material(work: Workcell, limits: LimitSet, method: str) -> dict:
     """What every leg's timing of one cache depends on, as plain JSON values: the store's
     format, the package version and :func:`source_fingerprint`, the method, the robot's and
     the cell's config values and the limit set."""
-    from scara_traj import __version__
 
     return _canonical(
         {
@@ -225,136 +222,6 @@ def leg_key(leg: Leg, work: Workcell, limits: LimitSet, method: str) -> str:
     return _key(_dumps(context_material(work, limits, method)), leg)
 
 
-def _segment_payload(seg: Segment) -> dict | None:
-    if isinstance(seg, PolySegment):
-        return {"type": "poly", "breaks": seg.breaks.tolist(), "coeffs": seg.coeffs.tolist()}
-    if isinstance(seg, PathSegment) and isinstance(seg.path, LegPath):
-        path = seg.path
-        return {
-            "type": "path",
-            "pieces": [
-                [p.s0, p.s1, p.kind, p.a.tolist(), p.b.tolist(), p.lift, p.ease]
-                for p in path.pieces
-            ],
-            "length": path.length,
-            "junctions": list(path.junctions),
-            "grid": seg.grid.tolist(),
-            "sd": seg.sd.tolist(),
-            "times": seg.times.tolist(),
-            "sdd": seg.sdd.tolist(),
-        }
-    return None
-
-
-def to_payload(traj: Trajectory) -> dict | None:
-    """A trajectory as plain JSON values (floats exact), or None if a segment is neither a
-    :class:`~scara_traj.trajectory.PolySegment` nor a
-    :class:`~scara_traj.trajectory.PathSegment` along a
-    :class:`~scara_traj.timing.paths.LegPath`."""
-    segments = [_segment_payload(s) for s in traj.segments]
-    if any(s is None for s in segments):
-        return None
-    return {
-        "method": traj.method,
-        "jerk_limited": traj.jerk_limited,
-        "segments": segments,
-        "info": [[i.kind, i.src, i.dst, i.carrying] for i in traj.info],
-        "events": [[e.time_s, e.kind, e.location, e.dwell_s] for e in traj.events],
-        "places": [[n, x, y] for n, x, y in traj.places],
-    }
-
-
-def _finite(values: Any, shape: tuple[int, ...]) -> np.ndarray:
-    arr = np.array(values, dtype=float)
-    if arr.shape != shape or not np.all(np.isfinite(arr)):
-        raise ValueError(f"an array of shape {arr.shape} where {shape} finite values belong")
-    return arr
-
-
-def _increasing(values: Any, strict: bool = True) -> np.ndarray:
-    arr = np.array(values, dtype=float)
-    if arr.ndim != 1 or len(arr) < 2 or arr[0] != 0.0 or not np.all(np.isfinite(arr)):
-        raise ValueError("a grid must be finite and start at 0")
-    steps = np.diff(arr)
-    if np.any(steps <= 0) if strict else np.any(steps < 0):
-        raise ValueError("a grid must increase")
-    return arr
-
-
-def _segment(s: Mapping) -> Segment:
-    if s["type"] == "poly":
-        breaks = _increasing(s["breaks"])
-        return PolySegment(breaks, _finite(s["coeffs"], (len(breaks) - 1, DOF, 4)))
-    if s["type"] != "path":
-        raise ValueError(f"unknown segment type {s['type']!r}")
-    pieces = []
-    for s0, s1, kind, a, b, lift, ease in s["pieces"]:
-        if kind not in ("line", "transit") or ease not in ("none", "out", "in"):
-            raise ValueError(f"unknown path piece {kind!r}/{ease!r}")
-        s0, s1 = _number(s0), _number(s1)
-        if not s1 > s0:
-            raise ValueError("a path piece must have a positive length")
-        pieces.append(
-            PathPiece(s0, s1, kind, _finite(a, (DOF,)), _finite(b, (DOF,)), _number(lift), ease)
-        )
-    if not pieces:
-        raise ValueError("a path needs a piece")
-    path = LegPath(tuple(pieces), _number(s["length"]), tuple(_number(j) for j in s["junctions"]))
-    grid = _increasing(s["grid"])
-    n = len(grid)
-    sd = _finite(s["sd"], (n,))
-    if np.any(sd < 0):
-        raise ValueError("path velocities must be ≥ 0")
-    times = _increasing(s["times"])
-    return PathSegment(path, grid, sd, _finite(times, (n,)), _finite(s["sdd"], (n - 1,)))
-
-
-def from_payload(payload: Mapping) -> Trajectory:
-    """The trajectory of :func:`to_payload`.
-
-    Raises:
-        ValueError, TypeError, KeyError: for anything that is not such a payload (wrong
-            shapes, non-finite numbers, grids that do not start at 0 and increase, unknown
-            segment kinds, …).
-    """
-    segments = tuple(_segment(s) for s in payload["segments"])
-    info = tuple(
-        SegmentInfo(str(kind), str(src), str(dst), _bool(carrying))
-        for kind, src, dst, carrying in payload["info"]
-    )
-    events = tuple(
-        Event(_number(t), str(kind), str(loc), _number(dwell))
-        for t, kind, loc, dwell in payload["events"]
-    )
-    places = tuple((str(n), _number(x), _number(y)) for n, x, y in payload["places"])
-    return Trajectory(
-        segments,
-        info,
-        events,
-        str(payload["method"]),
-        _bool(payload["jerk_limited"]),
-        places,
-    )
-
-
-def _number(value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ValueError(f"{value!r} is not a finite number")
-    return float(value)
-
-
-def _bool(value: Any) -> bool:
-    if not isinstance(value, bool):
-        raise TypeError(f"{value!r} is not a boolean")
-    return value
-
-
-def payload_checksum(payload_text: str | bytes) -> str:
-    """SHA-256 (hex) of an entry's payload line, as written."""
-    data = payload_text.encode() if isinstance(payload_text, str) else payload_text
-    return hashlib.sha256(data).hexdigest()
-
-
 def _matches_leg(traj: Trajectory, leg: Leg, method: str) -> bool:
     """Does the stored trajectory claim to be this leg, by this method?"""
     if traj.method != method or not traj.info:
@@ -363,166 +230,6 @@ def _matches_leg(traj: Trajectory, leg: Leg, method: str) -> bool:
     return ends == {(leg.src.name, leg.dst.name, leg.carrying)} and all(
         i.is_leg or i.kind == "settle" for i in traj.info
     )
-
-
-@dataclass
-class StoreStats:
-    """What a :class:`LegStore` did since it was made.
-
-    Attributes:
-        hits: Entries loaded and trusted.
-        misses: Lookups that found no entry.
-        rejected: Entries found but not trusted (truncated, tampered, foreign, invalid).
-        writes: Entries written.
-        write_errors: Entries that could not be written (the leg was still timed).
-    """
-
-    hits: int = 0
-    misses: int = 0
-    rejected: int = 0
-    writes: int = 0
-    write_errors: int = 0
-
-
-UNREADABLE = "unreadable"
-"""A reason of rejection: the entry's file cannot be read."""
-CORRUPT = "corrupt"
-"""A reason of rejection: truncated, not JSON, a wrong checksum, wrong shapes or numbers."""
-FOREIGN = "foreign"
-"""A reason of rejection: another key, package version, format, method or leg."""
-INVALID = "failed validation"
-"""A reason of rejection: a consistent entry whose trajectory fails dense validation."""
-REASONS: tuple[str, ...] = (INVALID, CORRUPT, FOREIGN, UNREADABLE)
-"""Every reason an entry is rejected for, in the order the report words them."""
-
-
-class _Rejected(Exception):
-    """An entry not to be trusted, and why (one of :data:`REASONS`)."""
-
-    def __init__(self, reason: str) -> None:
-        super().__init__(reason)
-        self.reason = reason
-
-
-def _error_name(err: OSError) -> str:
-    """``PermissionError``, or for a plain OSError its message (``No space left on device``)."""
-    if type(err) is not OSError:
-        return type(err).__name__
-    return f"OSError: {err.strerror}" if err.strerror else "OSError"
-
-
-@dataclass
-class _RootCounts:
-    rejected: dict[str, set[str]] = field(default_factory=dict)  # reason -> keys
-    writes: int = 0
-    write_errors: int = 0
-    error: str = ""  # the first write error's name
-
-    def empty(self) -> bool:
-        return not self.rejected and not self.writes and not self.write_errors
-
-
-class StoreReport:
-    """What the leg stores of this process did worth telling, per store folder: the entries
-    rejected (each counted once, by reason, however many processes read it) and the writes
-    done and failed (with the first error's name). Thread-safe; registered with
-    :func:`scara_traj.progress.register_report` (the CLI writes :meth:`lines` at the end of a
-    command). The one instance is :data:`REPORT`."""
-
-    def __init__(self) -> None:
-        self._lock = threading.Lock()
-        self._roots: dict[str, _RootCounts] = {}
-
-    def _counts(self, root: Path) -> _RootCounts:
-        return self._roots.setdefault(str(root), _RootCounts())
-
-    def rejected(self, root: Path, key: str, reason: str) -> None:
-        """The entry of ``key`` in ``root`` was not trusted, for ``reason``."""
-        with self._lock:
-            self._counts(root).rejected.setdefault(reason, set()).add(key)
-
-    def written(self, root: Path) -> None:
-        """An entry was written to ``root``."""
-        with self._lock:
-            self._counts(root).writes += 1
-
-    def write_failed(self, root: Path, err: OSError) -> None:
-        """An entry could not be written to ``root``."""
-        with self._lock:
-            counts = self._counts(root)
-            counts.write_errors += 1
-            counts.error = counts.error or _error_name(err)
-
-    def entries_rejected(self) -> int:
-        """Entries rejected, over every folder."""
-        with self._lock:
-            return sum(len(set().union(*c.rejected.values())) for c in self._roots.values())
-
-    def take(self) -> dict | None:
-        """Everything counted, leaving the report empty (None when there is nothing)."""
-        with self._lock:
-            roots = {root: c for root, c in self._roots.items() if not c.empty()}
-            self._roots = {}
-        return roots or None
-
-    def merge(self, taken: dict | None) -> None:
-        """Add what :meth:`take` returned, here or in another process."""
-        with self._lock:
-            for root, other in (taken or {}).items():
-                mine = self._roots.setdefault(root, _RootCounts())
-                for reason, keys in other.rejected.items():
-                    mine.rejected.setdefault(reason, set()).update(keys)
-                mine.writes += other.writes
-                mine.write_errors += other.write_errors
-                mine.error = mine.error or other.error
-
-    def clear(self) -> None:
-        """Forget everything counted."""
-        with self._lock:
-            self._roots = {}
-
-    def lines(self) -> list[str]:
-        """The report's lines (no newline), in folder order: entries rejected and recomputed,
-        a folder that cannot be written."""
-        with self._lock:
-            roots = {root: c for root, c in self._roots.items() if not c.empty()}
-            out = []
-            for root, c in roots.items():
-                where = f"leg store {root}" if len(roots) > 1 else "leg store"
-                if c.rejected:
-                    keys: set[str] = set().union(*c.rejected.values())
-                    reasons = [r for r in REASONS if r in c.rejected]
-                    reasons += sorted(set(c.rejected) - set(REASONS))
-                    if len(reasons) == 1:
-                        why = reasons[0]
-                    else:
-                        why = ", ".join(f"{len(c.rejected[r])} {r}" for r in reasons)
-                    noun = "entry" if len(keys) == 1 else "entries"
-                    out.append(f"{where}: {len(keys)} {noun} rejected ({why}) and recomputed")
-                if c.write_errors and not c.writes:
-                    out.append(
-                        f"leg store: {root} cannot be written ({c.error}): legs are not kept, "
-                        "every run recomputes them"
-                    )
-                elif c.write_errors:
-                    out.append(
-                        f"leg store: {c.write_errors} of {c.writes + c.write_errors} legs could "
-                        f"not be written to {root} ({c.error}): those are recomputed next run"
-                    )
-        return out
-
-
-REPORT = StoreReport()
-"""What every :class:`LegStore` of this process reports (see :class:`StoreReport`)."""
-
-
-def _register_report() -> None:
-    from scara_traj.progress import register_report
-
-    register_report(f"{__name__}:REPORT", REPORT)
-
-
-_register_report()
 
 
 @dataclass
@@ -583,7 +290,7 @@ class LegStore:
             return self._reject(key, UNREADABLE)
         try:
             traj = self._trusted(data, key, leg, work, limits, method)
-        except _Rejected as why:
+        except Rejected as why:
             return self._reject(key, why.reason)
         self.stats.hits += 1
         return traj
@@ -599,38 +306,37 @@ class LegStore:
         """The entry's trajectory, once everything checks.
 
         Raises:
-            _Rejected: naming the first check that fails.
+            Rejected: naming the first check that fails.
         """
-        from scara_traj import __version__
 
         head, sep, body = data.partition(b"\n")
         if not sep:
-            raise _Rejected(CORRUPT)
+            raise Rejected(CORRUPT)
         body = body.removesuffix(b"\n")
         try:
             header = json.loads(head)
             if not isinstance(header, dict):
-                raise _Rejected(CORRUPT)
+                raise Rejected(CORRUPT)
             if (
                 header.get("format") != FORMAT
                 or header.get("key") != key
                 or header.get("package") != __version__
                 or header.get("method") != method
             ):
-                raise _Rejected(FOREIGN)
+                raise Rejected(FOREIGN)
             if header.get("checksum") != payload_checksum(body):
-                raise _Rejected(CORRUPT)
+                raise Rejected(CORRUPT)
             traj = from_payload(json.loads(body))
         except (ValueError, TypeError, KeyError, AttributeError, IndexError, RecursionError):
-            raise _Rejected(CORRUPT) from None  # UnicodeDecodeError, JSONDecodeError: ValueError
+            raise Rejected(CORRUPT) from None  # UnicodeDecodeError, JSONDecodeError: ValueError
         if not _matches_leg(traj, leg, method):
-            raise _Rejected(FOREIGN)
+            raise Rejected(FOREIGN)
         try:
             ok = validate(traj, work, limits).ok
         except (ScaraTrajError, ValueError, FloatingPointError):
             ok = False
         if not ok:
-            raise _Rejected(INVALID)
+            raise Rejected(INVALID)
         return traj
 
     def save(
@@ -639,7 +345,6 @@ class LegStore:
         """Store the timing of ``leg``, atomically; False if it cannot be stored (a segment
         :func:`to_payload` does not know, a number that is not finite) or written (counted
         in :attr:`stats`)."""
-        from scara_traj import __version__
 
         payload = to_payload(traj)
         if payload is None:
@@ -691,27 +396,15 @@ def _write_atomic(path: Path, text: str) -> None:
 
 __all__ = [
     "APP_NAME",
-    "CORRUPT",
     "ENV_VAR",
-    "FOREIGN",
     "FORMAT",
-    "INVALID",
     "LegStore",
-    "REASONS",
-    "REPORT",
     "SOURCES",
-    "StoreError",
-    "StoreReport",
-    "StoreStats",
-    "UNREADABLE",
     "default_root",
-    "from_payload",
     "context_material",
     "key_material",
     "leg_key",
     "leg_material",
-    "payload_checksum",
     "source_fingerprint",
-    "to_payload",
     "user_cache_dir",
 ]

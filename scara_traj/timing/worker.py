@@ -17,7 +17,7 @@ from scara_traj.cell import Workcell
 from scara_traj.config import Cell, Robot
 from scara_traj.errors import ScaraTrajError
 from scara_traj.planner import Leg
-from scara_traj.timing.store import to_payload
+from scara_traj.timing.payload import to_payload
 from scara_traj.validate import LimitSet
 
 _CACHES: list = []
@@ -26,7 +26,7 @@ _CACHES: list = []
 
 def init(robot: Robot, cell: Cell, specs: Sequence[tuple[str, LimitSet, Path | None]]) -> None:
     """Build this process's workcell and one cache per (method, limits, store folder)."""
-    from scara_traj.timing import LegCache
+    from scara_traj.timing.legs import LegCache
 
     work = Workcell.build(robot, cell)
     _CACHES[:] = [

@@ -17,7 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scara_traj.cell import Workcell, circle_name, parse_circle_name, parse_slot_name, slot_name
+from scara_traj.cell import Workcell
+from scara_traj.config.cell import circle_name, parse_circle_name, parse_slot_name, slot_name
 
 MM_PER_M = 1000.0
 """Millimetres per metre (V+ lengths are in mm)."""

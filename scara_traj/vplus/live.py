@@ -17,7 +17,8 @@ from __future__ import annotations
 import io
 from collections.abc import Iterable
 
-from scara_traj.cell import Workcell, circle_name, slot_name
+from scara_traj.cell import Workcell
+from scara_traj.config.cell import circle_name, slot_name
 from scara_traj.game import win_lines
 from scara_traj.planner import make_leg, place_of
 from scara_traj.timing import LegCache

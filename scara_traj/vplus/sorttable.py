@@ -18,9 +18,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from scara_traj.cell import Workcell, circle_name, slot_name
+from scara_traj.cell import Workcell
+from scara_traj.config.cell import circle_name, slot_name
 from scara_traj.errors import ParameterError
-from scara_traj.game import Board, terminal_boards, win_lines
+from scara_traj.game import Board, win_lines
+from scara_traj.game_search import terminal_boards
 from scara_traj.planner import make_leg, place_of
 from scara_traj.timing import LegCache
 

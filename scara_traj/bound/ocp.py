@@ -30,6 +30,9 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+from scara_traj.bound.build import build_bound_problem
+from scara_traj.bound.result import check_solution
+from scara_traj.bound.solve import solve_bound, start_from, stop_and_go
 from scara_traj.cell import Workcell
 from scara_traj.errors import InfeasibleError, ScaraTrajError
 from scara_traj.planner import Leg
@@ -140,14 +143,6 @@ def collocated(
             joint-space guess, then the stop-and-go timing.
         n: Collocation intervals over the leg (default :data:`OCP_NODES` of its family).
     """
-    from scara_traj.bound import (
-        build_bound_problem,
-        check_solution,
-        solve_bound,
-        start_from,
-        stop_and_go,
-    )
-
     try:
         problem = build_bound_problem(leg, work, limits, jerk, n or OCP_NODES[jerk])
         if start is not None:

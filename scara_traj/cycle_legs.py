@@ -18,6 +18,7 @@ from scara_traj.cell import Workcell
 from scara_traj.game import Board
 from scara_traj.planner import Leg
 from scara_traj.timing import LegCache
+from scara_traj.timing.fill import fill_cache
 from scara_traj.validate import LimitSet
 
 PROXY = "seed"
@@ -70,7 +71,7 @@ def sort_legs(
     return cache.legs()
 
 
-def prefill_cycle(
+def fill_cycle(
     cache: LegCache,
     moves: Sequence[int],
     policy: str = "seed",
@@ -81,10 +82,10 @@ def prefill_cycle(
     persists (else nothing: the method is fast). Returns the number of legs timed."""
     if not cache.timing_method.persist:
         return 0
-    return cache.prefill(cycle_legs(cache.work, moves, cache.limits, policy, order), workers)
+    return fill_cache(cache, cycle_legs(cache.work, moves, cache.limits, policy, order), workers)
 
 
-def prefill_sort(
+def fill_sort(
     cache: LegCache,
     board: Board,
     start: str,
@@ -96,7 +97,7 @@ def prefill_sort(
     if not cache.timing_method.persist:
         return 0
     legs = sort_legs(cache.work, board, cache.limits, start, empty_slots)
-    return cache.prefill(legs, workers)
+    return fill_cache(cache, legs, workers)
 
 
-__all__ = ["PROXY", "cycle_legs", "prefill_cycle", "prefill_sort", "sort_legs"]
+__all__ = ["PROXY", "cycle_legs", "fill_cycle", "fill_sort", "sort_legs"]

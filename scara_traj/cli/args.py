@@ -1,0 +1,82 @@
+"""The command line's parser: one-line errors (:class:`~scara_traj.errors.UsageError`), every
+default in ``--help``, and which options the command line gave (:func:`given`)."""
+
+from __future__ import annotations
+
+import argparse
+
+from scara_traj.errors import UsageError
+
+QUIET_HELP = "no progress bars, progress lines or end-of-command notes on stderr"
+
+
+GIVEN = "_given"
+"""The namespace attribute holding the destinations set from the command line."""
+
+
+def given(args: argparse.Namespace, dest: str) -> bool:
+    """Was the option of destination ``dest`` on the command line (not merely its default)?"""
+    return dest in getattr(args, GIVEN, ())
+
+
+def _tracked(action_class: type[argparse.Action]) -> type[argparse.Action]:
+    """``action_class``, recording its destination in the namespace's :data:`GIVEN` set when
+    the command line uses it."""
+
+    class Tracked(action_class):  # type: ignore[valid-type, misc]
+        def __call__(self, parser, namespace, values, option_string=None):  # type: ignore[no-untyped-def]
+            before = set(getattr(namespace, GIVEN, ()))
+            super().__call__(parser, namespace, values, option_string)
+            # A subcommand's parser fills a namespace of its own, copied into this one.
+            setattr(namespace, GIVEN, before | set(getattr(namespace, GIVEN, ())) | {self.dest})
+
+    Tracked.__name__ = Tracked.__qualname__ = f"Tracked{action_class.__name__}"
+    return Tracked
+
+
+def _default_text(value: object) -> str:
+    if isinstance(value, list | tuple):
+        return ",".join(_default_text(v) for v in value)
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``--help`` with every default: ``(default: X)`` after each option's help, unless the
+    help already tells its default (``default``), or there is none (None, off)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if (
+            default is None
+            or default is False
+            or default is argparse.SUPPRESS
+            or not action.option_strings
+            or "default" in text.lower()
+        ):
+            return text
+        return f"{text} (default: {_default_text(default).replace('%', '%%')})"
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line and exit code 2, whose help shows every
+    default (:class:`HelpFormatter`) and that records which options were given
+    (:func:`given`)."""
+
+    def __init__(self, *args, **kwargs) -> None:  # type: ignore[no-untyped-def]
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+        for name, action_class in list(self._registries["action"].items()):
+            self.register("action", name, _tracked(action_class))
+
+    def _get_values(self, action, arg_strings):  # type: ignore[no-untyped-def]
+        # Python 3.11 turns ``--flag=--`` into an empty list; keep it the literal "--".
+        if action.nargs is None and arg_strings == ["--"]:
+            return self._get_value(action, "--")
+        return super()._get_values(action, arg_strings)
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sub = self.prog.removeprefix("scara-traj").strip()
+        raise UsageError(f"{sub}: {message}" if sub else message)
