@@ -17,7 +17,7 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check scara_traj scara_traj_entry tests benchmarks
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q --durations=20
 
 # The suite without the tests marked `slow` (the quick loop while developing).
 test-fast: $(STAMP)

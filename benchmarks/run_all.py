@@ -39,7 +39,7 @@ from run_all_compute import MODES, Mode, run
 from run_all_render import write_report
 
 from scara_traj.errors import ScaraTrajError
-from scara_traj.parallel import default_workers
+from scara_traj.executor import default_workers
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -13,6 +13,13 @@ rather than waiting for the pieces under way: the pending pieces are cancelled a
 worker processes killed (:func:`stop_pool`; on Dask the futures are cancelled), so that the
 command ends within about a second (docs/user-guide.md, conventions).
 
+Per-process state that is costly to build (a workcell, a move-time matrix) goes through
+``initializer(*initargs)``: run once in every worker process of the pool :func:`map_ordered`
+makes itself (:class:`LocalPool`), once per process before its first piece on any other
+executor, and once in this process on the serial path, so that every path sees the same
+state. ``progress(items_done, items_total)`` (:data:`Progress`; :func:`progress_steps` adapts
+a :class:`~scara_traj.progress.Progress`'s ``update``) is told as pieces complete.
+
 Each piece also brings back what the reports of its process counted while it ran (a leg
 store's rejected entries, its failed writes: :func:`scara_traj.progress.take_reports`), merged
 into this process's, so that the command tells them whichever process met them.
@@ -132,8 +139,7 @@ def finish_before_stop() -> Iterator[None]:
 def stop_pool(pool: ProcessPoolExecutor, timeout_s: float = STOP_TIMEOUT_S) -> None:
     """Stop ``pool`` now: cancel its pending work and end its worker processes, the running
     work with them (SIGTERM, then SIGKILL for a process still alive after ``timeout_s`` [s];
-    a worker of :class:`LocalPool` or :func:`scara_traj.parallel.parallel_map` ends on SIGTERM
-    at once, outside :func:`finish_before_stop`).
+    a worker of :class:`LocalPool` ends on SIGTERM at once, outside :func:`finish_before_stop`).
 
     :meth:`~concurrent.futures.Executor.shutdown` waits for the running work to finish, which
     for a long sweep is a minute of an interrupted command; this does not wait for it. The
@@ -161,13 +167,32 @@ class LocalPool(Executor):
 
     Args:
         workers: Worker processes (default :func:`default_workers`).
+        initializer: Called as ``initializer(*initargs)`` once in every worker process (of
+            this pool and of its renewals) before any task.
+        initargs: Its arguments (picklable).
     """
 
-    def __init__(self, workers: int | None = None) -> None:
+    def __init__(
+        self,
+        workers: int | None = None,
+        initializer: Callable[..., Any] | None = None,
+        initargs: tuple = (),
+    ) -> None:
         self.workers = default_workers() if workers is None else int(workers)
         if self.workers < 1:
             raise ValueError(f"workers must be >= 1 (got {workers})")
-        self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_quiet_worker)
+        self._initializer = initializer
+        self._initargs = initargs
+        self._pool = self._new_pool()
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        if self._initializer is None:
+            return ProcessPoolExecutor(max_workers=self.workers, initializer=_quiet_worker)
+        return ProcessPoolExecutor(
+            max_workers=self.workers,
+            initializer=_init_worker,
+            initargs=(self._initializer, self._initargs),
+        )
 
     def submit(self, fn: Callable[..., R], /, *args: Any, **kwargs: Any) -> Future:  # type: ignore[override]
         return self._pool.submit(fn, *args, **kwargs)
@@ -175,7 +200,7 @@ class LocalPool(Executor):
     def renew(self) -> None:
         """Replace a broken pool by a fresh one (same size)."""
         self._pool.shutdown(wait=False, cancel_futures=True)
-        self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_quiet_worker)
+        self._pool = self._new_pool()
 
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
         self._pool.shutdown(wait=wait, cancel_futures=cancel_futures)
@@ -190,6 +215,13 @@ class LocalPool(Executor):
             self.shutdown(wait=True)
         else:
             self.terminate()
+
+
+def _init_worker(initializer: Callable[..., Any], initargs: tuple) -> None:
+    """A :class:`LocalPool` worker's start: Ctrl-C and SIGTERM left to the parent
+    (:func:`_quiet_worker`), then the caller's ``initializer(*initargs)``."""
+    _quiet_worker()
+    initializer(*initargs)
 
 
 def is_dask_client(executor: object) -> bool:
@@ -273,6 +305,18 @@ def piece_size(n_items: int, workers: int, per_worker: int = 4) -> int:
     return max(1, math.ceil(n_items / (workers * per_worker)))
 
 
+def progress_steps(update: Callable[[int], Any]) -> Progress:
+    """A :data:`Progress` callback that tells ``update`` the number of items done since its
+    last call (``update(steps)``, e.g. a :class:`~scara_traj.progress.Progress`'s)."""
+    seen = [0]
+
+    def progress(done: int, _total: int) -> None:
+        update(done - seen[0])
+        seen[0] = done
+
+    return progress
+
+
 def map_ordered(
     fn: Callable[[T], R],
     items: Iterable[T],
@@ -294,13 +338,16 @@ def map_ordered(
             created and shut down here; serial in this process for ``workers=1`` or a
             single item), any :class:`~concurrent.futures.Executor`, or a Dask
             ``distributed.Client``.
-        workers: Pool size when ``executor`` is ``None`` (default :func:`default_workers`).
+        workers: Pool size when ``executor`` is ``None`` (default :func:`default_workers`);
+            never more workers than items.
         chunksize: Items per piece (default :func:`piece_size` of the executor's width).
         initializer: Called as ``initializer(*initargs)`` once per process before its first
-            piece (and once in this process on the serial path): costly per-process state.
+            piece (once per worker of the pool made here, at its start; once in this process
+            on the serial path): costly per-process state.
         initargs: Its arguments (picklable).
         retries: How many times pieces lost with a dead worker are recomputed.
-        progress: ``progress(items_done, items_total)`` as pieces complete.
+        progress: ``progress(items_done, items_total)`` as pieces complete (:data:`Progress`;
+            :func:`progress_steps` for an ``update(steps)``).
 
     Returns:
         The results in input order.
@@ -308,7 +355,9 @@ def map_ordered(
     Raises:
         ValueError: for ``workers`` or ``chunksize`` < 1, or ``retries`` < 0.
         SweepError: when pieces are still lost after ``retries`` recomputations.
-        Exception: whatever ``fn`` raised for the first failing piece (in input order).
+        Exception: whatever ``fn`` raised for the first failing piece (in input order); the
+            pending pieces are cancelled and, on the pool made here, the pieces under way
+            stopped with their worker processes (:func:`stop_pool`), as on Ctrl-C.
     """
     items = list(items)
     if chunksize is not None and chunksize < 1:
@@ -329,16 +378,11 @@ def map_ordered(
                 if progress is not None:
                     progress(k, len(items))
             return out
-        with LocalPool(n) as pool:
+        # The pool's workers run the initializer once, at their start (not sent with every
+        # piece); leaving the block through an exception stops them at once.
+        with LocalPool(n, initializer, initargs) as pool:
             return map_ordered(
-                fn,
-                items,
-                pool,
-                chunksize=chunksize,
-                initializer=initializer,
-                initargs=initargs,
-                retries=retries,
-                progress=progress,
+                fn, items, pool, chunksize=chunksize, retries=retries, progress=progress
             )
     size = chunksize or piece_size(len(items), executor_workers(executor))
     pieces = [items[i : i + size] for i in range(0, len(items), size)]
@@ -396,24 +440,29 @@ def _resubmitting_map(
         futures = {executor.submit(task, pieces[i]): i for i in todo}
         lost: list[int] = []
         failed: dict[int, BaseException] = {}
+        seen: set[int] = set()
         try:
             for f in as_completed(futures):
                 i = futures[f]
+                seen.add(i)
                 try:
                     results[i] = f.result()
                 except BrokenProcessPool:
                     lost.append(i)
-                    continue
                 except CancelledError:
-                    continue
+                    pass
                 except Exception as err:  # noqa: BLE001 (re-raised below, in input order)
                     failed[i] = err
                     for other in futures:
                         other.cancel()
-                    continue
-                done += len(pieces[i])
-                if progress is not None:
-                    progress(done, total)
+                else:
+                    done += len(pieces[i])
+                    if progress is not None:
+                        progress(done, total)
+                if failed and all(j in seen for j in todo if j < min(failed)):
+                    # The first failing piece in input order is known: raise it now, not
+                    # once the later pieces under way end (the pool's owner stops them).
+                    break
         except BaseException:
             # Interrupted (Ctrl-C, SIGTERM) or a failing progress callback: nothing pending
             # runs any more; the owner of the pool ends the running pieces (LocalPool).
@@ -491,6 +540,7 @@ __all__ = [
     "CONNECT_TIMEOUT_S",
     "DEFAULT_RETRIES",
     "LocalPool",
+    "Progress",
     "STOP_TIMEOUT_S",
     "SerialExecutor",
     "default_workers",
@@ -501,6 +551,7 @@ __all__ = [
     "is_dask_client",
     "map_ordered",
     "piece_size",
+    "progress_steps",
     "run_piece",
     "stop_pool",
 ]

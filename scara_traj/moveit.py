@@ -15,10 +15,10 @@ from pathlib import Path
 
 import yaml
 
+from scara_traj.atomic import write_folder
 from scara_traj.config import JOINT_NAMES, Robot
 from scara_traj.dynamics import model_from_urdf, to_urdf
 from scara_traj.errors import ExportError
-from scara_traj.folders import write_folder
 
 JOINT_LIMITS_FILE = "joint_limits.yaml"
 """Name of the MoveIt joint-limits file in the folder of :func:`write_moveit`."""
@@ -82,7 +82,7 @@ def write_moveit(
 ) -> tuple[Path, Path]:
     """Write ``folder/<robot.name>.urdf`` and ``folder/joint_limits.yaml``, atomically.
 
-    The folder is created (:func:`scara_traj.folders.write_folder`: refused if it exists and
+    The folder is created (:func:`scara_traj.atomic.write_folder`: refused if it exists and
     is not empty); the URDF is loaded by Pinocchio before anything is written.
 
     Returns:

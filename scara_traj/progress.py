@@ -19,8 +19,8 @@ store that cannot be written) it records in a *report* registered here
 lines (:meth:`Report.lines`). The CLI clears the reports when a command starts
 (:func:`reset_reports`) and writes their lines at its end (:func:`report_lines`), unless
 ``--quiet``. Work done in worker processes is counted there: the sweeps of
-:mod:`scara_traj.executor` and :mod:`scara_traj.parallel` send each worker's counts back with
-its results (:func:`take_reports` there, :func:`merge_reports` here).
+:func:`scara_traj.executor.map_ordered` send each worker's counts back with its results
+(:func:`take_reports` there, :func:`merge_reports` here).
 """
 
 from __future__ import annotations

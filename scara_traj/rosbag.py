@@ -28,10 +28,10 @@ import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
+from scara_traj.atomic import write_folder
 from scara_traj.config import JOINT_NAMES
 from scara_traj.errors import ExportError
 from scara_traj.export import magnet_switches, uniform_samples
-from scara_traj.folders import write_folder
 from scara_traj.trajectory import Samples, Trajectory
 
 BAG_TOPICS: Mapping[str, str] = {
@@ -141,7 +141,7 @@ def write_rosbag(
 ) -> Path:
     """Write ``traj`` as a rosbag2 folder with MCAP storage (topics in the module docstring).
 
-    The folder is written atomically (:func:`scara_traj.folders.write_folder`): under a
+    The folder is written atomically (:func:`scara_traj.atomic.write_folder`): under a
     temporary name next to it, then renamed; an existing ``folder`` is refused unless it is
     empty. It holds ``metadata.yaml`` and ``<folder name>.mcap``.
 

@@ -17,7 +17,7 @@ PACKAGE = ROOT / "scara_traj"
 DOC = ROOT / "docs" / "architecture.md"
 
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("_version", "errors", "budget", "data", "progress", "executor", "parallel", "folders"),
+    ("_version", "errors", "budget", "data", "progress", "executor", "atomic"),
     ("config",),
     ("kinematics", "dynamics"),
     ("cell",),

@@ -23,11 +23,11 @@ from pathlib import Path
 
 import pytest
 
-import scara_traj.cli.common as common
+import scara_traj.atomic as atomic
 import scara_traj.cli.export as cli_export
 from scara_traj.cli import main
 from scara_traj.cli.common import write_atomic
-from scara_traj.errors import OutputError
+from scara_traj.errors import ExportError, OutputError
 
 OLD = "old content\n"
 
@@ -77,7 +77,7 @@ def disk_full(monkeypatch: pytest.MonkeyPatch):
             opened.append(f)
             return f
 
-        monkeypatch.setattr(common.os, "fdopen", fdopen)
+        monkeypatch.setattr(atomic.os, "fdopen", fdopen)
         return opened
 
     return install
@@ -91,7 +91,7 @@ def _fail_replace(monkeypatch: pytest.MonkeyPatch) -> list[tuple]:
         assert Path(src).exists()  # the new content was complete and on disk
         raise OSError(errno.EIO, "Input/output error")
 
-    monkeypatch.setattr(common.os, "replace", replace)
+    monkeypatch.setattr(atomic.os, "replace", replace)
     return calls
 
 
@@ -103,6 +103,101 @@ def _run(argv: list[str]) -> tuple[int | None, str, BaseException | None]:
             return main(argv), err.getvalue(), None
         except Exception as exc:  # noqa: BLE001 - reported by the caller
             return None, err.getvalue(), exc
+
+
+# --- the primitives of scara_traj.atomic ----------------------------------------------------
+
+
+@pytest.mark.parametrize("exc", [RuntimeError("boom"), KeyboardInterrupt(), OSError(28, "full")])
+def test_write_file_raising_keeps_the_target_and_no_temporary(
+    tmp_path: Path, exc: BaseException
+) -> None:
+    """Any exception inside the write, ``KeyboardInterrupt`` too, propagates as it is (no
+    CLI message at this level), removes the temporary file and leaves the target untouched."""
+    target = tmp_path / "out.csv"
+    target.write_text(OLD)
+    seen: list[str] = []
+
+    def writer(f) -> None:
+        seen.extend(_listing(tmp_path))
+        f.write("half of the new" * 10_000)
+        f.flush()
+        raise exc
+
+    with pytest.raises(type(exc)):
+        atomic.write_file(target, writer)
+    assert len(seen) == 2 and any(n.startswith(".out.csv.") and n.endswith(".tmp") for n in seen)
+    assert target.read_text() == OLD
+    assert _listing(tmp_path) == ["out.csv"]
+
+
+def test_write_file_failing_fsync_or_rename_leaves_no_file(tmp_path: Path, monkeypatch) -> None:
+    calls = _fail_replace(monkeypatch)
+    with pytest.raises(OSError, match="Input/output error"):
+        atomic.write_file(tmp_path / "new.bin", lambda f: f.write(b"x"), binary=True)
+    assert len(calls) == 1 and _listing(tmp_path) == []
+
+    def fsync(fd):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(atomic.os, "fsync", fsync)
+    with pytest.raises(KeyboardInterrupt):
+        atomic.write_file(tmp_path / "new.bin", lambda f: f.write(b"x"), binary=True)
+    assert _listing(tmp_path) == []
+
+
+def test_write_file_mode_prefix_and_text(tmp_path: Path, monkeypatch) -> None:
+    names = _temporary_names(monkeypatch)
+    target = tmp_path / "leg.json"
+    atomic.write_file(target, lambda f: f.write("a\r\nb\n"), mode=0o640, prefix=".leg.")
+    assert target.read_bytes() == b"a\r\nb\n"  # verbatim
+    assert stat.S_IMODE(target.stat().st_mode) == 0o640
+    assert names[0].startswith(".leg.") and names[0].endswith(".tmp")
+    atomic.write_file(target, lambda f: f.write("x"))
+    assert stat.S_IMODE(target.stat().st_mode) == 0o600  # mkstemp's own, as the leg store's
+    assert names[1].startswith(".leg.json.") and _listing(tmp_path) == ["leg.json"]
+
+
+def test_store_write_leaves_no_temporary(tmp_path: Path, monkeypatch) -> None:
+    """The leg store writes through the primitive (inside ``finish_before_stop``)."""
+    from scara_traj.timing import store
+
+    path = tmp_path / "ab" / "abcdef.json"
+    store._write_atomic(path, "head\nbody\n")
+    assert path.read_text() == "head\nbody\n" and _listing(path.parent) == ["abcdef.json"]
+    _fail_replace(monkeypatch)
+    with pytest.raises(OSError):
+        store._write_atomic(path, "other\n")
+    assert path.read_text() == "head\nbody\n" and _listing(path.parent) == ["abcdef.json"]
+
+
+@pytest.mark.parametrize("exc", [RuntimeError("boom"), KeyboardInterrupt()])
+def test_write_folder_failing_leaves_no_folder(tmp_path: Path, exc: BaseException) -> None:
+    def fill(inner: Path) -> None:
+        inner.mkdir()
+        (inner / "half.mcap").write_bytes(b"x" * 1000)
+        raise exc
+
+    with pytest.raises(type(exc)):
+        atomic.write_folder(tmp_path / "bag", fill)
+    assert _listing(tmp_path) == []
+
+
+def test_write_folder_failing_rename_is_an_export_error(tmp_path: Path, monkeypatch) -> None:
+    _fail_replace(monkeypatch)
+    with pytest.raises(ExportError, match="cannot be written: Input/output error"):
+        atomic.write_folder(tmp_path / "bag", lambda inner: inner.mkdir())
+    assert _listing(tmp_path) == []
+
+
+def test_write_folder_success(tmp_path: Path) -> None:
+    def fill(inner: Path) -> None:
+        inner.mkdir()
+        (inner / "metadata.yaml").write_text("x")
+
+    assert atomic.write_folder(f"{tmp_path / 'bag'}/", fill) == tmp_path / "bag"
+    assert _listing(tmp_path) == ["bag"] and _listing(tmp_path / "bag") == ["metadata.yaml"]
+    assert stat.S_IMODE((tmp_path / "bag").stat().st_mode) == atomic.default_mode(0o777)
 
 
 # --- write_atomic itself ---------------------------------------------------------------------
@@ -195,7 +290,7 @@ def test_unwritable_folder_is_an_output_error(tmp_path: Path, monkeypatch) -> No
     def mkstemp(*args, **kwargs):
         raise PermissionError(errno.EACCES, "Permission denied")
 
-    monkeypatch.setattr(common.tempfile, "mkstemp", mkstemp)
+    monkeypatch.setattr(atomic.tempfile, "mkstemp", mkstemp)
     with pytest.raises(OutputError, match="cannot write .*out.csv: Permission denied"):
         write_atomic(tmp_path / "out.csv", lambda f: f.write("new"))
     assert (tmp_path / "out.csv").read_text() == OLD
@@ -233,14 +328,14 @@ def test_a_folder_is_refused(tmp_path: Path, monkeypatch, name: str) -> None:
 
 def _temporary_names(monkeypatch: pytest.MonkeyPatch) -> list[str]:
     names: list[str] = []
-    real = common.tempfile.mkstemp
+    real = atomic.tempfile.mkstemp
 
     def mkstemp(*args, **kwargs):
         fd, tmp = real(*args, **kwargs)
         names.append(os.path.basename(tmp))
         return fd, tmp
 
-    monkeypatch.setattr(common.tempfile, "mkstemp", mkstemp)
+    monkeypatch.setattr(atomic.tempfile, "mkstemp", mkstemp)
     return names
 
 

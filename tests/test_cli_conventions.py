@@ -382,14 +382,6 @@ def test_sort_speed_sweep_progress_on_stderr(capsys):
     assert code == 0 and err == ""
 
 
-def test_parallel_map_reports_each_result():
-    from scara_traj.parallel import parallel_map
-
-    calls: list[int] = []
-    assert parallel_map(abs, [-1, -2, 3], workers=1, progress=calls.append) == [1, 2, 3]
-    assert calls == [1, 1, 1]
-
-
 def test_prefill_reports_the_legs_it_times(work):
     """A prefill (the long first part of a cold bench) counts its legs on a Progress whose
     total it sets; a prefill with nothing to time writes nothing."""

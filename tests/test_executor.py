@@ -18,12 +18,14 @@ from scara_traj.errors import SchedulerError, SweepError
 from scara_traj.executor import (
     LocalPool,
     SerialExecutor,
+    default_workers,
     executor_from_args,
     finish_before_stop,
     map_ordered,
+    piece_size,
+    progress_steps,
     stop_pool,
 )
-from scara_traj.parallel import parallel_map
 from scara_traj.progress import register_report, report_lines
 
 
@@ -35,6 +37,17 @@ def _fail_on_seven(x: int) -> int:
     if x == 7:
         raise ValueError("seven")
     return x
+
+
+_STATE: dict[str, int] = {}
+
+
+def _init(offset: int) -> None:
+    _STATE["offset"] = offset
+
+
+def _shifted(x: int) -> tuple[int, int]:
+    return x + _STATE["offset"], os.getpid()
 
 
 def _die_once(item: tuple[int, str]) -> int:
@@ -87,8 +100,33 @@ def test_every_executor_gives_the_serial_list():
         assert map_ordered(_square, items, ex) == serial
     with LocalPool(2) as ex:
         assert map_ordered(_square, items, ex, chunksize=1) == serial
-        assert parallel_map(_square, items, executor=ex) == serial
+        assert map_ordered(_square, items, ex) == serial
+    assert map_ordered(_square, iter(items), workers=2, chunksize=5) == serial
     assert map_ordered(_square, [], workers=2) == []
+    assert map_ordered(_square, [], workers=1) == []
+
+
+def test_the_initializer_runs_in_every_worker_and_serially():
+    items = list(range(20))
+    par = map_ordered(_shifted, items, workers=2, chunksize=1, initializer=_init, initargs=(3,))
+    assert [v for v, _ in par] == [x + 3 for x in items]
+    assert os.getpid() not in {pid for _, pid in par}
+    _STATE.clear()
+    ser = map_ordered(_shifted, items, workers=1, initializer=_init, initargs=(5,))
+    assert [v for v, _ in ser] == [x + 5 for x in items]
+    assert {pid for _, pid in ser} == {os.getpid()}
+    with LocalPool(2, _init, (7,)) as ex:  # a pool's own initializer, kept on renewal
+        ex.renew()
+        assert [v for v, _ in map_ordered(_shifted, items, ex, chunksize=3)] == [
+            x + 7 for x in items
+        ]
+
+
+def test_sizes():
+    assert default_workers() == (os.cpu_count() or 1)
+    assert piece_size(100, 2) == 13
+    assert piece_size(0, 2) == 1
+    assert piece_size(3, 8) == 1
 
 
 def test_progress_counts_every_item():
@@ -97,14 +135,49 @@ def test_progress_counts_every_item():
         map_ordered(_square, range(10), ex, chunksize=3, progress=lambda d, t: seen.append((d, t)))
     assert seen[-1] == (10, 10)
     assert [d for d, _ in seen] == sorted(d for d, _ in seen)
+    seen.clear()
+    map_ordered(abs, [-1, -2, 3], workers=1, progress=lambda d, t: seen.append((d, t)))
+    assert seen == [(1, 3), (2, 3), (3, 3)]
+    steps: list[int] = []  # an update(steps) of a scara_traj.progress.Progress
+    assert map_ordered(abs, [-1, -2, 3], workers=1, progress=progress_steps(steps.append)) == [
+        1,
+        2,
+        3,
+    ]
+    assert steps == [1, 1, 1]
+    steps.clear()
+    map_ordered(_square, range(10), workers=2, chunksize=3, progress=progress_steps(steps.append))
+    assert sum(steps) == 10 and all(s > 0 for s in steps)
 
 
 def test_the_first_failing_piece_raises():
     for ex in (SerialExecutor(), ThreadPoolExecutor(2)):
         with ex, pytest.raises(ValueError, match="seven"):
             map_ordered(_fail_on_seven, range(12), ex, chunksize=2)
+    for workers in (1, 2):
+        with pytest.raises(ValueError, match="seven"):
+            map_ordered(_fail_on_seven, range(12), workers=workers)
     with pytest.raises(ValueError, match="workers"):
         map_ordered(_square, [1, 2], workers=0)
+    with pytest.raises(ValueError, match="chunksize"):
+        map_ordered(_square, [1], workers=2, chunksize=0)
+
+
+def _slow_after_fail(x: int) -> int:
+    if x == 0:
+        raise ValueError("first")
+    time.sleep(LONG_S)
+    return x
+
+
+def test_a_failing_piece_stops_the_pieces_under_way():
+    """The first piece fails while the others run 60 s: the error comes at once, the pool's
+    workers stopped with their pieces."""
+    started = time.monotonic()
+    with pytest.raises(ValueError, match="first"):
+        map_ordered(_slow_after_fail, range(4), workers=2, chunksize=1)
+    assert time.monotonic() - started < LONG_S / 3
+    assert _eventually(lambda: multiprocessing.active_children() == [])
 
 
 def test_a_dead_pool_worker_has_its_pieces_recomputed(tmp_path):
@@ -258,10 +331,12 @@ def test_an_interrupted_sweep_kills_its_pool_at_once():
 
 
 @pytest.mark.skipif(not hasattr(signal, "pthread_kill"), reason="needs pthread_kill")
-def test_an_interrupted_map_stops_its_own_pool_and_parallel_maps_too():
+def test_an_interrupted_map_stops_its_own_pool():
     for run in (
         lambda: map_ordered(_long, range(4), workers=2, chunksize=1),
-        lambda: parallel_map(_long, range(4), workers=2, chunksize=1),
+        lambda: map_ordered(
+            _long, range(4), workers=2, chunksize=1, initializer=_init, initargs=(1,)
+        ),
     ):
         started = time.monotonic()
         with pytest.raises(KeyboardInterrupt):
@@ -375,7 +450,9 @@ def test_what_the_workers_report_comes_back():
     items = list(range(9))
     runs = [
         lambda: map_ordered(_counted, items, workers=2, chunksize=2),
-        lambda: parallel_map(_counted, items, workers=2, chunksize=2),
+        lambda: map_ordered(
+            _counted, items, workers=2, chunksize=2, initializer=_init, initargs=(0,)
+        ),
         lambda: map_ordered(_counted, items, workers=1),
     ]
     with ThreadPoolExecutor(2) as ex:

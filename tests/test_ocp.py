@@ -218,3 +218,17 @@ def test_leg_cache_of_ocp_persists_by_default(work, limits, leg_store_dir):
         np.array_equal(a.coeffs, b.coeffs)
         for a, b in zip(traj.segments, again.segments, strict=True)
     )
+
+
+def test_one_ocp_leg_is_strictly_faster_than_toppra_and_its_own_motion(work, limits) -> None:
+    """In the quick set: a carrying slot → circle leg timed by ``ocp`` is shorter than the
+    toppra leg it starts from by more than 0.5 %, and made of its own exact polynomial pieces
+    (returning the warm start would give toppra's path segments and its duration)."""
+    leg = make_leg(
+        place_of(work, "s1,1"), place_of(work, "c5"), src_down=True, dst_down=True, carrying=True
+    )
+    warm = time_leg(leg, work, "toppra", limits)
+    traj = time_leg(leg, work, "ocp", limits)
+    assert traj.duration_s < warm.duration_s * (1 - 5e-3)
+    assert traj.segments and all(isinstance(s, PolySegment) for s in traj.segments)
+    assert_valid(traj, work, limits)

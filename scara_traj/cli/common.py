@@ -7,12 +7,12 @@ import os
 import re
 import stat
 import sys
-import tempfile
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager, redirect_stdout
 from pathlib import Path
 from typing import IO, TYPE_CHECKING
 
+from scara_traj.atomic import default_mode, write_file
 from scara_traj.cell import Workcell
 from scara_traj.cli.args import given
 from scara_traj.config import MIN_SPEED, load_cell, load_robot
@@ -362,34 +362,12 @@ def write_atomic(path: str | Path, write: Callable[[IO], None], binary: bool = F
     target, st, real = _output_target(text)
     if real is None:
         return _write_through(target, text, write, binary)
-    folder = real.parent
-    name_max = _name_max(folder)
+    mode = stat.S_IMODE(st.st_mode) if st is not None else default_mode(0o666)
     try:
-        fd, tmp = tempfile.mkstemp(
-            prefix=_tmp_prefix(real.name, name_max), suffix=".tmp", dir=folder
-        )
+        prefix = _tmp_prefix(real.name, _name_max(real.parent))
+        write_file(real, write, binary=binary, mode=mode, prefix=prefix)
     except OSError as err:
         raise OutputError(f"cannot write {_short(text)}: {err.strerror or err}") from None
-    try:
-        if st is not None:
-            mode = stat.S_IMODE(st.st_mode)
-        else:
-            umask = os.umask(0)
-            os.umask(umask)
-            mode = 0o666 & ~umask
-        os.chmod(tmp, mode)
-        mode_, kwargs = _open_mode(binary)
-        with os.fdopen(fd, mode_, **kwargs) as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, real)
-    except OSError as err:
-        Path(tmp).unlink(missing_ok=True)
-        raise OutputError(f"cannot write {_short(text)}: {err.strerror or err}") from None
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return target
 
 

@@ -22,13 +22,13 @@ def fill_caches(
 
     For each (cache, legs): the legs in memory are skipped, those in its store are loaded
     (:meth:`LegCache.missing`), and the rest are timed by worker processes
-    (:func:`scara_traj.parallel.parallel_map`, one leg at a time, ``workers`` default: the CPU
+    (:func:`scara_traj.executor.map_ordered`, one leg at a time, ``workers`` default: the CPU
     count), each worker storing what it times as it goes (an interrupted prefill keeps what
     was done), then added to the cache. A leg a worker cannot time (infeasible) is left
     for :meth:`LegCache.leg` to time, and report, in this process. The caches must share one
     workcell (robot and cell). ``executor`` (any :class:`~concurrent.futures.Executor` or a
-    Dask ``distributed.Client``, :func:`scara_traj.executor.map_ordered`) runs the legs
-    there instead of a new pool, with the same results. ``progress`` (a
+    Dask ``distributed.Client``) runs the legs there instead of a new pool, with the same
+    results. ``progress`` (a
     :class:`~scara_traj.progress.Progress`, or anything with ``start(total)`` and
     ``update(steps)``) is told how many legs are to be timed and counts each one done.
 
@@ -38,7 +38,7 @@ def fill_caches(
     Raises:
         ValueError: for caches of different robots or cells.
     """
-    from scara_traj.parallel import parallel_map
+    from scara_traj.executor import map_ordered, progress_steps
     from scara_traj.timing import worker
 
     jobs = list(jobs)
@@ -53,15 +53,15 @@ def fill_caches(
     specs = [(c.method, c.limits, c.leg_store.root if c.leg_store else None) for c, _ in jobs]
     if progress is not None:
         progress.start(len(todo))
-    results = parallel_map(
+    results = map_ordered(
         worker.time_item,
         todo,
+        executor,
         workers=workers,
         chunksize=1,
         initializer=worker.init,
         initargs=(work.robot, work.cell, specs),
-        executor=executor,
-        progress=None if progress is None else progress.update,
+        progress=None if progress is None else progress_steps(progress.update),
     )
     done = 0
     for (i, leg), payload in zip(todo, results, strict=True):

@@ -44,7 +44,6 @@ import hashlib
 import json
 import os
 import sys
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -53,6 +52,7 @@ from typing import Any
 import numpy as np
 
 from scara_traj._version import __version__
+from scara_traj.atomic import write_file
 from scara_traj.cell import Workcell
 from scara_traj.errors import ScaraTrajError, StoreError
 from scara_traj.planner import Leg
@@ -382,16 +382,7 @@ def _write_atomic(path: Path, text: str) -> None:
 
     path.parent.mkdir(parents=True, exist_ok=True)
     with finish_before_stop():
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem[:16]}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                f.write(text)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        write_file(path, lambda f: f.write(text), prefix=f".{path.stem[:16]}.", newline=None)
 
 
 __all__ = [
