@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from independent import assert_valid
 
-import scara_traj.bound as bound_pkg
+import scara_traj.bound.ocp as ocp_mod
 from scara_traj.bound import minimum_time_bound
 from scara_traj.bound.ocp import collocated
 from scara_traj.cli import main
@@ -136,7 +136,7 @@ def test_solver_failure_falls_back_to_the_warm_start(work, limits, method, monke
     def fail(problem, restarts, max_iter=0, options=None):
         raise InfeasibleError("ipopt: Maximum_Iterations_Exceeded")
 
-    monkeypatch.setattr(bound_pkg, "solve_bound", fail)
+    monkeypatch.setattr(ocp_mod, "solve_bound", fail)
     (leg,) = sample_legs(work, 1)
     traj = time_leg(leg, work, method, limits)
     warm = time_leg(leg, work, WARM[method], limits)
