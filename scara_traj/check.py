@@ -161,7 +161,7 @@ def read_json(text: str, name: str = "<JSON text>") -> SampledFile:
 
 def _file_format(path: Path, f: BoundedFile) -> str:
     """``json`` or ``csv``: by the extension, else JSON when the text starts with ``{`` (after
-    whitespace, within the first :data:`~scara_traj.export.MAX_LINE_CHARS` bytes)."""
+    whitespace, within the first :data:`~scara_traj.reading.MAX_LINE_CHARS` bytes)."""
     if path.suffix.lower() == ".json":
         return "json"
     if path.suffix.lower() == ".csv":

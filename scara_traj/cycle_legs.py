@@ -5,7 +5,7 @@ and its sort: about 230 legs), and a method flagged ``persist`` in the registry 
 ``ocp-jerk``) spends about 0.2 s of ipopt on each. Timing them one by one as the planners ask
 would leave all but one core idle, so the planners are first run on a cheap stand-in method
 (``seed``, milliseconds a leg) to learn which legs they ask for; those are then timed at once
-by :func:`scara_traj.timing.prefill` in a pool of worker processes, and stored. The real run
+by :func:`scara_traj.timing.fill_caches` in a pool of worker processes, and stored. The real run
 finds them in its :class:`~scara_traj.timing.LegCache`; the few legs only its own choices
 lead to (other empty slots for the sort) are timed as it asks.
 """

@@ -26,6 +26,7 @@ from scara_traj.errors import ConfigError, LimitViolation
 from scara_traj.kinematics import forward, tool_xy_acceleration
 from scara_traj.trajectory import MAGNET_ON_KINDS, Samples, Trajectory
 from scara_traj.validate_rules import (
+    JUMP_S,
     REL_TOL,
     other_places,
     pair_violations,
@@ -259,15 +260,14 @@ def peak_times(traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet) -
     Returns:
         The peak times, shape (m,), strictly inside sample steps of at least ``JUMP_S``.
     """
-    from scara_traj.validate_rules import JUMP_S
-
     t = s.t
     if len(t) < 3:
         return np.zeros(0)
     use = bound_use(work, limits, s, traj.jerk_limited)
     steps = np.diff(t) >= JUMP_S
-    prev = np.concatenate([[-np.inf * np.ones(use.shape[1])], use[:-1]])
-    nxt = np.concatenate([use[1:], [-np.inf * np.ones(use.shape[1])]])
+    edge = np.full((1, use.shape[1]), -np.inf)
+    prev = np.concatenate([edge, use[:-1]])
+    nxt = np.concatenate([use[1:], edge])
     peak = (use >= REFINE_FROM) & (use > prev) & (use >= nxt)
     rows, cols = np.nonzero(peak)
     lo_a, lo_c = rows - 1, cols  # the step before the sample

@@ -230,7 +230,7 @@ def test_dask_local_cluster_equals_the_process_pool(tmp_path):
 
 
 def _prefilled(executor) -> list[tuple[float, list[float]]]:
-    """Twelve all-games legs timed by :func:`timing.prefill` (toppra, no store) on
+    """Twelve all-games legs timed by :func:`timing.fill_caches` (toppra, no store) on
     ``executor`` (None: the local pool): each leg's duration and its mid-leg joint state."""
     from scara_traj import Workcell, load_cell, load_robot
     from scara_traj.bench_games import all_games_legs

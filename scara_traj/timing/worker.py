@@ -1,4 +1,4 @@
-"""The worker side of :func:`scara_traj.timing.prefill`: per-process leg caches.
+"""The worker side of :func:`scara_traj.timing.fill_caches`: per-process leg caches.
 
 :func:`init` runs once in every worker process of the pool (and once in the calling process
 when the pool is a single worker): it builds the workcell from the robot and cell configs,
