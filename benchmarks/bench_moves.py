@@ -22,11 +22,11 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 from scara_traj.cell import Workcell  # noqa: E402
 from scara_traj.config import CONFIG_DIR, load_cell, load_robot  # noqa: E402
-from scara_traj.planner import make_leg, place_of  # noqa: E402
+from scara_traj.planner import make_leg, station_of  # noqa: E402
 from scara_traj.progress import progress  # noqa: E402
 from scara_traj.timing import time_leg  # noqa: E402
 from scara_traj.timing.registry import method_names  # noqa: E402
-from scara_traj.validate import limit_set, validate  # noqa: E402
+from scara_traj.validation import limit_set, validate  # noqa: E402
 
 BASELINE = {"toppra": "seed", "ruckig": "seed-scurve"}
 
@@ -38,8 +38,8 @@ def run(speed: float, payload: float | None, show: bool = True) -> dict:
     limits = limit_set(work, speed, payload)
     legs = [
         make_leg(
-            place_of(work, s.name),
-            place_of(work, c.name),
+            station_of(work, s.name),
+            station_of(work, c.name),
             src_down=True,
             dst_down=True,
             carrying=True,

@@ -35,7 +35,7 @@ from scara_traj.sequencing import (  # noqa: E402
 )
 from scara_traj.timing import LegCache  # noqa: E402
 from scara_traj.timing.registry import method_names  # noqa: E402
-from scara_traj.validate import limit_set  # noqa: E402
+from scara_traj.validation import limit_set  # noqa: E402
 
 AGREE_S = 1e-6
 

@@ -83,14 +83,14 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "validator-no-velocity",
         "the validator never checks joint velocities",
-        "scara_traj/validate.py",
+        "scara_traj/validation/quantities.py",
         '    checks = [("velocity", samples.qd, limits.joints.velocity)]\n',
         "    checks = []\n",
     ),
     Mutation(
         "validator-no-continuity",
         "the validator never checks continuity at segment junctions",
-        "scara_traj/validate_rules.py",
+        "scara_traj/validation/rules.py",
         '        out += _worst("continuity", order, err, tol, tj)\n',
         "        pass\n",
     ),

@@ -37,7 +37,7 @@ from scara_traj.errors import InfeasibleError, UnreachableError  # noqa: E402
 from scara_traj.executor import executor_from_args, map_ordered  # noqa: E402
 from scara_traj.game import Board, parse_transcript  # noqa: E402
 from scara_traj.game_search import terminal_boards  # noqa: E402
-from scara_traj.planner import Dwell, Place, free_place, make_leg, place_of  # noqa: E402
+from scara_traj.planner import Dwell, Station, free_station, make_leg, station_of  # noqa: E402
 from scara_traj.progress import Progress  # noqa: E402
 from scara_traj.sequencing import (  # noqa: E402
     MoveTimes,
@@ -49,7 +49,7 @@ from scara_traj.sequencing import (  # noqa: E402
 )
 from scara_traj.timing import LegCache, time_leg  # noqa: E402
 from scara_traj.timing.registry import get_method, method_names  # noqa: E402
-from scara_traj.validate import limit_set, validate  # noqa: E402
+from scara_traj.validation import limit_set, validate  # noqa: E402
 
 S350 = str(CONFIG_DIR / "cobra_s350.yaml")
 TICTACTOE = str(CONFIG_DIR / "tictactoe.yaml")
@@ -190,12 +190,12 @@ def _pmap(fn, items, workers: int, chunksize: int | None = None) -> list:
         )
 
 
-def _place(work: Workcell, spec) -> Place:
+def _place(work: Workcell, spec) -> Station:
     """A cell location by name, or a free point (name, x, y) in the robot frame [m]."""
     if isinstance(spec, str):
-        return place_of(work, spec)
+        return station_of(work, spec)
     name, x, y = spec
-    return free_place(work, x, y, name)
+    return free_station(work, x, y, name)
 
 
 # --------------------------------------------------------------------------------------------
@@ -285,8 +285,8 @@ def leg_bound_task(item: tuple) -> dict:
     work, limits = _work(robot, cell), _limits(robot, cell, speed)
     src, dst, src_down, dst_down, carrying = spec
     leg = make_leg(
-        place_of(work, src),
-        place_of(work, dst),
+        station_of(work, src),
+        station_of(work, dst),
         src_down=src_down,
         dst_down=dst_down,
         carrying=carrying,
@@ -386,7 +386,7 @@ def _random_places(work: Workcell, n: int, rng: np.random.Generator) -> list[tup
             a = rng.uniform(lim.position_min[0], lim.position_max[0])
             x, y = float(r * np.cos(a)), float(r * np.sin(a))
             try:
-                free_place(work, x, y, name)
+                free_station(work, x, y, name)
             except UnreachableError:
                 continue
             return (name, x, y)

@@ -8,7 +8,7 @@ random speed factor in [0.05, 1]. Three kinds of move:
   J2 over the arm's half of its range), so they are reachable by construction — this covers
   the whole reachable workspace of the arm, singular stretch and range limits included;
 * ``cartesian`` (20 %): both places drawn uniformly in area over the annulus
-  ``|l1 − l2| … l1 + l2`` at any angle; ``free_place`` decides whether they are reachable;
+  ``|l1 − l2| … l1 + l2`` at any angle; ``free_station`` decides whether they are reachable;
 * ``hop`` (10 %): a ``joint`` pick and a place 10 µm … 10 mm away from it.
 
 Every outcome must be a trajectory that passes ``validate(...).ok`` or a typed error
@@ -65,12 +65,12 @@ from scara_traj.errors import (  # noqa: E402
     UnreachableError,
 )
 from scara_traj.export import metadata, to_csv  # noqa: E402
-from scara_traj.planner import Place, free_place, make_leg, place_of, plan_moves  # noqa: E402
+from scara_traj.planner import Station, free_station, make_leg, plan_pairs, station_of  # noqa: E402
 from scara_traj.progress import Progress  # noqa: E402
 from scara_traj.reading import read_csv_with_metadata  # noqa: E402
 from scara_traj.timing import time_leg, time_plan  # noqa: E402
 from scara_traj.timing.registry import get_method  # noqa: E402
-from scara_traj.validate import limit_set, validate  # noqa: E402
+from scara_traj.validation import limit_set, validate  # noqa: E402
 
 METHODS: tuple[str, ...] = ("toppra", "ruckig")
 OUTCOMES: tuple[str, ...] = ("valid", "infeasible", "unreachable", "INVALID", "UNCAUGHT")
@@ -153,9 +153,9 @@ def draw_move(work: Workcell, seed: int, index: int) -> dict:
     }
 
 
-def _places(work: Workcell, move: dict) -> tuple[Place, Place]:
-    pick = free_place(work, *move["pick_xy_m"], "pick", arm=move["arm"])
-    put = free_place(work, *move["place_xy_m"], "place", arm=move["arm"])
+def _places(work: Workcell, move: dict) -> tuple[Station, Station]:
+    pick = free_station(work, *move["pick_xy_m"], "pick", arm=move["arm"])
+    put = free_station(work, *move["place_xy_m"], "place", arm=move["arm"])
     return pick, put
 
 
@@ -362,9 +362,9 @@ def run_cell(case: dict) -> tuple[dict, list[dict]]:
         res: dict = {"method": method, "job": f"{pick.name}→{put.name}"}
         try:
             limits = limit_set(work, case["speed"], case["payload_u"] * work.robot.payload_max_kg)
-            plan = plan_moves(
-                [(place_of(work, pick.name), place_of(work, put.name))],
-                place_of(work, work.cell.start),
+            plan = plan_pairs(
+                [(station_of(work, pick.name), station_of(work, put.name))],
+                station_of(work, work.cell.start),
                 work.cell.dwell_s,
             )
             traj = time_plan(plan, work, method, limits)
@@ -384,7 +384,7 @@ def _validate_and_check(work: Workcell, traj, limits, method: str) -> dict:  # n
             return {"outcome": "INVALID", "error": "; ".join(map(str, report.violations))}
         text = to_csv(traj, CHECK_RATE_HZ, metadata(traj, work, limits))
         samples, _ = read_csv_with_metadata(text)
-        checked = check_samples(work, samples, limits, method, get_method(method).jerk_limited)
+        checked = check_samples(samples, work, limits, method, get_method(method).jerk_limited)
     except Exception as err:  # noqa: BLE001
         return {
             "outcome": "UNCAUGHT",

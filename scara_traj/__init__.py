@@ -18,7 +18,7 @@ from scara_traj.export import to_csv, to_json
 from scara_traj.timing import LegCache, time_leg, time_plan
 from scara_traj.timing.registry import TimingMethod, method_names, register
 from scara_traj.trajectory import Trajectory
-from scara_traj.validate import LimitSet, ValidationReport, limit_set, validate
+from scara_traj.validation import LimitSet, ValidationReport, limit_set, validate
 
 __all__ = [
     "Cell",

@@ -15,9 +15,9 @@ from collections.abc import Callable, Mapping
 from scara_traj.cell import Workcell
 from scara_traj.config.cell import circle_name, slot_name
 from scara_traj.game import win_lines
-from scara_traj.planner import Leg, make_leg, place_of
+from scara_traj.planner import Leg, make_leg, station_of
 from scara_traj.timing import LegCache
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 
 
 def game_distribution(
@@ -54,8 +54,8 @@ def _distribution(
 ) -> dict[str, float | int | str]:
     lines = [ln for ln in win_lines(3)]
     dwell2 = 2 * work.cell.dwell_s
-    places = {n: place_of(work, n) for n in work.locations}
-    start = place_of(work, work.cell.start)
+    places = {n: station_of(work, n) for n in work.locations}
+    start = station_of(work, work.cell.start)
 
     def leg(a: str | None, b: str, a_down: bool, b_down: bool, carrying: bool) -> float:
         src = places[a] if a else start
@@ -122,8 +122,8 @@ def all_games_legs(work: Workcell) -> tuple[Leg, ...]:
     """
     if work.cell.grid_size != 3:
         raise ValueError("the all-games distribution is for the 3x3 game")
-    places = {n: place_of(work, n) for n in work.locations}
-    start = place_of(work, work.cell.start)
+    places = {n: station_of(work, n) for n in work.locations}
+    start = station_of(work, work.cell.start)
     circles = [places[circle_name(c)] for c in range(1, 10)]
     legs: list[Leg] = []
     for p in (1, 2):
@@ -155,8 +155,8 @@ def optimal_slot_distribution(work: Workcell, cache: LegCache) -> dict[str, floa
 
     if work.cell.grid_size != 3:
         raise ValueError("the all-games distribution is for the 3x3 game")
-    places = {n: place_of(work, n) for n in work.locations}
-    start = place_of(work, work.cell.start)
+    places = {n: station_of(work, n) for n in work.locations}
+    start = station_of(work, work.cell.start)
     n_slots = work.cell.slots_per_player
     dwell2 = 2 * work.cell.dwell_s
 

@@ -18,7 +18,7 @@ import numpy as np
 from scara_traj.config import Cell, Robot
 from scara_traj.config.cell import Location, build_locations
 from scara_traj.errors import ConfigError, InvalidMoveError, UnreachableError
-from scara_traj.kinematics import check_joint_ranges, inverse, joint_margins
+from scara_traj.kinematics import inverse, joint_margins, require_joint_ranges
 
 TOOL_J4_RAD = 0.0
 """J4 value used at every location: pawns are round, so the tool orientation is free."""
@@ -134,7 +134,7 @@ def joints_for(
         raise UnreachableError(name, err.detail) from None
     q = np.array(q, dtype=float)
     q[3] = TOOL_J4_RAD
-    check_joint_ranges(robot.limits, q, name)
+    require_joint_ranges(robot.limits, q, name)
     return q
 
 

@@ -3,7 +3,7 @@
 A file holds samples — time, joint positions, velocities, accelerations and the magnet state
 (the CSV and JSON exports of :mod:`scara_traj.export`, or the same columns from any other
 tool) — not segments. :func:`check_samples` hands those samples, as they are, to
-:func:`scara_traj.validate.validate_samples`, the rules every timed trajectory passes
+:func:`scara_traj.validation.validate_samples`, the rules every timed trajectory passes
 (docs/timing.md, "The validator"); what a file cannot say is derived from it
 (docs/errors.md, "Checking a trajectory file"):
 
@@ -43,8 +43,8 @@ from scara_traj.errors import ExportError, LimitViolation
 from scara_traj.kinematics import forward
 from scara_traj.reading import BoundedFile, open_bounded, read_csv_with_metadata
 from scara_traj.trajectory import DOF, Event, Samples, SegmentInfo, Trajectory
-from scara_traj.validate import RATE_HZ, LimitSet, validate_samples
-from scara_traj.validate_rules import JUMP_S, REL_TOL
+from scara_traj.validation import RATE_HZ, LimitSet, validate_samples
+from scara_traj.validation.rules import JUMP_S, REL_TOL
 
 FORMATS: tuple[str, ...] = ("csv", "json")
 """The file formats :func:`read_trajectory_file` reads."""
@@ -276,7 +276,7 @@ def magnet_events(work: Workcell, t: np.ndarray, q: np.ndarray, magnet: np.ndarr
 
 
 def sampled_trajectory(
-    work: Workcell, samples: Samples, method: str, jerk_limited: bool
+    samples: Samples, work: Workcell, method: str, jerk_limited: bool
 ) -> tuple[Trajectory, Samples]:
     """The trajectory of a file's samples, and the samples to validate, both from time 0.
 
@@ -340,13 +340,13 @@ def _shifted(v: LimitViolation, dt_s: float) -> LimitViolation:
 
 
 def check_samples(
-    work: Workcell, samples: Samples, limits: LimitSet, method: str, jerk_limited: bool
+    samples: Samples, work: Workcell, limits: LimitSet, method: str, jerk_limited: bool
 ) -> CheckReport:
     """Check a file's samples against every rule of the validator (the step is reported).
 
     Args:
-        work: Robot and cell the file is checked in.
         samples: The file's samples (:class:`SampledFile`), time non-decreasing.
+        work: Robot and cell the file is checked in.
         limits: Speed-scaled limits and payload to check against.
         method: The method to name (only reported).
         jerk_limited: Whether to check jerk (and acceleration continuity).
@@ -357,7 +357,7 @@ def check_samples(
     # Finite but absurd values (1e308 rad/s) overflow in the derived rules (torque, sums); their
     # own bound rule (position, velocity, acceleration) flags them all the same.
     with np.errstate(over="ignore", invalid="ignore"):
-        traj, s = sampled_trajectory(work, samples, method, jerk_limited)
+        traj, s = sampled_trajectory(samples, work, method, jerk_limited)
         report = validate_samples(traj, s, work, limits)
     t0 = float(samples.t[0])
     violations = [_shifted(v, t0) for v in report.violations]

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 from scara_traj.cell import Workcell
 from scara_traj.errors import InvalidMoveError, ParameterError
 from scara_traj.planner import Plan, plan_jobs
-from scara_traj.tasks import SLOT_POLICIES, Job, plan_game, sort_jobs_seed
+from scara_traj.tasks import SLOT_POLICIES, Job, game_with_jobs, sort_jobs_seed
 from scara_traj.timing import LegCache, time_plan
 from scara_traj.trajectory import Trajectory, concatenate
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 
 PARTS: tuple[str, ...] = ("game", "sort", "both")
 """What :meth:`CycleTiming.part` returns."""
@@ -80,7 +80,7 @@ def plan_cycle(
     if policy == "optimal":
         from scara_traj.sequencing import optimise_game_slots
 
-        seed_plan = plan_game(work, moves, "seed")
+        seed_plan = game_with_jobs(work, moves, "seed")
         slots = optimise_game_slots(work, seed_plan.game.moves, cache).slots
         jobs = tuple(
             Job(slot, job.place, job.player)
@@ -91,7 +91,7 @@ def plan_cycle(
             state = state.apply(job)
         game = seed_plan.game
     else:
-        gp = plan_game(work, moves, policy)
+        gp = game_with_jobs(work, moves, policy)
         jobs, state, game = gp.jobs, gp.state, gp.game
     game_plan = plan_jobs(work, jobs)
     board = game.final

@@ -19,7 +19,7 @@ from scara_traj.game import Board
 from scara_traj.planner import Leg
 from scara_traj.timing import LegCache
 from scara_traj.timing.fill import fill_cache
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 
 PROXY = "seed"
 """The stand-in method whose planning shows which legs a cycle asks for."""

@@ -31,20 +31,30 @@ class ConfigError(ScaraTrajError):
 
 
 class ParameterError(ScaraTrajError):
-    """A parameter names none of its known choices: a timing method, solver, sort order,
-    cycle part, slot policy … (a programming or command-line mistake, not a bad game or file).
+    """A parameter of a call is not one the toolkit can use: a name that is none of its known
+    choices (timing method, solver, sort order, cycle part, slot policy …) or a value out of its
+    range (a rate, a tolerance, a count of collocation intervals, a think time, a warm start of
+    the wrong shape …). A programming or command-line mistake, not a bad game or file.
 
     Attributes:
-        name: What the parameter is, e.g. ``timing method`` or ``sort order``.
+        name: What the parameter is, e.g. ``timing method`` or ``export rate``.
         value: The value given.
-        choices: The known choices, in their documented order.
+        choices: The known choices, in their documented order (empty for a range error).
     """
 
-    def __init__(self, name: str, value: object, choices: Iterable[str]) -> None:
+    def __init__(
+        self,
+        name: str,
+        value: object,
+        choices: Iterable[str] = (),
+        problem: str | None = None,
+    ) -> None:
         self.name = name
         self.value = value
         self.choices = tuple(choices)
-        super().__init__(f"{name} must be one of {', '.join(self.choices)} (got {value!r})")
+        if problem is None:
+            problem = f"{name} must be one of {', '.join(self.choices)} (got {value!r})"
+        super().__init__(problem)
 
 
 class UnreachableError(ScaraTrajError):
@@ -62,7 +72,9 @@ class UnreachableError(ScaraTrajError):
 
 
 class InvalidMoveError(ScaraTrajError):
-    """A game move, transcript or board is not legal."""
+    """A game's input is not legal: a move, transcript or board, a job (pick and place) or a
+    location of the cell, the slots a sort fills. Anything else a call gets wrong is a
+    :class:`ParameterError`."""
 
 
 class InfeasibleError(ScaraTrajError):
@@ -142,6 +154,20 @@ class ExportError(ScaraTrajError):
 class LatencyError(ScaraTrajError):
     """Pre-positioning is impossible: the slot policy needs the circle to choose the slot
     (docs/latency.md)."""
+
+
+class RejectedEntryError(ScaraTrajError):
+    """A leg store entry not to be trusted, and why (one of
+    :data:`scara_traj.timing.store_report.REASONS`). Internal: the store catches it, recomputes
+    the leg and counts the reason; it never reaches a caller.
+
+    Attributes:
+        reason: Why the entry was rejected.
+    """
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
 
 
 class UsageError(ScaraTrajError):

@@ -22,9 +22,9 @@ import yaml
 
 from scara_traj.cell import Workcell
 from scara_traj.config import JOINT_NAMES
-from scara_traj.errors import InvalidMoveError
+from scara_traj.errors import ParameterError
 from scara_traj.trajectory import MAGNET_ON_KINDS, Samples, Trajectory
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 
 CSV_COLUMNS: tuple[str, ...] = (
     "t",
@@ -71,14 +71,18 @@ def uniform_samples(traj: Trajectory, rate_hz: float) -> Samples:
     """The samples every sampled export writes: uniform at ``rate_hz``, both ends included.
 
     Raises:
-        InvalidMoveError: for a rate outside 1..100000 Hz or a zero-duration trajectory.
+        ParameterError: for a rate outside 1..100000 Hz or a zero-duration trajectory.
         BudgetError: when the samples would exceed the sample budget.
     """
     lo, hi = RATE_RANGE_HZ
     if not (math.isfinite(rate_hz) and lo <= rate_hz <= hi):
-        raise InvalidMoveError(f"rate must be in {lo:g}..{hi:g} Hz (got {rate_hz!r})")
+        raise ParameterError(
+            "rate", rate_hz, problem=f"rate must be in {lo:g}..{hi:g} Hz (got {rate_hz!r})"
+        )
     if traj.duration_s <= 0.0:
-        raise InvalidMoveError("nothing to export: the trajectory has zero duration")
+        raise ParameterError(
+            "trajectory", traj, problem="nothing to export: the trajectory has zero duration"
+        )
     return traj.sample_uniform(rate_hz)
 
 
@@ -243,9 +247,11 @@ def _tolerances(name: str, position: Sequence[float]) -> list[dict[str, Any]]:
     """One ``control_msgs/msg/JointTolerance`` per joint (velocity, acceleration 0: default)."""
     pos = [float(v) for v in position]
     if len(pos) != len(JOINT_NAMES):
-        raise InvalidMoveError(f"{name} needs one value per joint J1..J4 (got {len(pos)})")
+        raise ParameterError(
+            name, pos, problem=f"{name} needs one value per joint J1..J4 (got {len(pos)})"
+        )
     if not all(math.isfinite(v) and v >= 0 for v in pos):
-        raise InvalidMoveError(f"{name} must be finite and >= 0 (got {pos})")
+        raise ParameterError(name, pos, problem=f"{name} must be finite and >= 0 (got {pos})")
     return [
         {"name": j, "position": p, "velocity": 0.0, "acceleration": 0.0}
         for j, p in zip(JOINT_NAMES, pos, strict=True)
@@ -277,11 +283,14 @@ def to_ros_goal(
         goal_time_tolerance_s: How late the goal may be reached [s].
 
     Raises:
-        InvalidMoveError: for a bad rate, a zero-duration trajectory or a bad tolerance.
+        ParameterError: for a bad rate, a zero-duration trajectory or a bad tolerance.
     """
     if not (math.isfinite(goal_time_tolerance_s) and goal_time_tolerance_s >= 0):
-        raise InvalidMoveError(
-            f"goal time tolerance must be finite and >= 0 s (got {goal_time_tolerance_s!r})"
+        raise ParameterError(
+            "goal_time_tolerance_s",
+            goal_time_tolerance_s,
+            problem="goal time tolerance must be finite and >= 0 s "
+            f"(got {goal_time_tolerance_s!r})",
         )
     doc = {
         "trajectory": _trajectory_msg(traj, rate_hz),

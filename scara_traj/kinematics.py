@@ -136,7 +136,7 @@ def joint_margins(limits: JointLimits, q: Any) -> tuple[np.ndarray, np.ndarray]:
     return q - limits.position_min, limits.position_max - q
 
 
-def check_joint_ranges(limits: JointLimits, q: Any, location: str) -> None:
+def require_joint_ranges(limits: JointLimits, q: Any, location: str) -> None:
     """Raise :class:`UnreachableError` if ``q`` (shape (4,)) leaves a joint range.
 
     Args:

@@ -19,11 +19,11 @@ import numpy as np
 from scara_traj.cell import TOOL_J4_RAD, Workcell
 from scara_traj.config import readonly_array
 from scara_traj.errors import InvalidMoveError, UnreachableError
-from scara_traj.kinematics import check_joint_ranges, inverse
+from scara_traj.kinematics import inverse, require_joint_ranges
 
 
 @dataclass(frozen=True)
-class Place:
+class Station:
     """A point the tool goes down to (slot, circle, or any reachable point).
 
     Attributes:
@@ -45,15 +45,17 @@ class Place:
         object.__setattr__(self, "q_clear", readonly_array(self.q_clear))
 
 
-def place_of(work: Workcell, name: str) -> Place:
-    """The :class:`Place` of a slot or circle of the cell."""
+def station_of(work: Workcell, name: str) -> Station:
+    """The :class:`Station` of a slot or circle of the cell."""
     work.location(name)
     x, y = work.robot_xy(name)
-    return Place(name, x, y, work.q_pick[name], work.q_clear[name])
+    return Station(name, x, y, work.q_pick[name], work.q_clear[name])
 
 
-def free_place(work: Workcell, x_m: float, y_m: float, name: str, arm: str | None = None) -> Place:
-    """A :class:`Place` at robot-frame (x, y), e.g. for random workspace moves.
+def free_station(
+    work: Workcell, x_m: float, y_m: float, name: str, arm: str | None = None
+) -> Station:
+    """A :class:`Station` at robot-frame (x, y), e.g. for random workspace moves.
 
     Raises:
         UnreachableError: naming ``name`` when out of reach or out of a joint range.
@@ -67,9 +69,9 @@ def free_place(work: Workcell, x_m: float, y_m: float, name: str, arm: str | Non
             raise UnreachableError(name, err.detail) from None
         q = np.array(q)
         q[3] = TOOL_J4_RAD
-        check_joint_ranges(work.robot.limits, q, name)
+        require_joint_ranges(work.robot.limits, q, name)
         qs.append(q)
-    return Place(name, x_m, y_m, qs[0], qs[1])
+    return Station(name, x_m, y_m, qs[0], qs[1])
 
 
 @dataclass(frozen=True)
@@ -86,8 +88,8 @@ class Leg:
         kinds: Kind of each of the k − 1 pieces: ``rise``, ``transit`` or ``descend``.
     """
 
-    src: Place
-    dst: Place
+    src: Station
+    dst: Station
     src_down: bool
     dst_down: bool
     carrying: bool
@@ -105,7 +107,7 @@ class Leg:
         return f"{what} {self.src.name}→{self.dst.name}"
 
 
-def make_leg(src: Place, dst: Place, *, src_down: bool, dst_down: bool, carrying: bool) -> Leg:
+def make_leg(src: Station, dst: Station, *, src_down: bool, dst_down: bool, carrying: bool) -> Leg:
     """The leg from ``src`` to ``dst``: rise, transit and descent as needed.
 
     Raises:
@@ -138,7 +140,7 @@ class Dwell:
     """
 
     kind: str
-    place: Place
+    place: Station
     duration_s: float
 
 
@@ -161,20 +163,20 @@ class Plan:
 
     Attributes:
         steps: The legs and dwells.
-        start: Place above which (at clearance height) the cycle starts.
-        end: Place above which (at clearance height) it ends, after the final depart.
+        start: Station above which (at clearance height) the cycle starts.
+        end: Station above which (at clearance height) it ends, after the final depart.
     """
 
     steps: tuple[Step, ...]
-    start: Place
-    end: Place
+    start: Station
+    end: Station
 
     @property
     def legs(self) -> tuple[Leg, ...]:
         return tuple(s for s in self.steps if isinstance(s, Leg))
 
 
-def plan_moves(places: Sequence[tuple[Place, Place]], start: Place, dwell_s: float) -> Plan:
+def plan_pairs(places: Sequence[tuple[Station, Station]], start: Station, dwell_s: float) -> Plan:
     """Plan pick-and-place moves between places, from above ``start`` at clearance.
 
     Args:
@@ -203,6 +205,6 @@ def plan_jobs(work: Workcell, jobs: Iterable[JobLike], start: str | None = None)
     Raises:
         InvalidMoveError: for an unknown location.
     """
-    start_place = place_of(work, start or work.cell.start)
-    pairs = [(place_of(work, j.pick), place_of(work, j.place)) for j in jobs]
-    return plan_moves(pairs, start_place, work.cell.dwell_s)
+    start_place = station_of(work, start or work.cell.start)
+    pairs = [(station_of(work, j.pick), station_of(work, j.place)) for j in jobs]
+    return plan_pairs(pairs, start_place, work.cell.dwell_s)

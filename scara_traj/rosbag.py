@@ -157,7 +157,7 @@ def write_rosbag(
         The folder's path.
 
     Raises:
-        InvalidMoveError: for a bad rate or a zero-duration trajectory.
+        ParameterError: for a bad rate or a zero-duration trajectory.
         ExportError: for a bad ``joint_names`` or ``start_ns``, or a folder that cannot be
             written.
     """

@@ -12,7 +12,7 @@ placed pawn is taken from; :data:`SLOT_POLICIES` names the built-in ones (``seed
 order s·,1 … s·,n, as the report's V+ program). Any object with a ``name`` and a ``choose``
 method can be passed instead of a name, so optimised policies plug in from other modules.
 The sort of the report (:func:`sort_jobs_seed`) visits the circles in number order and puts each
-pawn back on its owner's lowest-numbered empty slot; :func:`check_sort` proves any other sort
+pawn back on its owner's lowest-numbered empty slot; :func:`require_sort` proves any other sort
 feasible.
 """
 
@@ -351,7 +351,7 @@ def resolve_policy(policy: str | SlotPolicy) -> SlotPolicy:
 
 
 @dataclass(frozen=True)
-class GamePlan:
+class GameJobs:
     """A game with the robot's jobs.
 
     Attributes:
@@ -402,9 +402,9 @@ def place_job(
     return job, state.apply(job)
 
 
-def plan_game(
+def game_with_jobs(
     work: Workcell | Cell, moves: Sequence[int], policy: str | SlotPolicy = "seed"
-) -> GamePlan:
+) -> GameJobs:
     """Replays a transcript and lists the robot's job for each move.
 
     Args:
@@ -428,7 +428,7 @@ def plan_game(
     for circle in game.moves:
         job, state = place_job(state, circle, chooser)
         jobs.append(job)
-    return GamePlan(game, tuple(jobs), state)
+    return GameJobs(game, tuple(jobs), state)
 
 
 def game_jobs(
@@ -448,7 +448,7 @@ def game_jobs(
         InvalidMoveError: On an illegal move or a storage too small for the game.
         ParameterError: For an unknown policy name.
     """
-    return plan_game(work, moves, policy).jobs
+    return game_with_jobs(work, moves, policy).jobs
 
 
 # --------------------------------------------------------------------------- sort
@@ -483,7 +483,7 @@ def sort_jobs_seed(
     return tuple(jobs)
 
 
-def check_sort(
+def require_sort(
     work: Workcell | Cell,
     board: Board,
     jobs: Iterable[Job],

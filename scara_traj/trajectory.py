@@ -247,8 +247,8 @@ class SegmentInfo:
 
     Attributes:
         kind: One of :data:`SEGMENT_KINDS`.
-        src: Place the leg (or the dwell, or the rest) starts at, e.g. ``s1,1``.
-        dst: Place it ends at (``src`` itself for a dwell and a rest).
+        src: Station the leg (or the dwell, or the rest) starts at, e.g. ``s1,1``.
+        dst: Station it ends at (``src`` itself for a dwell and a rest).
         carrying: Whether the magnet is on throughout: a pawn is carried, or, for a dwell,
             the magnet switches on as it starts (off for a ``magnet_off`` dwell).
 

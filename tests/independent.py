@@ -1,6 +1,6 @@
 """An independent check of a trajectory, for tests whose subject is its validity.
 
-Every timing function validates its result with :mod:`scara_traj.validate` before returning
+Every timing function validates its result with :mod:`scara_traj.validation` before returning
 it, so asserting ``validate(...).ok`` on that result cannot fail. This module checks the same
 trajectory by other routes, sharing no code with the validator:
 
@@ -24,7 +24,7 @@ import pinocchio as pin
 from scara_traj.cell import Workcell
 from scara_traj.dynamics import TOOL_FRAME, build_model
 from scara_traj.trajectory import Trajectory
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 
 RATE_HZ = 4000.0
 REL = 1e-6

@@ -35,7 +35,7 @@ integrated exactly between knots. Constraints:
 Torque and retention are enforced at the knots only, so between knots they can be exceeded
 slightly. The result therefore reports both durations: ``duration_s`` (T_raw, the optimum of
 the collocation problem — the bound) and ``duration_valid_s`` (T_valid, the same motion slowed
-down uniformly until it passes :func:`~scara_traj.validate.validate`), with the worst
+down uniformly until it passes :func:`~scara_traj.validation.validate`), with the worst
 value/bound ratio of the raw motion. The collocated solution is turned into exact piecewise
 polynomials (:class:`~scara_traj.trajectory.PolySegment`, after a least-norm correction of the
 controls of the order of ipopt's tolerance so that the pieces end exactly at rest on the
@@ -62,7 +62,7 @@ The package is split as pink's and mink's ``build_ik`` / ``solve_ik`` are:
   returning a warm start) and returns a :class:`BoundSolution` whose
   :meth:`~BoundSolution.trajectory` is the exact polynomial motion;
 * :mod:`~scara_traj.bound.result` — :func:`minimum_time_bound` chains them and validates
-  (:func:`check_solution`); :mod:`~scara_traj.bound.integration` integrates the controls.
+  (:func:`validate_solution`); :mod:`~scara_traj.bound.integration` integrates the controls.
 
 The default restarts (:func:`default_restarts`) start ipopt from a timed trajectory of the same
 leg (``ruckig`` by default, resampled onto the knots) with a small barrier parameter (twice,
@@ -88,9 +88,9 @@ from scara_traj.bound.result import (
     BoundResult,
     MoveBound,
     carry_leg,
-    check_solution,
     minimum_time_bound,
     move_time_bound,
+    validate_solution,
 )
 from scara_traj.bound.solve import (
     BoundSolution,
@@ -116,7 +116,7 @@ __all__ = [
     "WarmStart",
     "build_bound_problem",
     "carry_leg",
-    "check_solution",
+    "validate_solution",
     "corrected_controls",
     "default_restarts",
     "end_map",

@@ -23,9 +23,9 @@ from scara_traj.bound.problem import (
     tile,
 )
 from scara_traj.cell import Workcell
-from scara_traj.errors import InvalidMoveError
+from scara_traj.errors import ParameterError
 from scara_traj.planner import Leg
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 
 
 def bound_variables(
@@ -77,14 +77,18 @@ def build_bound_problem(
             :data:`scara_traj.bound.constraints.CONSTRAINTS`, every rule of the leg).
 
     Raises:
-        InvalidMoveError: for ``n`` < 12 or a negative or non-finite ``regularisation``.
+        ParameterError: for ``n`` < 12 or a negative or non-finite ``regularisation``.
     """
     if n < MIN_NODES:
-        raise InvalidMoveError(
-            f"the bound needs at least {MIN_NODES} collocation intervals (got {n})"
+        raise ParameterError(
+            "n", n, problem=f"the bound needs at least {MIN_NODES} collocation intervals (got {n})"
         )
     if not (math.isfinite(regularisation) and regularisation >= 0.0):
-        raise InvalidMoveError(f"the bound's regularisation must be ≥ 0 (got {regularisation})")
+        raise ParameterError(
+            "regularisation",
+            regularisation,
+            problem=f"the bound's regularisation must be ≥ 0 (got {regularisation})",
+        )
     nodes = phase_nodes(leg.kinds, n)
     data = BoundData.of(leg, work, limits, jerk, nodes)
     opti = ca.Opti()

@@ -12,8 +12,8 @@ between knots, is a valid trajectory. These two methods export it:
    by 1e-8 then 1e-6; see :mod:`scara_traj.bound.solve`; without SX expansion);
 3. :meth:`~scara_traj.bound.BoundSolution.trajectory`: the exact piecewise polynomials, one
    :class:`~scara_traj.trajectory.PolySegment` per phase (``rise``, ``transit``,
-   ``descend``), validated densely by :func:`~scara_traj.validate.validate`; if invalid, slowed
-   down uniformly — first by :func:`~scara_traj.bound.check_solution` (the computed factor
+   ``descend``), validated densely by :func:`~scara_traj.validation.validate`; if invalid, slowed
+   down uniformly — first by :func:`~scara_traj.bound.validate_solution` (the computed factor
    with its 0.999 safety margin), then bisected back up towards 1 while it still validates;
 4. the fastest valid candidate among the collocated motion, the warm start and the family's
    stop-and-go (``seed`` / ``seed-scurve``, exact optimum of the pure vertical depart), renamed
@@ -31,7 +31,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from scara_traj.bound.build import build_bound_problem
-from scara_traj.bound.result import check_solution
+from scara_traj.bound.result import validate_solution
 from scara_traj.bound.solve import solve_bound, start_from, stop_and_go
 from scara_traj.cell import Workcell
 from scara_traj.errors import InfeasibleError, ScaraTrajError
@@ -40,7 +40,7 @@ from scara_traj.timing.common import leg_trajectory
 from scara_traj.timing.context import TimingContext
 from scara_traj.timing.registry import get_method
 from scara_traj.trajectory import Trajectory
-from scara_traj.validate import LimitSet, validate
+from scara_traj.validation import LimitSet, validate
 
 OCP_NODES = {False: 30, True: 40}
 """Collocation intervals over a leg, acceleration- and jerk-limited (the bound uses 60): half
@@ -49,7 +49,7 @@ SOLVER_OPTIONS = {"expand": False}
 """Over the bound's ipopt options: for one solve per problem, CasADi's SX expansion costs more
 than it saves (20–35 % of the solve time)."""
 BISECTION_STEPS = 8
-"""Bisection steps on the slow-down factor between ``check_solution``'s and 1."""
+"""Bisection steps on the slow-down factor between ``validate_solution``'s and 1."""
 WARM_PUSHES = (1e-8, 1e-6)
 """ipopt's bound pushes of the warm-started attempts, in order."""
 
@@ -153,7 +153,7 @@ def collocated(
         raw = solution.trajectory(name)
         if validate(raw, work, limits).ok:
             return raw
-        result = check_solution(solution, method=name)
+        result = validate_solution(solution, method=name)
     except (ScaraTrajError, RuntimeError, ValueError, ArithmeticError):
         return None  # ipopt failed or its motion could not be made valid: the warm start
     if not result.valid:

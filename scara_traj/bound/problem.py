@@ -19,11 +19,11 @@ import numpy as np
 
 from scara_traj.cell import Workcell
 from scara_traj.config import readonly_array
-from scara_traj.errors import InvalidMoveError
+from scara_traj.errors import ParameterError
 from scara_traj.kinematics import forward_xy
 from scara_traj.planner import Leg
 from scara_traj.trajectory import DOF, Trajectory
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 
 DEFAULT_NODES = 60
 """Default number of collocation intervals over the whole leg."""
@@ -222,19 +222,25 @@ class WarmStart:
 
     def __post_init__(self) -> None:
         if self.bound_push is not None and not 0.0 < self.bound_push <= 0.5:
-            raise InvalidMoveError(
-                f"a warm start's bound_push must be in (0, 0.5] (got {self.bound_push})"
+            raise ParameterError(
+                "bound_push",
+                self.bound_push,
+                problem=f"a warm start's bound_push must be in (0, 0.5] (got {self.bound_push})",
             )
         k = len(self.u)
         for name in ("q", "qd", "qdd"):
             shape = np.shape(getattr(self, name))
             if shape != (k + 1, DOF):
-                raise InvalidMoveError(
-                    f"a warm start's {name} must have shape ({k + 1}, {DOF}) (got {shape})"
+                raise ParameterError(
+                    name,
+                    shape,
+                    problem=f"a warm start's {name} must have shape ({k + 1}, {DOF}) (got {shape})",
                 )
         if np.shape(self.u) != (k, DOF):
-            raise InvalidMoveError(
-                f"a warm start's u must have shape ({k}, {DOF}) (got {np.shape(self.u)})"
+            raise ParameterError(
+                "u",
+                np.shape(self.u),
+                problem=f"a warm start's u must have shape ({k}, {DOF}) (got {np.shape(self.u)})",
             )
 
 
@@ -331,12 +337,14 @@ class BoundProblem:
         """Give ``start`` to ipopt as its initial point (scaled, clipped to the limits).
 
         Raises:
-            InvalidMoveError: when ``start`` has another number of phases or knots.
+            ParameterError: when ``start`` has another number of phases or knots.
         """
         if len(start.phase_s) != len(self.nodes) or len(start.u) != self.intervals:
-            raise InvalidMoveError(
-                f"the warm start has {len(start.phase_s)} phases and {len(start.u)} intervals, "
-                f"the problem {len(self.nodes)} and {self.intervals}"
+            raise ParameterError(
+                "warm start",
+                (len(start.phase_s), len(start.u)),
+                problem=f"the warm start has {len(start.phase_s)} phases and {len(start.u)} "
+                f"intervals, the problem {len(self.nodes)} and {self.intervals}",
             )
         opti, x, d = self.opti, self.x, self.data
         opti.set_initial(x.phase_s, np.maximum(start.phase_s, 2 * MIN_PHASE_S))

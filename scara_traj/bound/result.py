@@ -2,7 +2,7 @@
 
 :func:`minimum_time_bound` is :func:`~scara_traj.bound.problem.build_bound_problem`, then
 :func:`~scara_traj.bound.solve.solve_bound` with the default restarts, then
-:func:`check_solution`, which validates the collocated motion densely and slows it down
+:func:`validate_solution`, which validates the collocated motion densely and slows it down
 uniformly (by the least amount) when torque or retention, enforced at the knots only, is
 exceeded between them.
 """
@@ -18,10 +18,10 @@ from scara_traj.bound.problem import DEFAULT_NODES, DEFAULT_REGULARISATION
 from scara_traj.bound.solve import DEFAULT_MAX_ITER, BoundSolution, default_restarts, solve_bound
 from scara_traj.cell import Workcell
 from scara_traj.errors import InfeasibleError, InvalidMoveError
-from scara_traj.planner import Leg, Place, make_leg, place_of
+from scara_traj.planner import Leg, Station, make_leg, station_of
 from scara_traj.timing.common import fit_and_validate
 from scara_traj.trajectory import Trajectory
-from scara_traj.validate import LimitSet, validate
+from scara_traj.validation import LimitSet, validate
 
 RATE_RULES = ("velocity", "acceleration", "jerk", "torque", "retention")
 """Validation rules whose value/bound ratio :attr:`BoundResult.worst_ratio` reports."""
@@ -99,7 +99,7 @@ class MoveBound:
         return 2.0 * self.dwell_s + self.leg.duration_valid_s
 
 
-def check_solution(
+def validate_solution(
     solution: BoundSolution, build_s: float = 0.0, method: str = "bound"
 ) -> BoundResult:
     """Validate the solution's motion; slow it down uniformly if a rate limit is exceeded.
@@ -180,25 +180,25 @@ def minimum_time_bound(
     problem = build_bound_problem(leg, work, limits, jerk, n, regularisation)
     restarts = default_restarts(problem, initial)
     build_s = time.perf_counter() - t_build
-    return check_solution(solve_bound(problem, restarts, max_iter), build_s)
+    return validate_solution(solve_bound(problem, restarts, max_iter), build_s)
 
 
-def carry_leg(work: Workcell, pick: str | Place, place: str | Place) -> Leg:
+def carry_leg(work: Workcell, pick: str | Station, place: str | Station) -> Leg:
     """The carrying leg of a job: from the pick (down, at rest) to the place (down, at rest).
 
     Raises:
         InvalidMoveError: for an unknown location, or the same location twice.
     """
-    src = place_of(work, pick) if isinstance(pick, str) else pick
-    dst = place_of(work, place) if isinstance(place, str) else place
+    src = station_of(work, pick) if isinstance(pick, str) else pick
+    dst = station_of(work, place) if isinstance(place, str) else place
     if src.name == dst.name:
         raise InvalidMoveError(f"a job picks and places at the same location {src.name}")
     return make_leg(src, dst, src_down=True, dst_down=True, carrying=True)
 
 
 def move_time_bound(
-    pick: str | Place,
-    place: str | Place,
+    pick: str | Station,
+    place: str | Station,
     work: Workcell,
     limits: LimitSet,
     jerk: bool = False,
@@ -224,7 +224,7 @@ __all__ = [
     "BoundResult",
     "MoveBound",
     "carry_leg",
-    "check_solution",
+    "validate_solution",
     "minimum_time_bound",
     "move_time_bound",
 ]

@@ -19,7 +19,7 @@ import numpy as np
 
 from scara_traj.bound.integration import corrected_controls, propagate
 from scara_traj.bound.problem import MOVING, BoundProblem, WarmStart
-from scara_traj.errors import InfeasibleError, InvalidMoveError
+from scara_traj.errors import InfeasibleError, ParameterError
 from scara_traj.timing import time_leg
 from scara_traj.timing.common import leg_trajectory
 from scara_traj.trajectory import DOF, PolySegment, Trajectory
@@ -218,13 +218,17 @@ def solve_bound(
             ``{"expand": False}``: no SX expansion, cheaper to set up for one solve).
 
     Raises:
-        InvalidMoveError: for no restart or ``max_iter`` < 1.
+        ParameterError: for no restart or ``max_iter`` < 1.
         InfeasibleError: when the last attempt fails too (``from`` the CasADi error).
     """
     if not restarts:
-        raise InvalidMoveError("solving the bound needs at least one restart (got none)")
+        raise ParameterError(
+            "restarts", restarts, problem="solving the bound needs at least one restart (got none)"
+        )
     if max_iter < 1:
-        raise InvalidMoveError(f"ipopt's iteration limit must be ≥ 1 (got {max_iter})")
+        raise ParameterError(
+            "max_iter", max_iter, problem=f"ipopt's iteration limit must be ≥ 1 (got {max_iter})"
+        )
     opti, x = problem.opti, problem.x
     t0 = time.perf_counter()
     iterations = 0

@@ -15,12 +15,12 @@ from scara_traj.cli.common import (
     read_moves,
     write_output,
 )
-from scara_traj.cli.plot import check_output
+from scara_traj.cli.plot import require_image_output
 from scara_traj.cycle import PARTS, time_cycle
 from scara_traj.game import parse_transcript
 from scara_traj.pawns import pawns_after
 from scara_traj.tasks import CellState
-from scara_traj.validate import limit_set
+from scara_traj.validation import limit_set
 
 MAX_FRAMES = 300
 
@@ -71,7 +71,7 @@ def _frames(text: str) -> int:
 def run(args: argparse.Namespace) -> int:
     from scara_traj import plotting
 
-    check_output(args.output, ("gif",))
+    require_image_output(args.output, ("gif",))
     work = load_work(args)
     limits = limit_set(work, args.speed, args.payload)
     moves = parse_transcript(read_moves(args), work.cell.grid_size)

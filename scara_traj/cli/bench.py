@@ -34,7 +34,7 @@ from scara_traj.cycle_legs import cycle_legs
 from scara_traj.game import parse_transcript
 from scara_traj.progress import Progress
 from scara_traj.timing import LegCache, TimingMethod, fill_cache, fill_caches, methods
-from scara_traj.validate import limit_set, validate
+from scara_traj.validation import limit_set, validate
 
 REFERENCE_GAME = CONFIG_DIR / "reference_game.txt"
 

@@ -26,7 +26,7 @@ from scara_traj.config import load_cell, load_robot
 from scara_traj.data import BUNDLED
 from scara_traj.errors import ExportError
 from scara_traj.timing.registry import REGISTRY
-from scara_traj.validate import limit_set
+from scara_traj.validation import limit_set
 
 DEFAULT_MAX_VIOLATIONS = 20
 
@@ -140,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
     payload = args.payload if args.payload is not None else _meta_number(sampled, "payload_kg")
     limits = limit_set(work, 1.0 if speed is None else speed, payload)
     method, jerk = _method(sampled, args.jerk)
-    report = check_samples(work, sampled.samples, limits, method, jerk)
+    report = check_samples(sampled.samples, work, limits, method, jerk)
     if report.ok:
         if report.coarse:
             print(

@@ -21,7 +21,7 @@ from scara_traj.errors import OutputError, TranscriptFileError, UsageError
 
 if TYPE_CHECKING:
     from scara_traj.timing import LegCache, StoreChoice
-    from scara_traj.validate import LimitSet
+    from scara_traj.validation import LimitSet
 
 DEFAULT_ROBOT = bundled_path("cobra_s350.yaml")
 DEFAULT_CELL = bundled_path("tictactoe.yaml")
@@ -321,7 +321,7 @@ def _output_target(text: str) -> tuple[Path, os.stat_result | None, Path | None]
     return target, st, real
 
 
-def check_output(path: str | os.PathLike | None) -> None:
+def require_output(path: str | os.PathLike | None) -> None:
     """Refuse a bad output file before any work (the checks of :func:`write_atomic` that need
     no writing); ``None`` and ``-`` (stdout) pass.
 

@@ -10,23 +10,23 @@ from scara_traj.cli.common import (
     add_cycle_args,
     add_method_arg,
     add_moves_args,
-    check_output,
     cycle_cache,
     load_work,
     rate_value,
     read_moves,
     refuse_ignored,
     refuse_stdout,
+    require_output,
     write_output,
 )
 from scara_traj.config.cell import circle_name
 from scara_traj.cycle import PARTS, time_cycle
-from scara_traj.errors import InvalidMoveError
+from scara_traj.errors import UsageError
 from scara_traj.export import metadata, to_csv, to_json, to_ros, to_ros_goal
 from scara_traj.game import parse_transcript
 from scara_traj.rosbag import write_rosbag
 from scara_traj.trajectory import concatenate
-from scara_traj.validate import limit_set
+from scara_traj.validation import limit_set
 
 FORMATS = ("csv", "json", "ros", "ros-goal", "rosbag", "vplus")
 
@@ -74,10 +74,10 @@ def run(args: argparse.Namespace) -> int:
     if _format(args) == "rosbag":
         refuse_stdout(args.output, "a rosbag (a folder)")
     else:
-        check_output(args.output)  # a bad -o is refused before the timing, not after
+        require_output(args.output)  # a bad -o is refused before the timing, not after
     text = read_moves(args)
     if text is None:
-        raise InvalidMoveError('export needs --moves (a transcript, e.g. "5 1 9 3 7")')
+        raise UsageError('export needs --moves (a transcript, e.g. "5 1 9 3 7")')
     moves = parse_transcript(text, work.cell.grid_size)
     cache = cycle_cache(args, work, moves, args.method, limits, args.policy, args.order)
     timed = time_cycle(work, moves, args.method, limits, args.policy, args.order, cache)
@@ -110,11 +110,11 @@ def _run_vplus(args: argparse.Namespace, work, limits) -> int:
     from scara_traj.vplus import cycle_program, live_program
 
     if _format(args) != "vplus":
-        raise InvalidMoveError("--live writes a V+ program: use --format vplus or a .v2 file")
+        raise UsageError("--live writes a V+ program: use --format vplus or a .v2 file")
     refuse_ignored(args, ["--rate"], "with a V+ program: V+ interpolates the motions itself")
     if args.live:
         if args.moves is not None or args.moves_file is not None:
-            raise InvalidMoveError("--live takes no --moves: the players type them")
+            raise UsageError("--live takes no --moves: the players type them")
         refuse_ignored(
             args, ["--part", "--policy", "--order"], "with --live: the players choose the moves"
         )
@@ -123,7 +123,7 @@ def _run_vplus(args: argparse.Namespace, work, limits) -> int:
     else:
         text = read_moves(args)
         if text is None:
-            raise InvalidMoveError('export needs --moves (a transcript, e.g. "5 1 9 3 7")')
+            raise UsageError('export needs --moves (a transcript, e.g. "5 1 9 3 7")')
         moves = parse_transcript(text, work.cell.grid_size)
         prog = cycle_program(work, moves, args.method, limits, args.policy, args.order, args.part)
         what = (

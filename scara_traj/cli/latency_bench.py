@@ -22,7 +22,7 @@ from scara_traj.errors import UsageError
 from scara_traj.game import parse_transcript
 from scara_traj.latency import WaitingPointSearch, game_latency
 from scara_traj.timing import LegCache, method_names
-from scara_traj.validate import limit_set
+from scara_traj.validation import limit_set
 
 
 def add_latency_args(p: argparse.ArgumentParser) -> None:

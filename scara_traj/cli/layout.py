@@ -124,7 +124,7 @@ def _output_path(base: str, robot: str, many: bool) -> str:
 def run(args: argparse.Namespace) -> int:
     from scara_traj.cell import Workcell
     from scara_traj.executor import executor_from_args, executor_name
-    from scara_traj.layout import LayoutSpec, cell_yaml, check_objective, optimise_layout
+    from scara_traj.layout import LayoutSpec, cell_yaml, optimise_layout, require_objective
     from scara_traj.layout.space import reach_table
 
     refuse_stdout(args.output, "the cell YAML (it is loaded back to check it)")
@@ -133,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("layout: --evaluations must be >= 1")
     if args.workers is not None and args.workers < 1:
         raise UsageError("layout: --workers must be >= 1")
-    check_objective(args.objective)
+    require_objective(args.objective)
     robots = [load_robot(r) for r in (args.robot or [str(DEFAULT_ROBOT)])]
     cell = load_cell(args.cell)
     for robot in robots:

@@ -32,8 +32,8 @@ from scara_traj.tasks import (
     CellState,
     Job,
     SlotPolicy,
+    game_with_jobs,
     place_job,
-    plan_game,
     resolve_policy,
     sort_jobs_seed,
 )
@@ -105,7 +105,7 @@ class _Latency:
 
     def __init__(self, args: argparse.Namespace, work: Workcell, policy: SlotPolicy) -> None:
         from scara_traj.timing import LegCache
-        from scara_traj.validate import limit_set
+        from scara_traj.validation import limit_set
 
         self.work, self.policy, self.preposition = work, policy, args.preposition
         limits = limit_set(work, args.speed, args.payload)
@@ -140,7 +140,7 @@ class _Latency:
 
 def _replay(work: Workcell, text: str, policy: SlotPolicy, latency: _Latency) -> int:
     moves = parse_transcript(text, work.cell.grid_size)
-    plan = plan_game(work, moves, policy)
+    plan = game_with_jobs(work, moves, policy)
     for index, (circle, job) in enumerate(zip(plan.game.moves, plan.jobs, strict=True), 1):
         print(f"move {index}: {_who(job.player)} plays circle {circle}")
         print(_job_line(job))

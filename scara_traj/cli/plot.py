@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from scara_traj.carry import job_carry, with_dwells
 from scara_traj.cli.common import (
     add_cycle_args,
     add_method_arg,
@@ -21,19 +22,19 @@ from scara_traj.cli.common import (
     read_moves,
     refuse_ignored,
     refuse_stdout,
+    require_output,
     speed_list,
     write_output,
 )
-from scara_traj.cli.common import check_output as check_output_path
 from scara_traj.cycle import PARTS, CycleTiming, plan_cycle, time_cycle
 from scara_traj.errors import PlotArgError
 from scara_traj.game import Board, parse_transcript
-from scara_traj.moves import job_move, with_dwells
 from scara_traj.timing import LegCache, method_names, time_leg
-from scara_traj.validate import limit_set
+from scara_traj.validation import limit_set
 
 KINDS = ("joints", "top", "compare", "speed")
-PLOT_PARTS = ("move", *PARTS)
+PLOT_PARTS = ("job", *PARTS, "move")
+"""What ``--part`` shows; ``move`` is the old name of ``job`` (still accepted)."""
 IMAGE_FORMATS = ("png", "svg")
 DEFAULT_SPEEDS = tuple(round(0.1 * i, 1) for i in range(1, 11))
 
@@ -53,14 +54,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--part",
         choices=PLOT_PARTS,
         default="both",
-        help="what joints/top show: one job's carrying move (--job), the game, the sort or both",
+        help="what joints/top show: job (the carrying part of job N, --job), the game, the "
+        "sort or both (move: the old name of job)",
     )
     p.add_argument(
         "--job",
         type=_positive_int,
         default=1,
         metavar="N",
-        help="job for --part move and --kind compare, 1-based, counted through the game "
+        help="job for --part job and --kind compare, 1-based, counted through the game "
         "then the sort",
     )
     p.add_argument(
@@ -87,7 +89,7 @@ def _positive_int(text: str) -> int:
     return n
 
 
-def check_output(path: str, formats: tuple[str, ...]) -> str:
+def require_image_output(path: str, formats: tuple[str, ...]) -> str:
     """The format of ``path`` from its extension, its folder checked before any work.
 
     Raises:
@@ -104,7 +106,7 @@ def check_output(path: str, formats: tuple[str, ...]) -> str:
             f"cannot write {path}: unsupported extension {target.suffix or '(none)'!r}; "
             f"use {supported}"
         )
-    check_output_path(path)
+    require_output(path)
     return ext
 
 
@@ -137,15 +139,17 @@ IGNORED = {
 
 def _refuse_ignored(args: argparse.Namespace) -> None:
     refuse_ignored(args, IGNORED[args.kind], f"with --kind {args.kind}")
-    if args.kind in ("joints", "top") and args.part != "move":
-        refuse_ignored(args, ["--job"], f"with --part {args.part}: it picks the --part move job")
+    if args.kind in ("joints", "top") and args.part != "job":
+        refuse_ignored(args, ["--job"], f"with --part {args.part}: it picks the job of --part job")
 
 
 def run(args: argparse.Namespace) -> int:
     from scara_traj import plotting
 
+    if args.part == "move":
+        args.part = "job"
     _refuse_ignored(args)
-    fmt = check_output(args.output, IMAGE_FORMATS)
+    fmt = require_image_output(args.output, IMAGE_FORMATS)
     work = load_work(args)
     limits = limit_set(work, args.speed, args.payload)
     moves = parse_transcript(read_moves(args), work.cell.grid_size)
@@ -178,7 +182,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         cache = cycle_cache(args, work, moves, args.method, limits, args.policy, args.order)
         timed = time_cycle(work, moves, args.method, limits, args.policy, args.order, cache)
-        if args.kind == "compare" or args.part == "move":
+        if args.kind == "compare" or args.part == "job":
             what = _job_text(timed, args.job)
         if args.kind == "compare":
             legs = [leg for leg in timed.plan.game.legs if leg.carrying]
@@ -192,9 +196,9 @@ def run(args: argparse.Namespace) -> int:
             fig = plotting.compare_figure(timed_moves, work, limits, what)
             summary = ", ".join(f"{m} {t.duration_s:.3f} s" for m, t in timed_moves.items())
         else:
-            if args.part == "move":
+            if args.part == "job":
                 cycle = timed.part("both") if timed.sort is not None else timed.game
-                traj = job_move(cycle, args.job)
+                traj = job_carry(cycle, args.job)
             else:
                 traj = timed.part(args.part)
                 what = _part_text(args.part, moves)
@@ -210,4 +214,4 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-__all__ = ["IMAGE_FORMATS", "KINDS", "add_parser", "check_output", "run"]
+__all__ = ["IMAGE_FORMATS", "KINDS", "add_parser", "require_image_output", "run"]

@@ -11,20 +11,20 @@ from dataclasses import dataclass
 
 from scara_traj.cell import Workcell
 from scara_traj.cycle_legs import fill_sort
-from scara_traj.errors import InvalidMoveError
+from scara_traj.errors import ParameterError
 from scara_traj.game import Board
 from scara_traj.planner import plan_jobs
 from scara_traj.progress import progress as progress_of
 from scara_traj.sequencing import (
     MoveTimes,
     SortResult,
-    check_empty_slots,
     optimise_sort,
+    require_empty_slots,
     seed_sort,
     sort_times,
 )
 from scara_traj.timing import LegCache, StoreChoice, time_plan
-from scara_traj.validate import limit_set, validate
+from scara_traj.validation import limit_set, validate
 
 
 @dataclass(frozen=True)
@@ -90,10 +90,10 @@ def sort_speed_sweep(
         LimitViolation: should the timed sort fail validation.
     """
     if order not in ("optimal", "seed"):
-        raise InvalidMoveError(f"order must be optimal or seed (got {order!r})")
+        raise ParameterError("order", order, ("optimal", "seed"))
     start = start or work.cell.start
     work.location(start)
-    slots = check_empty_slots(board, empty_slots)
+    slots = require_empty_slots(board, empty_slots)
     rows = []
     speeds = list(speeds)
     for k in progress_of(speeds, len(speeds), "sort speed sweep", progress):

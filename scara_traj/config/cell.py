@@ -212,7 +212,7 @@ def cell_from_dict(data: Any, source: str = "cell") -> Cell:
             "clearance_m",
             f"must leave a carried pawn {gap:g} m above the others (>= {gap + ph:g})",
         )
-    check_pawn_spacing(cell)
+    require_pawn_spacing(cell)
     return cell
 
 
@@ -327,7 +327,7 @@ _SPACING_TOLERANCE_M = 1e-9
 """Rounding allowance of the spacing check [m]: a pitch of exactly the bound passes."""
 
 
-def check_pawn_spacing(cell: Cell) -> None:
+def require_pawn_spacing(cell: Cell) -> None:
     """Refuse a cell on which two pawns would touch.
 
     Every pair of locations (circles and slots, cell frame) must be at least

@@ -18,7 +18,7 @@ from scara_traj.config.cell import circle_name, slot_name
 from scara_traj.game_search import all_games
 from scara_traj.latency.moves import leg_s
 from scara_traj.latency.waiting import WaitingPointSearch
-from scara_traj.planner import place_of
+from scara_traj.planner import station_of
 from scara_traj.timing import LegCache
 
 
@@ -126,13 +126,13 @@ def latency_table(
     for g, m in enumerate(games):
         moves[g, : len(m)] = m
     played = moves > 0
-    start = place_of(work, work.cell.start)
-    circles = [place_of(work, circle_name(c)) for c in range(1, 10)]
+    start = station_of(work, work.cell.start)
+    circles = [station_of(work, circle_name(c)) for c in range(1, 10)]
     # reactive[j, prev, c]: move j (0-based) from above the start (prev 0) or down on circle
     # prev, through the seed policy's slot of move j, onto circle c.
     reactive = np.zeros((9, 10, 10))
     for j in range(9):
-        slot = place_of(work, slot_name(1 + j % 2, j // 2 + 1))
+        slot = station_of(work, slot_name(1 + j % 2, j // 2 + 1))
         direct = np.array(
             [leg_s(cache, slot, circles[c - 1], True, True, True) for c in range(1, 10)]
         )

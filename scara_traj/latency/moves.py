@@ -23,10 +23,10 @@ from dataclasses import dataclass
 
 from scara_traj.cell import Workcell
 from scara_traj.config.cell import circle_name
-from scara_traj.errors import InvalidMoveError, LatencyError
+from scara_traj.errors import InvalidMoveError, LatencyError, ParameterError
 from scara_traj.game import replay
 from scara_traj.latency.waiting import WaitingPoint, WaitingPointSearch
-from scara_traj.planner import Place, make_leg, place_of
+from scara_traj.planner import Station, make_leg, station_of
 from scara_traj.tasks import CellState, Job, SlotPolicy, resolve_policy
 from scara_traj.timing import LegCache
 
@@ -72,7 +72,9 @@ class MoveLatency:
             InvalidMoveError: for a negative or NaN think time.
         """
         if not think_s >= 0:
-            raise InvalidMoveError(f"think time must be >= 0 s (got {think_s!r})")
+            raise ParameterError(
+                "think_s", think_s, problem=f"think time must be >= 0 s (got {think_s!r})"
+            )
         if think_s <= self.leave_s:
             return self.leave_s - think_s + self.direct_s
         return max(0.0, self.prep_s - think_s) + self.respond_s
@@ -132,7 +134,7 @@ def next_slot(state: CellState, policy: SlotPolicy) -> str:
 
 
 def leg_s(
-    cache: LegCache, src: Place, dst: Place, src_down: bool, dst_down: bool, carrying: bool
+    cache: LegCache, src: Station, dst: Station, src_down: bool, dst_down: bool, carrying: bool
 ) -> float:
     """Duration of one timed leg [s]."""
     leg = make_leg(src, dst, src_down=src_down, dst_down=dst_down, carrying=carrying)
@@ -166,11 +168,11 @@ def game_latency(
     game = replay(moves, work.cell.grid_size)
     dwell = work.cell.dwell_s
     state = CellState.start(work)
-    cur, down = place_of(work, work.cell.start), False
+    cur, down = station_of(work, work.cell.start), False
     out: list[MoveLatency] = []
     for index, circle in enumerate(game.moves, 1):
         slot = next_slot(state, chooser)
-        spot, target = place_of(work, slot), place_of(work, circle_name(circle))
+        spot, target = station_of(work, slot), station_of(work, circle_name(circle))
         free = [i for i, owner in enumerate(state.grid, 1) if owner == 0]
         wait = search.best(free)
         leave = leg_s(cache, cur, spot, down, True, False) + dwell

@@ -19,14 +19,14 @@ import numpy as np
 
 from scara_traj.cell import Workcell
 from scara_traj.config.cell import circle_name
-from scara_traj.errors import InvalidMoveError
+from scara_traj.errors import InvalidMoveError, ParameterError
 from scara_traj.latency.moves import GameLatency, game_latency
 from scara_traj.latency.waiting import WAIT_PLACE, WaitingPointSearch
-from scara_traj.planner import Place, make_leg, place_of
+from scara_traj.planner import Station, make_leg, station_of
 from scara_traj.tasks import SlotPolicy
 from scara_traj.timing import LegCache
 from scara_traj.trajectory import Event, PolySegment, SegmentInfo, Trajectory, concatenate
-from scara_traj.validate import LimitSet, check
+from scara_traj.validation import LimitSet, require_valid
 
 
 @dataclass(frozen=True)
@@ -64,11 +64,13 @@ class _Builder:
         self.t = 0.0
         self.jerk = cache.timing_method.jerk_limited
 
-    def leg(self, src: Place, dst: Place, src_down: bool, dst_down: bool, carrying: bool) -> None:
+    def leg(
+        self, src: Station, dst: Station, src_down: bool, dst_down: bool, carrying: bool
+    ) -> None:
         leg = make_leg(src, dst, src_down=src_down, dst_down=dst_down, carrying=carrying)
         self._add(replace(self.cache.leg(leg), events=()))
 
-    def dwell(self, kind: str, place: Place) -> None:
+    def dwell(self, kind: str, place: Station) -> None:
         d = self.work.cell.dwell_s
         on = kind == "magnet_on"
         self._add(
@@ -131,17 +133,19 @@ def game_trajectory(
     else:
         think = tuple(float(t) for t in think_s)
     if len(think) != n or not all(math.isfinite(t) and t >= 0 for t in think):
-        raise InvalidMoveError(
-            f"think times must be {n} finite values >= 0 s, one per move (got {think_s!r})"
+        raise ParameterError(
+            "think_s",
+            think_s,
+            problem=f"think times must be {n} finite values >= 0 s, one per move (got {think_s!r})",
         )
     b = _Builder(work, cache)
-    cur, down = place_of(work, work.cell.start), False
+    cur, down = station_of(work, work.cell.start), False
     inputs: list[float] = []
     releases: list[float] = []
     for m, tau in zip(latency.moves, think, strict=True):
         t0 = b.t
         inputs.append(t0 + tau)
-        spot, target = place_of(work, m.slot), place_of(work, circle_name(m.circle))
+        spot, target = station_of(work, m.slot), station_of(work, circle_name(m.circle))
         if not prepositioned:
             b.hold(cur.q_pick if down else cur.q_clear, cur.name, tau, False)
         b.leg(cur, spot, down, True, False)
@@ -160,5 +164,5 @@ def game_trajectory(
     # The waiting point is where the tool holds, not where it goes down: it is no place a
     # pawn may stand on (Trajectory.places), so it is left out.
     traj = replace(whole, places=tuple(p for p in whole.places if p[0] != WAIT_PLACE))
-    check(traj, work, limits)
+    require_valid(traj, work, limits)
     return WaitedGame(traj, latency, think, prepositioned, tuple(inputs), tuple(releases))

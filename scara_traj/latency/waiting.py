@@ -22,7 +22,7 @@ from scara_traj.cell import Workcell, cell_to_robot
 from scara_traj.config.cell import circle_name
 from scara_traj.errors import InfeasibleError, InvalidMoveError, UnreachableError
 from scara_traj.game import circle_position
-from scara_traj.planner import Place, free_place, make_leg, place_of
+from scara_traj.planner import Station, free_station, make_leg, station_of
 from scara_traj.timing import LegCache
 
 WAIT_PLACE = "wait"
@@ -49,7 +49,7 @@ class WaitingPoint:
             circle, same order [s].
     """
 
-    place: Place
+    place: Station
     circles: tuple[int, ...]
     legs_s: tuple[float, ...]
 
@@ -95,7 +95,7 @@ class WaitingPointSearch:
     work: Workcell
     cache: LegCache
     levels: int = REFINE_LEVELS
-    _places: dict[Node, Place | None] = field(default_factory=dict, repr=False)
+    _places: dict[Node, Station | None] = field(default_factory=dict, repr=False)
     _legs: dict[tuple[Node, int], float] = field(default_factory=dict, repr=False)
     _best: dict[frozenset[int], WaitingPoint] = field(default_factory=dict, repr=False)
 
@@ -127,12 +127,12 @@ class WaitingPointSearch:
         k = round(1 / LATTICE)
         return ((row - 1) * k, (col - 1) * k)
 
-    def place(self, node: Node) -> Place | None:
+    def place(self, node: Node) -> Station | None:
         """The waiting place at a lattice point, or None when the arm cannot hold it."""
         if node not in self._places:
             x, y = self.xy(node)
             try:
-                self._places[node] = free_place(self.work, x, y, WAIT_PLACE)
+                self._places[node] = free_station(self.work, x, y, WAIT_PLACE)
             except UnreachableError:
                 self._places[node] = None
         return self._places[node]
@@ -146,7 +146,7 @@ class WaitingPointSearch:
             src = self.place(node)
             t = math.inf
             if src is not None:
-                dst = place_of(self.work, circle_name(circle))
+                dst = station_of(self.work, circle_name(circle))
                 leg = make_leg(src, dst, src_down=False, dst_down=True, carrying=True)
                 try:
                     t = self.cache.leg_duration(leg)

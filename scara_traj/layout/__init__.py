@@ -19,8 +19,8 @@ from scara_traj.layout.objective import OBJECTIVES
 from scara_traj.layout.optimise import (
     DEFAULT_EVALUATIONS,
     LayoutResult,
-    check_objective,
     optimise_layout,
+    require_objective,
 )
 from scara_traj.layout.space import (
     ARRANGEMENTS,
@@ -51,7 +51,7 @@ __all__ = [
     "build_space",
     "cell_dict",
     "cell_yaml",
-    "check_objective",
+    "require_objective",
     "exact_figures",
     "layout_cell",
     "layout_of",

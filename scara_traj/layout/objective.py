@@ -25,9 +25,9 @@ from scara_traj.config import Cell, Robot
 from scara_traj.config.cell import circle_name, slot_name
 from scara_traj.game import Board
 from scara_traj.game_search import all_games, terminal_boards
-from scara_traj.planner import make_leg, place_of
+from scara_traj.planner import make_leg, station_of
 from scara_traj.timing import LegCache
-from scara_traj.validate import limit_set
+from scara_traj.validation import limit_set
 
 OBJECTIVES: tuple[str, ...] = ("mean", "worst", "latency")
 """What ``layout --objective`` minimises: the mean or the worst all-games cycle, or the
@@ -64,7 +64,7 @@ def game_matrix(work: Workcell, cache: LegCache) -> GameMatrix:
     """
     cell = work.cell
     n, k = cell.grid_size**2, cell.slots_per_player
-    places = {name: place_of(work, name) for name in work.locations}
+    places = {name: station_of(work, name) for name in work.locations}
     start = places[cell.start]
 
     def leg(a, b, a_down, b_down, carrying) -> float:

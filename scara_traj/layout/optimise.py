@@ -97,7 +97,7 @@ class LayoutResult:
         return 100.0 * (1.0 - a / b)
 
 
-def check_objective(objective: str) -> None:
+def require_objective(objective: str) -> None:
     """Refuse an unknown objective, and ``latency`` without :mod:`scara_traj.latency`.
 
     Raises:
@@ -249,7 +249,7 @@ def optimise_layout(
     from scara_traj.timing import get_method
 
     t0 = time.perf_counter()
-    check_objective(objective)
+    require_objective(objective)
     get_method(method)
     if cell.grid_size != 3:
         raise LayoutError(

@@ -10,7 +10,7 @@ This package is the only part of scara-traj that imports matplotlib, one module 
 functions are safe in threads, tests and headless runs. Functions return the figure;
 :func:`figure_bytes` renders it to PNG or SVG and :func:`animation_gif` renders a GIF of the
 top view. Nothing here reads or writes files: the CLI does. What is drawn — moves cut out of a
-cycle, pawn positions — is computed outside, in :mod:`scara_traj.moves` and
+cycle, pawn positions — is computed outside, in :mod:`scara_traj.carry` and
 :mod:`scara_traj.pawns`.
 
 Units: times in [s], positions in the cell frame in [m], tool speeds in [m/s]; joint

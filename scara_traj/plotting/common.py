@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 from scara_traj.cell import Workcell, robot_to_cell
 from scara_traj.kinematics import forward
 from scara_traj.trajectory import Samples, Trajectory
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 
 FORMATS: tuple[str, ...] = ("png", "svg")
 """Image formats :func:`figure_bytes` writes."""

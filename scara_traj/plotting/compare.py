@@ -12,7 +12,7 @@ from scara_traj.config import JOINT_NAMES
 from scara_traj.kinematics import forward
 from scara_traj.plotting.common import METHOD_COLORS, limit_band, new_figure, note, tool_motion
 from scara_traj.trajectory import Trajectory
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 
 
 def compare_figure(

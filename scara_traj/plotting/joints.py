@@ -26,7 +26,7 @@ from scara_traj.plotting.common import (
     title_text,
 )
 from scara_traj.trajectory import Samples, Trajectory
-from scara_traj.validate import LimitSet, joint_torques
+from scara_traj.validation import LimitSet, joint_torques
 
 
 def _deg(rad: float) -> str:
@@ -54,7 +54,7 @@ def _panels(
     lim = limits.joints
     mid = 0.5 * (lim.position_max + lim.position_min)
     half = 0.5 * (lim.position_max - lim.position_min)
-    tau = joint_torques(work, s, limits.payload_kg)
+    tau = joint_torques(s, work, limits.payload_kg)
     ranges = "  ".join(
         f"{n} {_deg(lo)}…{_deg(hi)}" if j != 2 else f"{n} {1e3 * lo:.0f}…{1e3 * hi:.0f} mm"
         for j, (n, lo, hi) in enumerate(

@@ -19,7 +19,7 @@ from scara_traj.plotting.common import (
     tool_motion,
 )
 from scara_traj.trajectory import Trajectory
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 
 
 def draw_cell(ax: Axes, work: Workcell, labels: bool = True) -> None:

@@ -29,7 +29,7 @@ from scara_traj.sequencing.dp import dp_sort
 from scara_traj.sequencing.milp import FORMULATIONS, SOLVERS, optimise_sort
 from scara_traj.sequencing.problem import (
     SortResult,
-    check_empty_slots,
+    require_empty_slots,
     seed_sort,
     seed_sort_time,
     sort_times,
@@ -51,7 +51,7 @@ __all__ = [
     "MoveTimes",
     "PlannedSlots",
     "SortResult",
-    "check_empty_slots",
+    "require_empty_slots",
     "dp_sort",
     "game_cycle_time",
     "game_slot_jobs",

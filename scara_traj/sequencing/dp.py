@@ -9,7 +9,7 @@ from functools import cache
 
 from scara_traj.config.cell import circle_name, parse_slot_name
 from scara_traj.game import Board
-from scara_traj.sequencing.problem import SortResult, check_empty_slots, pawns, sort_result
+from scara_traj.sequencing.problem import SortResult, pawns, require_empty_slots, sort_result
 from scara_traj.sequencing.times import MoveTimes
 from scara_traj.tasks import Job
 
@@ -26,7 +26,7 @@ def dp_sort(board: Board, times: MoveTimes, empty_slots: Iterable[str] | None = 
         InvalidMoveError: for inconsistent slots or a move missing from ``times``.
     """
     t0 = time.perf_counter()
-    slots = check_empty_slots(board, empty_slots)
+    slots = require_empty_slots(board, empty_slots)
     on_board = pawns(board)
     n = len(on_board)
     if n == 0:

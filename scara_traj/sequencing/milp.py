@@ -16,14 +16,14 @@ import numpy as np
 
 from scara_traj.cell import Workcell
 from scara_traj.config.cell import circle_name, parse_slot_name
-from scara_traj.errors import InfeasibleError, InvalidMoveError, ParameterError
+from scara_traj.errors import InfeasibleError, ParameterError
 from scara_traj.game import Board
 from scara_traj.sequencing.problem import (
     SortResult,
-    check_board,
-    check_empty_slots,
-    check_work_slots,
     pawns,
+    require_board,
+    require_empty_slots,
+    require_work_slots,
     sort_result,
     sort_times,
 )
@@ -306,13 +306,15 @@ def optimise_sort(
         raise ParameterError("solver", solver, SOLVERS)
     if formulation not in FORMULATIONS:
         raise ParameterError("formulation", formulation, FORMULATIONS)
-    check_board(work, board)
-    slots = check_empty_slots(board, empty_slots)
-    check_work_slots(work, slots)
+    require_board(work, board)
+    slots = require_empty_slots(board, empty_slots)
+    require_work_slots(work, slots)
     if times is None:
         times = sort_times(work, board, cache, start, slots)
     elif start is not None and start != times.start:
-        raise InvalidMoveError(f"the move times start at {times.start}, not {start}")
+        raise ParameterError(
+            "move times", times.start, problem=f"the move times start at {times.start}, not {start}"
+        )
     on_board = pawns(board)
     if not on_board:
         return sort_result((), times, "empty", 0.0)

@@ -24,7 +24,7 @@ def pawns(board: Board) -> tuple[tuple[int, int], ...]:
     return tuple((i + 1, v) for i, v in enumerate(board.cells) if v != EMPTY)
 
 
-def check_empty_slots(board: Board, empty_slots: Iterable[str] | None = None) -> tuple[str, ...]:
+def require_empty_slots(board: Board, empty_slots: Iterable[str] | None = None) -> tuple[str, ...]:
     """The empty slots of a sort of ``board``, checked and in slot order.
 
     Args:
@@ -56,7 +56,7 @@ def check_empty_slots(board: Board, empty_slots: Iterable[str] | None = None) ->
     return tuple(sorted(slots, key=parse_slot_name))
 
 
-def check_work_slots(work: Workcell, slots: Sequence[str]) -> None:
+def require_work_slots(work: Workcell, slots: Sequence[str]) -> None:
     """Checks that every name of ``slots`` is a storage slot of the cell.
 
     Raises:
@@ -67,7 +67,7 @@ def check_work_slots(work: Workcell, slots: Sequence[str]) -> None:
             raise InvalidMoveError(f"{s} is not a storage slot")
 
 
-def check_board(work: Workcell, board: Board) -> None:
+def require_board(work: Workcell, board: Board) -> None:
     """Checks that ``board`` has the size of the cell's grid.
 
     Raises:
@@ -93,9 +93,9 @@ def sort_times(
         InvalidMoveError: for a board that does not fit the cell, bad slots or start.
         InfeasibleError: when a leg has no valid timing.
     """
-    check_board(work, board)
-    slots = check_empty_slots(board, empty_slots)
-    check_work_slots(work, slots)
+    require_board(work, board)
+    slots = require_empty_slots(board, empty_slots)
+    require_work_slots(work, slots)
     on_board = pawns(board)
     return move_times(
         cache, start or work.cell.start, [c for c, _ in on_board], slots, dict(on_board)
@@ -168,7 +168,7 @@ def seed_sort(
     Raises:
         InvalidMoveError: for inconsistent slots or a move missing from ``times``.
     """
-    slots = check_empty_slots(board, empty_slots)
+    slots = require_empty_slots(board, empty_slots)
     return sort_result(sort_jobs_seed(work, board, slots), times, "seed", 0.0)
 
 

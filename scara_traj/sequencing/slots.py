@@ -16,7 +16,7 @@ from scara_traj.cell import Workcell
 from scara_traj.config.cell import circle_name, slot_name
 from scara_traj.errors import InvalidMoveError
 from scara_traj.game import PLAYER_1, PLAYER_2, replay
-from scara_traj.planner import Dwell, make_leg, place_of, plan_jobs
+from scara_traj.planner import Dwell, make_leg, plan_jobs, station_of
 from scara_traj.tasks import Job
 from scara_traj.timing import LegCache
 
@@ -111,7 +111,7 @@ def optimise_game_slots(
     moves = tuple(int(m) for m in moves)
     replay(moves, work.cell.grid_size)
     start = start or work.cell.start
-    start_place = place_of(work, start)
+    start_place = station_of(work, start)
     n_slots = work.cell.slots_per_player
     players = [PLAYER_1 if k % 2 == 0 else PLAYER_2 for k in range(len(moves))]
     for p in (PLAYER_1, PLAYER_2):
@@ -127,7 +127,7 @@ def optimise_game_slots(
             make_leg(a, b, src_down=src_down, dst_down=dst_down, carrying=carrying)
         )
 
-    circ = [place_of(work, circle_name(c)) for c in moves]
+    circ = [station_of(work, circle_name(c)) for c in moves]
     two_dwell = 2.0 * work.cell.dwell_s
     # cost[k][slot index 1..n] of move k from its slot
     cost: list[dict[int, float]] = []
@@ -135,7 +135,7 @@ def optimise_game_slots(
         src, down = (start_place, False) if k == 0 else (circ[k - 1], True)
         row = {}
         for si in range(1, n_slots + 1):
-            sp = place_of(work, slot_name(p, si))
+            sp = station_of(work, slot_name(p, si))
             row[si] = (
                 dur(src, sp, down, True, False) + dur(sp, circ[k], True, True, True) + two_dwell
             )

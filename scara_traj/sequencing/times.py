@@ -11,8 +11,8 @@ from dataclasses import dataclass
 from types import MappingProxyType
 
 from scara_traj.config.cell import circle_name, parse_circle_name, parse_slot_name
-from scara_traj.errors import InvalidMoveError
-from scara_traj.planner import make_leg, place_of
+from scara_traj.errors import InvalidMoveError, ParameterError
+from scara_traj.planner import make_leg, station_of
 from scara_traj.tasks import Job
 from scara_traj.timing import LegCache
 
@@ -174,9 +174,13 @@ class MoveTimes:
                 str(data.get("method", "")),
             )
         except KeyError as err:
-            raise InvalidMoveError(f"the move times have no {err.args[0]!r} entry") from None
+            raise ParameterError(
+                "move times", data, problem=f"the move times have no {err.args[0]!r} entry"
+            ) from None
         except (AttributeError, TypeError, ValueError) as err:
-            raise InvalidMoveError(f"the move times are not a matrix of numbers: {err}") from None
+            raise ParameterError(
+                "move times", data, problem=f"the move times are not a matrix of numbers: {err}"
+            ) from None
 
 
 def _move(src: str, dst: str, carrying: bool, kind: str, t: float) -> dict:
@@ -222,9 +226,9 @@ def move_times(
     for s in slots:
         if work.location(s).kind != "slot":
             raise InvalidMoveError(f"{s} is not a storage slot")
-    start_place = place_of(work, start)
-    cp = {c: place_of(work, circle_name(c)) for c in circles}
-    sp = {s: place_of(work, s) for s in slots}
+    start_place = station_of(work, start)
+    cp = {c: station_of(work, circle_name(c)) for c in circles}
+    sp = {s: station_of(work, s) for s in slots}
 
     def dur(a, b, src_down, dst_down, carrying) -> float:
         return cache.leg_duration(

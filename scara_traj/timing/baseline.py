@@ -21,7 +21,7 @@ from scara_traj.timing.common import (
 )
 from scara_traj.timing.context import TimingContext
 from scara_traj.trajectory import PolySegment, Segment, Trajectory
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 
 
 def time_leg_seed(

@@ -27,7 +27,7 @@ from scara_traj.trajectory import (
     Trajectory,
     local_sample_times,
 )
-from scara_traj.validate import LimitSet, ValidationReport, joint_torques, validate
+from scara_traj.validation import LimitSet, ValidationReport, joint_torques, validate
 
 SCALE_MARGIN = 0.999
 """Safety factor on a computed slow-down, for what lies between dense samples."""
@@ -232,7 +232,7 @@ def slow_down_factor(work: Workcell, limits: LimitSet, samples: Samples, jerk: b
         )
         if jerk:
             bounds.append(float(np.min(lim.jerk / np.max(np.abs(samples.qddd), axis=0))) ** (1 / 3))
-        tau = joint_torques(work, samples, limits.payload_kg)
+        tau = joint_torques(samples, work, limits.payload_kg)
         # Gravity acts along the quill only: its torque depends on the carried mass alone,
         # so two evaluations (magnet off and on) stand for every sample.
         ends = Samples(
@@ -243,7 +243,7 @@ def slow_down_factor(work: Workcell, limits: LimitSet, samples: Samples, jerk: b
             samples.qddd[:2],
             np.array([False, True]),
         )
-        g_off, g_on = joint_torques(work, ends, limits.payload_kg)
+        g_off, g_on = joint_torques(ends, work, limits.payload_kg)
         tau_g = np.where(samples.magnet[:, None], g_on, g_off)
         if np.any(np.abs(tau_g) > lim.effort):
             j = int(np.argmax(np.max(np.abs(tau_g) / lim.effort, axis=0)))

@@ -21,7 +21,7 @@ from scara_traj.timing.registry import (
 )
 from scara_traj.timing.store import LegStore
 from scara_traj.trajectory import Trajectory
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 
 
 def time_leg(

@@ -10,7 +10,7 @@ from scara_traj.cell import Workcell
 from scara_traj.planner import Dwell, Leg, Plan
 from scara_traj.timing.legs import LegCache
 from scara_traj.trajectory import Event, PolySegment, SegmentInfo, Trajectory, concatenate
-from scara_traj.validate import LimitSet, check
+from scara_traj.validation import LimitSet, require_valid
 
 
 def _dwell(step: Dwell, q, method: str, jerk: bool) -> Trajectory:
@@ -63,5 +63,5 @@ def time_plan(
         return Trajectory((PolySegment.hold(plan.start.q_clear, 0.0),), (rest,), (), method, jerk)
     traj = concatenate(parts)
     if validate:
-        check(traj, work, limits)
+        require_valid(traj, work, limits)
     return traj

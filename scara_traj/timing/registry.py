@@ -3,7 +3,7 @@
 Every consumer reads this table: :func:`scara_traj.timing.time_leg` and
 :class:`~scara_traj.timing.LegCache` dispatch through it, the CLI's ``--method`` takes its
 choices and help from it, ``scara-traj bench`` benchmarks each entry against its family's
-baseline, and ``docs/timing.md`` lists it (``tests/test_registry.py`` checks the list).
+baseline, and ``docs/timing.md`` lists it (``tests/timing/test_registry.py`` checks the list).
 
 A method flagged ``persist`` has its legs kept in the persistent leg store of
 :mod:`scara_traj.timing.store` by every :class:`~scara_traj.timing.LegCache`: the minimum-time
@@ -34,7 +34,7 @@ if TYPE_CHECKING:
     from scara_traj.planner import Leg
     from scara_traj.timing.context import TimingContext
     from scara_traj.trajectory import Trajectory
-    from scara_traj.validate import LimitSet
+    from scara_traj.validation import LimitSet
 
 TimeLegFunction = Callable[["Leg", "Workcell", "LimitSet", "TimingContext"], "Trajectory"]
 """The signature of a timing function: one rest-to-rest leg, densely validated."""

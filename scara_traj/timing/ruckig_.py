@@ -62,7 +62,7 @@ from scara_traj.timing.ruckig_chain import (
     overlapped,
 )
 from scara_traj.trajectory import PolySegment, Samples, Segment, Trajectory
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 
 CANDIDATES: tuple[str, ...] = (
     "split",

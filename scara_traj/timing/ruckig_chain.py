@@ -20,7 +20,7 @@ from scara_traj.timing.common import (
     poly_from_ruckig,
 )
 from scara_traj.trajectory import PolySegment
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 
 GRID = 7
 """Symmetric via speeds tried before refinement."""

@@ -18,7 +18,7 @@ A file is written atomically (a temporary file in the same folder, flushed, then
 whole one and a reader never sees half a file. An entry is trusted only if everything checks:
 the format, the key and the version in its header, the SHA-256 of its payload, the shapes and
 finiteness of every array, the places and flags of the leg; and the trajectory it holds then
-passes dense validation (:func:`~scara_traj.validate.validate`). Anything else — a truncated,
+passes dense validation (:func:`~scara_traj.validation.validate`). Anything else — a truncated,
 tampered or foreign file — counts as a miss: the leg is recomputed and the entry overwritten.
 A store that cannot be written (a read-only folder, a full disk) only costs the recomputation.
 
@@ -54,7 +54,7 @@ import numpy as np
 from scara_traj._version import __version__
 from scara_traj.atomic import write_file
 from scara_traj.cell import Workcell
-from scara_traj.errors import ScaraTrajError, StoreError
+from scara_traj.errors import RejectedEntryError, ScaraTrajError, StoreError
 from scara_traj.planner import Leg
 from scara_traj.timing.payload import from_payload, payload_checksum, to_payload
 from scara_traj.timing.store_report import (
@@ -63,13 +63,12 @@ from scara_traj.timing.store_report import (
     INVALID,
     REPORT,
     UNREADABLE,
-    Rejected,
     StoreStats,
 )
 from scara_traj.trajectory import (
     Trajectory,
 )
-from scara_traj.validate import LimitSet, validate
+from scara_traj.validation import LimitSet, validate
 
 FORMAT = 1
 """Version of the entry format (part of the key and of every header)."""
@@ -151,8 +150,7 @@ SOURCES: tuple[str, ...] = (
     "kinematics.py",
     "planner.py",
     "trajectory.py",
-    "validate.py",
-    "validate_rules.py",
+    "validation",
 )
 """The package's modules a timed leg depends on (folders: every ``.py`` in them), hashed into
 every key: changing the code of a timing method recomputes its legs, even within a version."""
@@ -290,7 +288,7 @@ class LegStore:
             return self._reject(key, UNREADABLE)
         try:
             traj = self._trusted(data, key, leg, work, limits, method)
-        except Rejected as why:
+        except RejectedEntryError as why:
             return self._reject(key, why.reason)
         self.stats.hits += 1
         return traj
@@ -306,37 +304,39 @@ class LegStore:
         """The entry's trajectory, once everything checks.
 
         Raises:
-            Rejected: naming the first check that fails.
+            RejectedEntryError: naming the first check that fails.
         """
 
         head, sep, body = data.partition(b"\n")
         if not sep:
-            raise Rejected(CORRUPT)
+            raise RejectedEntryError(CORRUPT)
         body = body.removesuffix(b"\n")
         try:
             header = json.loads(head)
             if not isinstance(header, dict):
-                raise Rejected(CORRUPT)
+                raise RejectedEntryError(CORRUPT)
             if (
                 header.get("format") != FORMAT
                 or header.get("key") != key
                 or header.get("package") != __version__
                 or header.get("method") != method
             ):
-                raise Rejected(FOREIGN)
+                raise RejectedEntryError(FOREIGN)
             if header.get("checksum") != payload_checksum(body):
-                raise Rejected(CORRUPT)
+                raise RejectedEntryError(CORRUPT)
             traj = from_payload(json.loads(body))
         except (ValueError, TypeError, KeyError, AttributeError, IndexError, RecursionError):
-            raise Rejected(CORRUPT) from None  # UnicodeDecodeError, JSONDecodeError: ValueError
+            raise RejectedEntryError(
+                CORRUPT
+            ) from None  # UnicodeDecodeError, JSONDecodeError: ValueError
         if not _matches_leg(traj, leg, method):
-            raise Rejected(FOREIGN)
+            raise RejectedEntryError(FOREIGN)
         try:
             ok = validate(traj, work, limits).ok
         except (ScaraTrajError, ValueError, FloatingPointError):
             ok = False
         if not ok:
-            raise Rejected(INVALID)
+            raise RejectedEntryError(INVALID)
         return traj
 
     def save(

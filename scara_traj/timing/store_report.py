@@ -40,14 +40,6 @@ REASONS: tuple[str, ...] = (INVALID, CORRUPT, FOREIGN, UNREADABLE)
 """Every reason an entry is rejected for, in the order the report words them."""
 
 
-class Rejected(Exception):
-    """An entry not to be trusted, and why (one of :data:`REASONS`)."""
-
-    def __init__(self, reason: str) -> None:
-        super().__init__(reason)
-        self.reason = reason
-
-
 def _error_name(err: OSError) -> str:
     """``PermissionError``, or for a plain OSError its message (``No space left on device``)."""
     if type(err) is not OSError:

@@ -33,7 +33,7 @@ from scara_traj.timing.common import fit_and_validate
 from scara_traj.timing.context import TimingContext
 from scara_traj.timing.paths import LegPath, leg_grid, leg_path
 from scara_traj.trajectory import PathSegment, Trajectory
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 
 logging.getLogger("toppra").setLevel(logging.ERROR)
 

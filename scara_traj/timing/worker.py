@@ -18,7 +18,7 @@ from scara_traj.config import Cell, Robot
 from scara_traj.errors import ScaraTrajError
 from scara_traj.planner import Leg
 from scara_traj.timing.payload import to_payload
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 
 _CACHES: list = []
 """This process's caches, one per spec of :func:`init` (per-process state of the pool)."""

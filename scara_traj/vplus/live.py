@@ -20,9 +20,9 @@ from collections.abc import Iterable
 from scara_traj.cell import Workcell
 from scara_traj.config.cell import circle_name, slot_name
 from scara_traj.game import win_lines
-from scara_traj.planner import make_leg, place_of
+from scara_traj.planner import make_leg, station_of
 from scara_traj.timing import LegCache
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 from scara_traj.vplus.frames import MM_PER_M, location_number
 from scara_traj.vplus.motions import (
     DIGITS,
@@ -80,8 +80,8 @@ def _factor_entries(work: Workcell, cache: LegCache) -> dict[str, dict[tuple[int
             if a == b and table != "fs":
                 continue
             leg = make_leg(
-                place_of(work, a),
-                place_of(work, b),
+                station_of(work, a),
+                station_of(work, b),
                 src_down=table != "fs",
                 dst_down=True,
                 carrying=table == "fc",
@@ -91,7 +91,7 @@ def _factor_entries(work: Workcell, cache: LegCache) -> dict[str, dict[tuple[int
                     key = (location_number(work, a), location_number(work, b))
                     out[table][(*key, PIECES.index(m.kind) + 1)] = m.factor
     for a in circles + slots:
-        pa = place_of(work, a)
+        pa = station_of(work, a)
         leg = make_leg(pa, pa, src_down=True, dst_down=False, carrying=False)
         (m,) = leg_motions(leg, cache)
         if m.slowed:

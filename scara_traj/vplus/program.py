@@ -19,7 +19,7 @@ from scara_traj.cycle import PARTS, plan_cycle
 from scara_traj.errors import InvalidMoveError, ParameterError
 from scara_traj.planner import Dwell, Leg, Plan
 from scara_traj.timing import LegCache, time_plan
-from scara_traj.validate import LimitSet
+from scara_traj.validation import LimitSet
 from scara_traj.vplus.frames import MM_PER_M, frame_comments, location_number, program_locations
 from scara_traj.vplus.motions import (
     FAMILIES,

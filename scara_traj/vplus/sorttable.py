@@ -23,7 +23,7 @@ from scara_traj.config.cell import circle_name, slot_name
 from scara_traj.errors import ParameterError
 from scara_traj.game import Board, win_lines
 from scara_traj.game_search import terminal_boards
-from scara_traj.planner import make_leg, place_of
+from scara_traj.planner import make_leg, station_of
 from scara_traj.timing import LegCache
 
 EPS_S = 1e-12
@@ -64,9 +64,9 @@ def sort_costs(work: Workcell, cache: LegCache) -> SortCosts:
     """Time every leg a sort can use once (circles × slots of both players)."""
     cell = work.cell
     n = cell.grid_size**2
-    cp = [place_of(work, circle_name(c + 1)) for c in range(n)]
+    cp = [station_of(work, circle_name(c + 1)) for c in range(n)]
     slots = [(p, k) for p in (1, 2) for k in range(1, cell.slots_per_player + 1)]
-    sp = {s: place_of(work, slot_name(*s)) for s in slots}
+    sp = {s: station_of(work, slot_name(*s)) for s in slots}
 
     def dur(a, b, down, carrying) -> float:
         leg = make_leg(a, b, src_down=down, dst_down=True, carrying=carrying)

@@ -1,0 +1,148 @@
+"""``scara-traj plot`` and ``scara-traj animate``: files written, sizes, one-line errors."""
+
+from __future__ import annotations
+
+from xml.etree import ElementTree
+
+import pytest
+from PIL import Image
+
+from scara_traj import plotting
+from scara_traj.cli import main
+from scara_traj.errors import InvalidMoveError
+
+MOVES = "5 1 9 3 7"
+PLOT = ["plot", "--method", "seed", "--moves", MOVES, "--dpi", "30"]
+ANIMATE = ["animate", "--method", "seed", "--moves", MOVES, "--dpi", "30", "--fps", "4"]
+
+# figure size [in] of every kind
+SIZES = {"joints": (10.0, 12.0), "top": (8.0, 7.2), "compare": (9.0, 8.0), "speed": (8.5, 7.0)}
+
+
+def _run(capsys, *args: str) -> tuple[int, str, str]:
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize(
+    ("kind", "extra"),
+    [
+        ("joints", ["--part", "both"]),
+        ("joints", ["--part", "job", "--job", "3"]),
+        ("top", ["--part", "game"]),
+        ("top", ["--part", "job", "--job", "6"]),
+        ("compare", ["--job", "2"]),
+        ("speed", ["--speeds", "0.5,1.0"]),
+    ],
+)
+def test_plot_png_has_the_figure_size(tmp_path, capsys, kind, extra):
+    out_file = tmp_path / f"{kind}.png"
+    code, out, err = _run(capsys, *PLOT, "--kind", kind, *extra, "-o", str(out_file))
+    assert code == 0, err
+    # Only the speed sweep reports progress: plain lines on a stderr that is not a terminal.
+    progress = [f"sort speed sweep: {p} % ({n}/2)" for p, n in ((50, 1), (100, 2))]
+    assert err.splitlines() == (progress if kind == "speed" else [])
+    assert out.startswith(f"wrote {out_file} ({kind}, png)")
+    w, h = SIZES[kind]
+    with Image.open(out_file) as im:
+        assert im.format == "PNG"
+        assert im.size == (round(w * 30), round(h * 30))
+    assert [p.name for p in tmp_path.iterdir()] == [out_file.name]  # no temporary left
+
+
+def test_plot_svg_parses(tmp_path, capsys):
+    out_file = tmp_path / "top.svg"
+    code, _, err = _run(capsys, *PLOT, "--kind", "top", "--part", "sort", "-o", str(out_file))
+    assert (code, err) == (0, "")
+    root = ElementTree.parse(out_file).getroot()
+    assert root.tag.endswith("svg")
+
+
+def test_animate_gif_has_frames(tmp_path, capsys):
+    out_file = tmp_path / "game.gif"
+    code, out, err = _run(
+        capsys, *ANIMATE, "--part", "game", "--max-frames", "15", "-o", str(out_file)
+    )
+    assert (code, err) == (0, "")
+    assert "frames" in out
+    with Image.open(out_file) as im:
+        assert im.format == "GIF"
+        assert 1 < im.n_frames <= 15
+        assert im.size == (192, 168)
+
+
+def test_animate_sort_starts_from_the_game_board(tmp_path, capsys):
+    out_file = tmp_path / "sort.gif"
+    code, _, err = _run(
+        capsys, *ANIMATE, "--part", "sort", "--max-frames", "6", "-o", str(out_file)
+    )
+    assert (code, err) == (0, "")
+    with Image.open(out_file) as im:
+        assert im.n_frames > 1
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        ([*PLOT, "--kind", "pie", "-o", "x.png"], "invalid choice: 'pie'"),
+        ([*PLOT, "-o", "x.jpg"], "use .png, .svg"),
+        ([*PLOT, "-o", "noext"], "use .png, .svg"),
+        ([*PLOT, "--part", "job", "--job", "0", "-o", "x.png"], "--job"),
+        ([*PLOT, "--part", "move", "--job", "11", "-o", "x.png"], "10 job(s)"),
+        ([*PLOT, "--kind", "speed", "--speeds", "0,1", "-o", "x.png"], "--speeds"),
+        ([*PLOT, "--speed", "2", "-o", "x.png"], "--speed"),
+        ([*ANIMATE, "-o", "x.png"], "use .gif"),
+        ([*ANIMATE, "--fps", "0", "-o", "x.gif"], "--fps"),
+        ([*ANIMATE, "--max-frames", "1", "-o", "x.gif"], "--max-frames"),
+        (["plot", "--moves", "5 5", "-o", "x.png"], "already taken"),
+    ],
+)
+def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys, monkeypatch, args, message):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = _run(capsys, *args)
+    assert code == 2
+    assert out == ""
+    assert len(err.splitlines()) == 1
+    assert err.startswith("scara-traj: error: ")
+    assert message in err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("cmd", [PLOT, ANIMATE])
+def test_missing_folder_exit_2_no_file(tmp_path, capsys, cmd):
+    target = tmp_path / "nope" / ("x.png" if cmd is PLOT else "x.gif")
+    code, out, err = _run(capsys, *cmd, "-o", str(target))
+    assert code == 2
+    assert len(err.splitlines()) == 1
+    assert "does not exist" in err
+    assert not target.parent.exists()
+
+
+def test_render_failure_leaves_no_partial_file(tmp_path, capsys, monkeypatch):
+    target = tmp_path / "x.png"
+    target.write_bytes(b"old")
+
+    def boom(*_args, **_kwargs):
+        raise InvalidMoveError("render failed")
+
+    monkeypatch.setattr(plotting, "figure_bytes", boom)
+    code, _, err = _run(capsys, *PLOT, "--part", "game", "-o", str(target))
+    assert code == 2 and "render failed" in err
+    assert target.read_bytes() == b"old"
+    assert [p.name for p in tmp_path.iterdir()] == ["x.png"]
+
+
+@pytest.mark.parametrize(
+    ("cmd", "dpi", "out"),
+    [("plot", "1e6", "x.png"), ("plot", "5", "x.png"), ("animate", "1e5", "x.gif")],
+)
+def test_resolution_out_of_range_is_one_line(tmp_path, capsys, cmd, dpi, out):
+    """A resolution matplotlib cannot render (or that would exhaust memory) is refused
+    before any work, in one line, and no file is written."""
+    from scara_traj.cli import main
+
+    rc = main([cmd, "--moves", "5 1", "--dpi", dpi, "-o", str(tmp_path / out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "--dpi" in err and "10..600" in err
+    assert list(tmp_path.iterdir()) == []

@@ -1,0 +1,156 @@
+"""Figures and the GIF of :mod:`scara_traj.plotting` (no files written: bytes in memory)."""
+
+from __future__ import annotations
+
+import io
+import re
+from pathlib import Path
+from xml.etree import ElementTree
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+from PIL import Image
+
+from scara_traj import plotting
+from scara_traj.carry import with_dwells
+from scara_traj.cycle import time_cycle
+from scara_traj.tasks import CellState
+from scara_traj.timing import time_leg
+from scara_traj.timing.registry import method_names
+from scara_traj.validation import limit_set
+
+MOVES = [5, 1, 9, 3, 7]
+
+
+@pytest.fixture(scope="module")
+def limits(work):
+    return limit_set(work)
+
+
+@pytest.fixture(scope="module")
+def timed(work, limits):
+    return time_cycle(work, MOVES, "seed", limits)
+
+
+def _png_size(fig: Figure, dpi: float) -> tuple[int, int]:
+    with Image.open(io.BytesIO(plotting.figure_bytes(fig, "png", dpi))) as im:
+        return im.size
+
+
+def test_only_plotting_imports_matplotlib():
+    pkg = Path(plotting.__file__).parent.parent
+    pattern = re.compile(r"^\s*(import|from)\s+matplotlib", re.M)
+    users = {
+        p.relative_to(pkg).parts[0]
+        for p in pkg.rglob("*.py")
+        if pattern.search(p.read_text("utf-8"))
+    }
+    assert users == {"plotting"}
+    for module in (pkg / "plotting").glob("*.py"):
+        assert "matplotlib.pyplot" not in module.read_text("utf-8"), module.name
+
+
+def test_plotting_modules_stay_small():
+    # One module per figure: none grows past a few hundred lines.
+    for module in (Path(plotting.__file__).parent).glob("*.py"):
+        assert len(module.read_text("utf-8").splitlines()) < 400, module.name
+
+
+def test_joints_figure_panels_title_and_size(timed, work, limits):
+    fig = plotting.joints_figure(timed.game, work, limits, "game", marks=[(1.0, "here")])
+    assert isinstance(fig, Figure)
+    axes = fig.get_axes()
+    assert len(axes) == 6
+    labels = [ax.get_ylabel() for ax in axes]
+    for word in ("position", "velocity", "acceleration", "jerk", "torque", "retention"):
+        assert any(word in lab for lab in labels), word
+    title = fig.get_suptitle()
+    assert "seed" in title and "speed 1" in title and "0.02 kg" in title
+    assert f"{timed.game.duration_s:.3f} s" in title
+    assert axes[-1].get_xlabel() == "time [s]"
+    assert _png_size(fig, 40) == (400, 480)  # 10 x 12 in at 40 dpi
+
+
+def test_joints_ratios_stay_inside_the_band(timed, work, limits):
+    fig = plotting.joints_figure(timed.game, work, limits)
+    velocity = fig.get_axes()[1]
+    curves = [line for line in velocity.get_lines() if line.get_zorder() == 3]
+    assert len(curves) == 4
+    peak = max(np.max(np.abs(line.get_ydata())) for line in curves)
+    assert 0.9 < peak <= 1 + 1e-6  # the seed reaches its velocity limits, never beyond
+
+
+def test_top_figure_colorbar_and_aspect(timed, work, limits):
+    fig = plotting.top_figure(timed.part("both"), work, limits, "both")
+    ax, cbar = fig.get_axes()
+    assert cbar.get_ylabel() == "tool speed [m/s]"
+    assert ax.get_aspect() == 1.0
+    texts = {t.get_text() for t in ax.texts}
+    assert {"s1,1", "s2,5", "1", "9"} <= texts
+    ElementTree.fromstring(plotting.figure_bytes(fig, "svg"))
+
+
+def test_compare_figure_legend_has_every_method(timed, work, limits):
+    leg = next(leg for leg in timed.plan.game.legs if leg.carrying)
+    moves = {
+        m: with_dwells(time_leg(leg, work, m, limits), leg, work.cell.dwell_s)
+        for m in method_names()
+    }
+    for m, traj in moves.items():
+        bare = time_leg(leg, work, m, limits).duration_s
+        assert traj.duration_s == pytest.approx(bare + 2 * work.cell.dwell_s)
+        assert [e.kind for e in traj.events] == ["magnet_on", "magnet_off"]
+    fig = plotting.compare_figure(moves, work, limits, "job 1")
+    legend = fig.get_axes()[0].get_legend()
+    texts = [t.get_text() for t in legend.get_texts()]
+    assert len(texts) == len(method_names())
+    for m in method_names():
+        assert any(t.startswith(f"{m}: ") and t.endswith(" s") for t in texts)
+
+
+def test_speed_figure_from_points():
+    points = [
+        plotting.SweepPoint(0.5, 6.0, 7.0, ("velocity", "acceleration")),
+        plotting.SweepPoint(1.0, 3.6, 4.3, ("velocity", "acceleration", "retention")),
+    ]
+    fig = plotting.speed_figure(points, "seed", "board X.O")
+    ax = fig.get_axes()[0]
+    assert ax.get_ylabel() == "sort cycle time [s]"
+    legend_texts = [
+        t.get_text()
+        for leg in ax.findobj(lambda o: hasattr(o, "get_texts"))
+        for t in leg.get_texts()
+    ]
+    assert "velocity + acceleration + retention" in legend_texts
+    assert _png_size(fig, 20) == (170, 140)
+
+
+def test_frame_times_cap_and_centiseconds():
+    times, dt = plotting.frame_times(8.0, 10.0, 1.0, 300)
+    assert dt == 0.1 and times[0] == 0.0 and times[-1] == 8.0 and len(times) == 81
+    times, dt = plotting.frame_times(8.0, 50.0, 1.0, 100)
+    assert len(times) <= 100 and times[-1] == 8.0
+    assert round(dt * 100) == pytest.approx(dt * 100)
+    times, dt = plotting.frame_times(8.0, 10.0, 4.0, 300)
+    assert dt == 0.1 and len(times) == 21
+
+
+def test_animation_gif_frames(timed, work):
+    data = plotting.animation_gif(
+        timed.game, work, CellState.start(work).pawns(), fps=5, max_frames=12, dpi=30
+    )
+    with Image.open(io.BytesIO(data)) as im:
+        assert im.format == "GIF"
+        assert 2 < im.n_frames <= 12
+        assert im.size == (192, 168)  # 6.4 x 5.6 in at 30 dpi
+    with pytest.raises(ValueError):
+        plotting.animation_gif(timed.game, work, {}, fps=0)
+
+
+def test_figure_bytes_formats(timed, work, limits):
+    fig = plotting.speed_figure([plotting.SweepPoint(1.0, 3.0, 4.0, ())], "seed")
+    assert plotting.figure_bytes(fig, "png", 20).startswith(b"\x89PNG")
+    ElementTree.fromstring(plotting.figure_bytes(fig, "svg"))
+    with pytest.raises(ValueError, match="png, svg"):
+        plotting.figure_bytes(fig, "jpg")
