@@ -182,8 +182,12 @@ class PathSegment:
         u = self.sdd[k]
         sd = self.sd[k] + u * tau
         s = np.minimum(self.grid[k] + self.sd[k] * tau + 0.5 * u * tau * tau, self.grid[k + 1])
-        p1, p2, p3 = (self.path(s, order) for order in (1, 2, 3))
-        q = self.path(s, 0)
+        derivatives = getattr(self.path, "derivatives", None)
+        if derivatives is not None:  # one pass over the path's pieces for all four
+            q, p1, p2, p3 = derivatives(s)
+        else:
+            p1, p2, p3 = (self.path(s, order) for order in (1, 2, 3))
+            q = self.path(s, 0)
         qd = p1 * sd[:, None]
         qdd = p2 * (sd * sd)[:, None] + p1 * u[:, None]
         qddd = p3 * (sd**3)[:, None] + 3.0 * p2 * (sd * u)[:, None]

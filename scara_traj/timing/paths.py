@@ -57,8 +57,15 @@ class LegPath:
 
     def __call__(self, s: np.ndarray, order: int = 0) -> np.ndarray:
         """Derivative ``order`` (0..3) of q with respect to s at ``s``, shape (n, 4)."""
+        return self.derivatives(s, (order,))[0]
+
+    def derivatives(
+        self, s: np.ndarray, orders: tuple[int, ...] = (0, 1, 2, 3)
+    ) -> tuple[np.ndarray, ...]:
+        """The derivatives ``orders`` of q with respect to s at ``s``, each shape (n, 4), from
+        one pass over the pieces."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        out = np.zeros((len(s), 4))
+        outs = tuple(np.zeros((len(s), 4)) for _ in orders)
         for idx, p in enumerate(self.pieces):
             last = idx == len(self.pieces) - 1
             m = (s >= p.s0) & ((s < p.s1) if not last else (s <= p.s1 + 1e-12))
@@ -69,21 +76,25 @@ class LegPath:
             L = p.s1 - p.s0
             sig = np.clip((s[m] - p.s0) / L, 0.0, 1.0)
             d = p.b - p.a
-            if p.kind == "line":
-                out[m] = _line(p, sig, order, d, L)
-                continue
-            c = 4.0 * p.lift
-            if order == 0:
-                h = sig * sig * (3 - 2 * sig)
-                v = np.outer(h, d)
-                v[:, 2] -= c * sig * (1 - sig)
-                out[m] = p.a + v
-            else:
-                hs = {1: 6 * sig * (1 - sig), 2: 6 - 12 * sig, 3: np.full_like(sig, -12.0)}[order]
-                v = np.outer(hs, d)
-                v[:, 2] += {1: -c * (1 - 2 * sig), 2: np.full_like(sig, 2 * c), 3: 0 * sig}[order]
-                out[m] = v / L**order
-        return out
+            for out, order in zip(outs, orders, strict=True):
+                out[m] = _piece(p, sig, order, d, L)
+        return outs
+
+
+def _piece(p: PathPiece, sig: np.ndarray, order: int, d: np.ndarray, L: float) -> np.ndarray:
+    """Derivative ``order`` of one piece at its unit parameters ``sig``."""
+    if p.kind == "line":
+        return _line(p, sig, order, d, L)
+    c = 4.0 * p.lift
+    if order == 0:
+        h = sig * sig * (3 - 2 * sig)
+        v = np.outer(h, d)
+        v[:, 2] -= c * sig * (1 - sig)
+        return p.a + v
+    hs = {1: 6 * sig * (1 - sig), 2: 6 - 12 * sig, 3: np.full_like(sig, -12.0)}[order]
+    v = np.outer(hs, d)
+    v[:, 2] += {1: -c * (1 - 2 * sig), 2: np.full_like(sig, 2 * c), 3: 0 * sig}[order]
+    return v / L**order
 
 
 def _line(p: PathPiece, sig: np.ndarray, order: int, d: np.ndarray, L: float) -> np.ndarray:

@@ -14,10 +14,12 @@ from scara_traj.validation.rules import JUMP_S
 REFINE_FROM = 0.95
 """Sampled use of a bound (value / bound) from which :func:`peak_times` looks for the
 continuous maximum next to a sample."""
-PEAK_ITERATIONS = 14
-"""Golden-section steps per maximum (a 1 ms step narrowed to ~1e-6 s), then one parabolic
-step through the bracket's best three points (exact for a quadratic)."""
-_GOLDEN = 0.5 * (np.sqrt(5.0) - 1.0)
+PEAK_POINTS = 9
+"""Points per bracket and stage of the peak search (ends included: 8 steps)."""
+PEAK_STAGES = 4
+"""Stages of the peak search: each narrows a bracket to the two steps beside its best point
+(a 1 ms sample step to 1 ms × (2/8)⁴ ≈ 4 µs), then one parabolic step through the best three
+points (exact for a quadratic)."""
 
 
 def peak_times(traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet) -> np.ndarray:
@@ -26,11 +28,12 @@ def peak_times(traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet) -
     Sampling finds the largest value at the samples, not between them: a quantity at its bound
     (a minimum-time motion) can peak a little above it between two samples 1 ms apart. For
     every quantity (:func:`bound_use`) and every sample that is a local maximum of its use at
-    :data:`REFINE_FROM` or more, the two sample steps beside it are searched (golden section on
-    the trajectory's own formulas, :data:`PEAK_ITERATIONS` steps) for the time where it is
-    largest. A peak inside a step that is higher than both its ends makes one of the two ends
-    a local maximum of the samples, so it is found; adding these times to the samples makes
-    every rule see the maximum itself (docs/timing.md, "The validator").
+    :data:`REFINE_FROM` or more, the two sample steps beside it are searched on the
+    trajectory's own formulas (:data:`PEAK_STAGES` stages of :data:`PEAK_POINTS` points, then a
+    parabolic step) for the time where it is largest. A peak inside a step that is higher than
+    both its ends makes one of the two ends a local maximum of the samples, so it is found;
+    adding these times to the samples makes every rule see the maximum itself (docs/timing.md,
+    "The validator").
 
     Args:
         traj: The trajectory (its segments give the values between samples).
@@ -61,38 +64,36 @@ def peak_times(traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet) -
     if a_idx.size == 0:
         return np.zeros(0)
     a, b = t[a_idx].astype(float), t[a_idx + 1].astype(float)
-    pick = np.arange(len(a_idx))
+    rows = np.arange(len(a_idx))
+    frac = np.linspace(0.0, 1.0, PEAK_POINTS)
 
     def value(x: np.ndarray) -> np.ndarray:
-        return bound_use(traj.sample(x), work, limits, traj.jerk_limited)[pick, c_idx]
+        """Use of each row's quantity at times ``x`` (one row per peak)."""
+        flat = bound_use(traj.sample(x.ravel()), work, limits, traj.jerk_limited)
+        return flat[np.arange(x.size), np.repeat(c_idx, x.size // len(c_idx))].reshape(x.shape)
 
-    x1, x2 = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
-    f1, f2 = value(x1), value(x2)
-    for _ in range(PEAK_ITERATIONS):
-        left = f1 >= f2  # the maximum lies in [a, x2]
-        b = np.where(left, x2, b)
-        a = np.where(left, a, x1)
-        x_new = np.where(left, b - _GOLDEN * (b - a), a + _GOLDEN * (b - a))
-        f_new = value(x_new)
-        x1, x2 = np.where(left, x_new, x2), np.where(left, x1, x_new)
-        f1, f2 = np.where(left, f_new, f2), np.where(left, f1, f_new)
-    # One parabolic step through (x1, f1), (x2, f2) and the better end of the bracket.
-    fa, fb = value(a), value(b)
-    xe, fe = np.where(fa >= fb, a, b), np.maximum(fa, fb)
-    xs = np.stack([x1, x2, xe])
-    fs = np.stack([f1, f2, fe])
-    d1, d2 = xs[1] - xs[0], xs[2] - xs[0]
-    g1, g2 = fs[1] - fs[0], fs[2] - fs[0]
+    for _ in range(PEAK_STAGES):
+        xs = a[:, None] + (b - a)[:, None] * frac[None, :]
+        fs = value(xs)
+        i = np.argmax(fs, axis=1)
+        a = xs[rows, np.maximum(i - 1, 0)]
+        b = xs[rows, np.minimum(i + 1, PEAK_POINTS - 1)]
+    best_x, best_f = xs[rows, i], fs[rows, i]
+    # One parabolic step through the best point and its two neighbours.
+    x0, x2 = a, b
+    f0 = fs[rows, np.maximum(i - 1, 0)]
+    f2 = fs[rows, np.minimum(i + 1, PEAK_POINTS - 1)]
+    d1, d2 = best_x - x0, x2 - x0
+    g1, g2 = best_f - f0, f2 - f0
     den = 2.0 * (d1 * g2 - d2 * g1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        vertex = xs[0] + (d1 * d1 * g2 - d2 * d2 * g1) / den
-    inside = np.isfinite(vertex) & (vertex > a) & (vertex < b)
-    x_par = np.where(inside, vertex, x1)
-    f_par = value(x_par)
-    cand_x = np.stack([x1, x2, x_par])
-    cand_f = np.stack([f1, f2, f_par])
-    best = cand_x[np.argmax(cand_f, axis=0), np.arange(len(pick))]
-    return np.unique(best)
+        vertex = x0 + (d1 * d1 * g2 - d2 * d2 * g1) / den
+    inside = np.isfinite(vertex) & (vertex > x0) & (vertex < x2)
+    x_par = np.where(inside, vertex, best_x)
+    f_par = value(x_par[:, None])[:, 0]
+    best = np.where(f_par > best_f, x_par, best_x)
+    lo, hi = t[a_idx], t[a_idx + 1]
+    return np.unique(best[(best > lo) & (best < hi)])
 
 
 def with_peaks(traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet) -> Samples:
@@ -110,4 +111,4 @@ def with_peaks(traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet) -
     )
 
 
-__all__ = ["PEAK_ITERATIONS", "REFINE_FROM", "peak_times", "with_peaks"]
+__all__ = ["PEAK_POINTS", "PEAK_STAGES", "REFINE_FROM", "peak_times", "with_peaks"]
