@@ -48,7 +48,8 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
-from scara_traj.cell import Workcell, mirrored_cell_config  # noqa: E402
+from scara_traj.cell import Workcell  # noqa: E402
+from scara_traj.cell_variants import MIRRORS, CellVariant  # noqa: E402
 from scara_traj.check import check_samples  # noqa: E402
 from scara_traj.config import (  # noqa: E402
     ARM_CONFIGS,
@@ -259,7 +260,6 @@ def _chunks(seed: int, n: int, size: int) -> Iterator[tuple[int, int, int]]:
 CELL_OUTCOMES: tuple[str, ...] = ("valid", "infeasible", "refused", "INVALID", "UNCAUGHT")
 CELL_TEMPLATES: tuple[str, ...] = ("tictactoe.yaml", "grid4x4.yaml", "grid5x5.yaml")
 CELL_ROBOTS: tuple[str, ...] = ("cobra_s350.yaml", "cobra_s600.yaml")
-MIRRORS: tuple[str, ...] = ("none", "mirror", "swap rows", "reversed slots", "negative pitch")
 PITCH_RANGE_M = (0.03, 0.08)
 OFFSET_M = 0.05
 CHECK_RATE_HZ = 1000.0
@@ -293,35 +293,20 @@ def cell_dict(case: dict) -> dict:
     with open(CONFIG_DIR / case["template"], encoding="utf-8") as fh:
         data = yaml.safe_load(fh)
     yaw0 = data["base"]["yaw_rad"]
-    data["base"]["yaw_rad"] = {
+    yaw = {
         "template": yaw0,
         "near": yaw0 + 0.3 * case["yaw_u"],
         "any": math.pi * case["yaw_u"],
     }[case["yaw"]]
-    data["grid"]["pitch_m"] = case["grid_pitch_m"]
-    data["storage"]["pitch_m"] = case["storage_pitch_m"]
-    data["grid"]["x0_m"] += case["grid_offset_m"][0]
-    data["grid"]["y0_m"] += case["grid_offset_m"][1]
-    data["arm"] = case["arm"]
-    how = case["mirror"]
-    s = data["storage"]
-    if how == "mirror":
-        data = mirrored_cell_config(data)
-    elif how == "swap rows":
-        s["rows"]["1"], s["rows"]["2"] = s["rows"]["2"], s["rows"]["1"]
-    elif how == "reversed slots":
-        rows, pitch, n = s["rows"], s["pitch_m"], s["slots"]
-        s["positions"] = {  # slot k where slot n+1-k was: each row read right to left
-            p: [
-                {"x_m": rows[p]["x_m"] + pitch * (n - k), "y_m": rows[p]["y_m"]}
-                for k in range(1, n + 1)
-            ]
-            for p in ("1", "2")
-        }
-        del s["rows"], s["pitch_m"]
-    elif how == "negative pitch":
-        data["grid"]["pitch_m"] = -data["grid"]["pitch_m"]
-    return data
+    variant = CellVariant(
+        yaw_rad=yaw,
+        grid_pitch_m=case["grid_pitch_m"],
+        storage_pitch_m=case["storage_pitch_m"],
+        grid_offset_m=tuple(case["grid_offset_m"]),
+        arm=case["arm"],
+        mirror=case["mirror"],
+    )
+    return variant.apply(data)
 
 
 def _robot(name: str):  # noqa: ANN202 - a Robot, loaded once per process

@@ -13,8 +13,8 @@ from dataclasses import replace
 import numpy as np
 
 from scara_traj.errors import ParameterError
-from scara_traj.planner import Leg
-from scara_traj.trajectory import Event, PolySegment, SegmentInfo, Trajectory, concatenate
+from scara_traj.planner import Leg, Station
+from scara_traj.trajectory import Trajectory, concatenate
 
 
 def job_carry(traj: Trajectory, job: int) -> Trajectory:
@@ -44,18 +44,6 @@ def job_carry(traj: Trajectory, job: int) -> Trajectory:
     return traj.segment_slice(i, k + 1)
 
 
-def _dwell(q: np.ndarray, kind: str, place: str, dwell_s: float, traj: Trajectory) -> Trajectory:
-    """The tool at rest at ``q`` on ``place`` for ``dwell_s`` [s] as the magnet switches."""
-    return Trajectory(
-        (PolySegment.hold(q, dwell_s),),
-        (SegmentInfo("dwell", place, place, kind == "magnet_on"),),
-        (Event(0.0, kind, place, dwell_s),),
-        traj.method,
-        traj.jerk_limited,
-        traj.places,
-    )
-
-
 def with_dwells(leg_traj: Trajectory, leg: Leg, dwell_s: float) -> Trajectory:
     """A timed carrying leg framed by its magnet dwells (on at the pick, off at the place).
 
@@ -67,10 +55,16 @@ def with_dwells(leg_traj: Trajectory, leg: Leg, dwell_s: float) -> Trajectory:
     bare = replace(leg_traj, events=())
     return concatenate(
         [
-            _dwell(leg.waypoints[0], "magnet_on", leg.src.name, dwell_s, bare),
+            _dwell(leg.waypoints[0], "magnet_on", leg.src, dwell_s, bare),
             bare,
-            _dwell(leg.waypoints[-1], "magnet_off", leg.dst.name, dwell_s, bare),
+            _dwell(leg.waypoints[-1], "magnet_off", leg.dst, dwell_s, bare),
         ]
+    )
+
+
+def _dwell(q: np.ndarray, kind: str, at: Station, dwell_s: float, traj: Trajectory) -> Trajectory:
+    return Trajectory.dwell(
+        q, kind, (at.name, at.x_m, at.y_m), dwell_s, traj.method, traj.jerk_limited
     )
 
 

@@ -286,8 +286,6 @@ def _plot(path: str, cell, results) -> None:
 def _result_doc(res) -> dict:
     from dataclasses import asdict
 
-    from scara_traj.layout import cell_dict
-
     return {
         "robot": res.robot,
         "method": res.method,
@@ -303,5 +301,5 @@ def _result_doc(res) -> dict:
         "after": asdict(res.after),
         "gain_pct": res.gain_pct,
         "parameters": dict(zip(res.names, res.vector, strict=True)),
-        "cell": cell_dict(res.cell),
+        "cell": res.cell.to_dict(),
     }

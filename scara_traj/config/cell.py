@@ -78,6 +78,70 @@ class Cell:
     source: str = field(default="", compare=False)
     storage_xy: tuple[tuple[tuple[float, float], ...], ...] = ()
 
+    def to_dict(self) -> dict:
+        """The config mapping of this cell: :meth:`from_dict` (and :func:`load_cell`, written
+        as YAML) gives the cell back, its lengths to 1e-9 m. Two storage rows along the cell's x axis are written
+        as ``storage.rows`` and a pitch, any other arrangement slot by slot as
+        ``storage.positions``; lengths are rounded to 1e-9 m."""
+        cell = self
+        if cell.storage_xy:
+            storage: dict = {
+                "slots": cell.slots_per_player,
+                "positions": {
+                    str(p + 1): [{"x_m": _r(x), "y_m": _r(y)} for x, y in cell.storage_xy[p]]
+                    for p in (0, 1)
+                },
+            }
+        else:
+            storage = {
+                "slots": cell.slots_per_player,
+                "pitch_m": _r(cell.storage_pitch_m),
+                "rows": {
+                    str(p + 1): {
+                        "x_m": _r(cell.storage_rows[p][0]),
+                        "y_m": _r(cell.storage_rows[p][1]),
+                    }
+                    for p in (0, 1)
+                },
+            }
+        return {
+            "name": cell.name,
+            "base": {
+                "x_m": _r(cell.base_x_m),
+                "y_m": _r(cell.base_y_m),
+                "yaw_rad": _r(cell.base_yaw_rad),
+            },
+            "arm": cell.arm,
+            "storage": storage,
+            "grid": {
+                "size": cell.grid_size,
+                "pitch_m": cell.grid_pitch_m,
+                "x0_m": _r(cell.grid_x0_m),
+                "y0_m": _r(cell.grid_y0_m),
+            },
+            "pawn": {
+                "height_m": cell.pawn_height_m,
+                "radius_m": cell.pawn_radius_m,
+                "mass_kg": cell.pawn_mass_kg,
+            },
+            "clearance_m": cell.clearance_m,
+            "pawn_gap_m": cell.pawn_gap_m,
+            "vertical_drift_m": cell.vertical_drift_m,
+            "magnet": {"output": cell.magnet_output, "dwell_s": cell.dwell_s},
+            "retention_accel_m_s2": cell.retention_accel_m_s2,
+            "settle_s": cell.settle_s,
+            "start": cell.start,
+        }
+
+    @classmethod
+    def from_dict(cls, data: Any, source: str = "cell") -> Cell:
+        """The cell of a config mapping (:func:`cell_from_dict`), checked key by key.
+
+        Raises:
+            ConfigError: naming ``source`` and the first key that is missing or invalid.
+        """
+        return cell_from_dict(data, source)
+
     @property
     def pick_z_m(self) -> float:
         """Tool-tip height when picking or placing a pawn (its top) in [m]."""
@@ -93,6 +157,10 @@ class Cell:
         """Pawns of player 1 and player 2 in a full game (ceil and floor of size²/2)."""
         n = self.grid_size * self.grid_size
         return ((n + 1) // 2, n // 2)
+
+
+def _r(v: float) -> float:
+    return round(float(v), 9)
 
 
 def _slot_positions(

@@ -25,7 +25,7 @@ from scara_traj.latency.waiting import WAIT_PLACE, WaitingPointSearch
 from scara_traj.planner import Station, make_leg, station_of
 from scara_traj.tasks import SlotPolicy
 from scara_traj.timing import LegCache
-from scara_traj.trajectory import Event, PolySegment, SegmentInfo, Trajectory, concatenate
+from scara_traj.trajectory import PolySegment, SegmentInfo, Trajectory, concatenate
 from scara_traj.validation import LimitSet, require_valid
 
 
@@ -72,17 +72,8 @@ class _Builder:
 
     def dwell(self, kind: str, place: Station) -> None:
         d = self.work.cell.dwell_s
-        on = kind == "magnet_on"
-        self._add(
-            Trajectory(
-                (PolySegment.hold(place.q_pick, d),),
-                (SegmentInfo("dwell", place.name, place.name, on),),
-                (Event(0.0, kind, place.name, d),),
-                self.cache.method,
-                self.jerk,
-                places=((place.name, place.x_m, place.y_m),),
-            )
-        )
+        at = (place.name, place.x_m, place.y_m)
+        self._add(Trajectory.dwell(place.q_pick, kind, at, d, self.cache.method, self.jerk))
 
     def hold(self, q: np.ndarray, name: str, duration_s: float, carrying: bool) -> None:
         if duration_s > 0:

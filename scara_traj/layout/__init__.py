@@ -12,7 +12,7 @@
 from __future__ import annotations
 
 from scara_traj.errors import LayoutError
-from scara_traj.layout.cell_yaml import cell_dict, cell_yaml
+from scara_traj.layout.cell_yaml import cell_yaml
 from scara_traj.layout.constraints import Violation, violation
 from scara_traj.layout.evaluate import Figures, exact_figures
 from scara_traj.layout.objective import OBJECTIVES
@@ -49,7 +49,6 @@ __all__ = [
     "Table",
     "Violation",
     "build_space",
-    "cell_dict",
     "cell_yaml",
     "require_objective",
     "exact_figures",

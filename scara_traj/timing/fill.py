@@ -9,7 +9,7 @@ from typing import Any
 
 from scara_traj.planner import Leg
 from scara_traj.timing.legs import LegCache
-from scara_traj.timing.payload import from_payload
+from scara_traj.trajectory import Trajectory
 
 
 def fill_caches(
@@ -66,7 +66,7 @@ def fill_caches(
     done = 0
     for (i, leg), payload in zip(todo, results, strict=True):
         if payload is not None:
-            jobs[i][0].add(leg, from_payload(payload), save=False)
+            jobs[i][0].add(leg, Trajectory.from_dict(payload), save=False)
             done += 1
     return done
 

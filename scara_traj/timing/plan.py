@@ -7,21 +7,10 @@ from __future__ import annotations
 from dataclasses import replace
 
 from scara_traj.cell import Workcell
-from scara_traj.planner import Dwell, Leg, Plan
+from scara_traj.planner import Leg, Plan
 from scara_traj.timing.legs import LegCache
-from scara_traj.trajectory import Event, PolySegment, SegmentInfo, Trajectory, concatenate
+from scara_traj.trajectory import PolySegment, SegmentInfo, Trajectory, concatenate
 from scara_traj.validation import LimitSet, require_valid
-
-
-def _dwell(step: Dwell, q, method: str, jerk: bool) -> Trajectory:
-    return Trajectory(
-        (PolySegment.hold(q, step.duration_s),),
-        (SegmentInfo("dwell", step.place.name, step.place.name, step.kind == "magnet_on"),),
-        (Event(0.0, step.kind, step.place.name, step.duration_s),),
-        method,
-        jerk,
-        places=((step.place.name, step.place.x_m, step.place.y_m),),
-    )
 
 
 def time_plan(
@@ -57,7 +46,11 @@ def time_plan(
         if isinstance(step, Leg):
             parts.append(replace(cache.leg(step), events=()))
         else:
-            parts.append(_dwell(step, step.place.q_pick, method, jerk))
+            place = (step.place.name, step.place.x_m, step.place.y_m)
+            dwell = Trajectory.dwell(
+                step.place.q_pick, step.kind, place, step.duration_s, method, jerk
+            )
+            parts.append(dwell)
     if not parts:
         rest = SegmentInfo("rest", plan.start.name, plan.start.name)
         return Trajectory((PolySegment.hold(plan.start.q_clear, 0.0),), (rest,), (), method, jerk)

@@ -61,7 +61,7 @@ class TimingMethod:
         persist: Whether a :class:`~scara_traj.timing.LegCache` keeps its legs in the
             persistent leg store (:mod:`scara_traj.timing.store`) — for methods too slow to
             recompute on every run (a trajectory is stored when the store knows its
-            segments, :func:`~scara_traj.timing.payload.to_payload`).
+            segments, :meth:`~scara_traj.trajectory.Trajectory.to_dict`).
     """
 
     name: str

@@ -33,7 +33,7 @@ Every segment the timing methods make can be stored: a
 :class:`~scara_traj.trajectory.PolySegment` as its breaks and coefficients, a toppra
 :class:`~scara_traj.trajectory.PathSegment` as its grid, path velocities and times with the
 pieces of its :class:`~scara_traj.timing.paths.LegPath`. A trajectory with any other segment
-(:func:`to_payload` returns None) is not stored, only recomputed.
+(:meth:`Trajectory.to_dict` returns None) is not stored, only recomputed.
 """
 
 from __future__ import annotations
@@ -56,7 +56,6 @@ from scara_traj.atomic import write_file
 from scara_traj.cell import Workcell
 from scara_traj.errors import RejectedEntryError, ScaraTrajError, StoreError
 from scara_traj.planner import Leg
-from scara_traj.timing.payload import from_payload, payload_checksum, to_payload
 from scara_traj.timing.store_report import (
     CORRUPT,
     FOREIGN,
@@ -69,6 +68,13 @@ from scara_traj.trajectory import (
     Trajectory,
 )
 from scara_traj.validation import LimitSet, validate
+
+
+def payload_checksum(payload_text: str | bytes) -> str:
+    """SHA-256 (hex) of an entry's payload line, as written."""
+    data = payload_text.encode() if isinstance(payload_text, str) else payload_text
+    return hashlib.sha256(data).hexdigest()
+
 
 FORMAT = 1
 """Version of the entry format (part of the key and of every header)."""
@@ -236,7 +242,7 @@ class LegStore:
 
     An entry is two lines of JSON: a header (format, key, package version, method, the leg's
     label, speed and payload, and the SHA-256 of the second line) and the payload
-    (:func:`to_payload`).
+    (:meth:`Trajectory.to_dict`).
 
     Attributes:
         root: The store's folder (created on the first write).
@@ -324,7 +330,7 @@ class LegStore:
                 raise RejectedEntryError(FOREIGN)
             if header.get("checksum") != payload_checksum(body):
                 raise RejectedEntryError(CORRUPT)
-            traj = from_payload(json.loads(body))
+            traj = Trajectory.from_dict(json.loads(body))
         except (ValueError, TypeError, KeyError, AttributeError, IndexError, RecursionError):
             raise RejectedEntryError(
                 CORRUPT
@@ -343,10 +349,10 @@ class LegStore:
         self, leg: Leg, work: Workcell, limits: LimitSet, method: str, traj: Trajectory
     ) -> bool:
         """Store the timing of ``leg``, atomically; False if it cannot be stored (a segment
-        :func:`to_payload` does not know, a number that is not finite) or written (counted
+        :meth:`Trajectory.to_dict` does not know, a number that is not finite) or written (counted
         in :attr:`stats`)."""
 
-        payload = to_payload(traj)
+        payload = traj.to_dict()
         if payload is None:
             return False
         try:

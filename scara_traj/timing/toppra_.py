@@ -31,8 +31,9 @@ from scara_traj.kinematics import tool_xy_acceleration
 from scara_traj.planner import Leg
 from scara_traj.timing.common import fit_and_validate
 from scara_traj.timing.context import TimingContext
-from scara_traj.timing.paths import LegPath, leg_grid, leg_path
+from scara_traj.timing.paths import leg_grid, leg_path
 from scara_traj.trajectory import PathSegment, Trajectory
+from scara_traj.trajectory.paths import LegPath
 from scara_traj.validation import LimitSet
 
 logging.getLogger("toppra").setLevel(logging.ERROR)

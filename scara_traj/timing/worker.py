@@ -4,8 +4,8 @@
 when the pool is a single worker): it builds the workcell from the robot and cell configs,
 which pickle (a :class:`~scara_traj.cell.Workcell` does not), and one
 :class:`~scara_traj.timing.LegCache` per (method, limits, store folder). :func:`time_item`
-times one leg and returns it as a payload of plain values (:func:`~scara_traj.timing.store.
-to_payload`), which is exact and pickles; the cache stores it as it goes.
+times one leg and returns it as plain values (:meth:`~scara_traj.trajectory.Trajectory.to_dict`),
+which are exact and pickle; the cache stores it as it goes.
 """
 
 from __future__ import annotations
@@ -17,7 +17,6 @@ from scara_traj.cell import Workcell
 from scara_traj.config import Cell, Robot
 from scara_traj.errors import ScaraTrajError
 from scara_traj.planner import Leg
-from scara_traj.timing.payload import to_payload
 from scara_traj.validation import LimitSet
 
 _CACHES: list = []
@@ -43,7 +42,7 @@ def time_item(item: tuple[int, Leg]) -> dict | None:
         traj = _CACHES[index].leg(leg)
     except ScaraTrajError:
         return None
-    return to_payload(traj)
+    return traj.to_dict()
 
 
 __all__ = ["init", "time_item"]

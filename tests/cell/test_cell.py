@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import replace
 
@@ -357,3 +358,31 @@ def test_mirrored_cell_config_mirrors_every_location_and_negates_j1_j2(config_di
         assert twin[0] == name[0]  # a circle's mirror is a circle, a slot's a slot
         q, qm = work.q_pick[name], mirror.q_pick[twin]
         np.testing.assert_allclose(qm, [-q[0], -q[1], q[2], q[3]], atol=1e-9)
+
+
+def test_cell_to_dict_reads_back_equal(cell, config_dict) -> None:
+    """The bundled cell and a slot-by-slot variant come back equal from their mappings."""
+    from scara_traj.cell_variants import CellVariant
+    from scara_traj.config import Cell
+
+    assert Cell.from_dict(cell.to_dict()) == cell
+    data = CellVariant(yaw_rad=0.26, mirror="reversed slots").apply(config_dict("tictactoe.yaml"))
+    odd = Cell.from_dict(data, "odd.yaml")
+    back = Cell.from_dict(odd.to_dict())  # lengths rounded to 1e-9 m
+    assert odd.storage_xy and back.to_dict() == odd.to_dict()
+    assert np.allclose(back.storage_xy, odd.storage_xy, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("how", ["none", "mirror", "swap rows", "reversed slots", "negative pitch"])
+def test_cell_variants_change_only_what_they_say(config_dict, how) -> None:
+    from scara_traj.cell_variants import CellVariant
+
+    template = config_dict("tictactoe.yaml")
+    before = copy.deepcopy(template)
+    out = CellVariant(grid_pitch_m=0.05, grid_offset_m=(0.01, -0.02), mirror=how).apply(template)
+    assert template == before  # the template is not changed
+    assert abs(out["grid"]["pitch_m"]) == 0.05
+    assert out["grid"]["x0_m"] == pytest.approx(before["grid"]["x0_m"] + 0.01)
+    assert (out["arm"] != before["arm"]) == (how == "mirror")
+    with pytest.raises(ValueError, match="mirror must be one of"):
+        CellVariant(mirror="sideways").apply(template)

@@ -28,7 +28,8 @@ from hypothesis import HealthCheck, assume, event, example, given, settings
 from hypothesis import strategies as st
 from independent import assert_valid
 
-from scara_traj.cell import Workcell, mirrored_cell_config
+from scara_traj.cell import Workcell
+from scara_traj.cell_variants import MIRRORS, CellVariant, apply_mirror
 from scara_traj.cli import main
 from scara_traj.config import cell_from_dict, load_robot
 from scara_traj.cycle import time_cycle
@@ -40,33 +41,9 @@ from scara_traj.validation import limit_set
 
 TEMPLATES = ("tictactoe.yaml", "grid4x4.yaml", "grid5x5.yaml")
 ROBOTS = {name: load_robot(bundled_path(f"{name}.yaml")) for name in ("cobra_s350", "cobra_s600")}
-MIRRORS = ("none", "mirror", "swap rows", "reversed slots", "negative pitch")
 METHODS = ("seed", "toppra", "ruckig")
 MAX_MOVES = 3
 """Moves of a random game (then its sort): enough for every kind of leg, cheap to time."""
-
-
-def apply_mirror(data: dict, how: str) -> dict:
-    """``data`` with its rows mirrored as ``how`` (one of :data:`MIRRORS`) says."""
-    out = copy.deepcopy(data)
-    rows, s = out["storage"]["rows"], out["storage"]
-    if how == "mirror":
-        return mirrored_cell_config(data)
-    if how == "swap rows":
-        rows["1"], rows["2"] = rows["2"], rows["1"]
-    elif how == "reversed slots":
-        # slot k of each row where slot slots+1-k was: the row read right to left
-        s["positions"] = {
-            p: [
-                {"x_m": rows[p]["x_m"] + s["pitch_m"] * (s["slots"] - k), "y_m": rows[p]["y_m"]}
-                for k in range(1, s["slots"] + 1)
-            ]
-            for p in ("1", "2")
-        }
-        del s["rows"], s["pitch_m"]
-    elif how == "negative pitch":
-        out["grid"]["pitch_m"] = -out["grid"]["pitch_m"]
-    return out
 
 
 @st.composite
@@ -74,19 +51,22 @@ def generated_cells(draw: st.DrawFn) -> tuple[str, dict]:
     """(robot name, cell dict): a bundled cell with a new yaw, pitches, offset, arm and
     mirroring, and one of the two robots."""
     data = load_config_dict(draw(st.sampled_from(TEMPLATES)))
-    data["base"]["yaw_rad"] = draw(
-        st.one_of(
-            st.just(data["base"]["yaw_rad"]),
-            st.floats(-0.3, 0.3).map(lambda d: data["base"]["yaw_rad"] + d),
-            st.floats(-math.pi, math.pi),
-        )
+    yaw0 = data["base"]["yaw_rad"]
+    variant = CellVariant(
+        yaw_rad=draw(
+            st.one_of(
+                st.just(yaw0),
+                st.floats(-0.3, 0.3).map(lambda d: yaw0 + d),
+                st.floats(-math.pi, math.pi),
+            )
+        ),
+        grid_pitch_m=draw(st.floats(0.03, 0.08)),
+        storage_pitch_m=draw(st.floats(0.03, 0.08)),
+        grid_offset_m=(draw(st.floats(-0.05, 0.05)), draw(st.floats(-0.05, 0.05))),
+        arm=draw(st.sampled_from(["lefty", "righty"])),
+        mirror=draw(st.sampled_from(MIRRORS)),
     )
-    data["grid"]["pitch_m"] = draw(st.floats(0.03, 0.08))
-    data["storage"]["pitch_m"] = draw(st.floats(0.03, 0.08))
-    data["grid"]["x0_m"] += draw(st.floats(-0.05, 0.05))
-    data["grid"]["y0_m"] += draw(st.floats(-0.05, 0.05))
-    data["arm"] = draw(st.sampled_from(["lefty", "righty"]))
-    data = apply_mirror(data, draw(st.sampled_from(MIRRORS)))
+    data = variant.apply(data)
     return draw(st.sampled_from(sorted(ROBOTS))), data
 
 

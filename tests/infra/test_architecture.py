@@ -20,7 +20,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("_version", "errors", "budget", "data", "progress", "executor", "atomic"),
     ("config",),
     ("kinematics", "dynamics"),
-    ("cell",),
+    ("cell", "cell_variants"),
     ("game", "game_search", "tasks"),
     ("planner",),
     ("trajectory",),

@@ -12,8 +12,9 @@ import pytest
 
 from scara_traj.planner import free_station, make_leg, plan_pairs, station_of
 from scara_traj.timing import time_leg, time_plan
-from scara_traj.timing.paths import LegPath, PathPiece, leg_grid, leg_path
+from scara_traj.timing.paths import leg_grid, leg_path
 from scara_traj.trajectory import PathSegment, SegmentInfo, Trajectory
+from scara_traj.trajectory.paths import LegPath, PathPiece
 from scara_traj.validation import limit_set, validate
 
 

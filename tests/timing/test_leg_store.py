@@ -28,10 +28,9 @@ from scara_traj.timing import (
     unregister,
 )
 from scara_traj.timing.fill import fill_cache
-from scara_traj.timing.payload import from_payload, to_payload
 from scara_traj.timing.ruckig_ import time_leg_ruckig
 from scara_traj.timing.store import ENV_VAR, default_root, leg_key, user_cache_dir
-from scara_traj.trajectory import PathSegment, PolySegment
+from scara_traj.trajectory import PathSegment, PolySegment, Trajectory
 from scara_traj.validation import limit_set, validate
 
 STORED = "toy-stored"
@@ -176,7 +175,8 @@ def test_a_tampered_value_fails_the_checksum(work, limits, legs, tmp_path):
     path = _entry(work, limits, legs[0], tmp_path)
     header, payload = (json.loads(line) for line in path.read_text().splitlines())
     payload["segments"][0]["coeffs"][-1][1][0] += 1e-12  # valid JSON, and a trajectory
-    assert validate(from_payload(payload), work, limits).ok  # that validates: only the checksum
+    # ... that validates: only the checksum tells
+    assert validate(Trajectory.from_dict(payload), work, limits).ok
     path.write_text(f"{json.dumps(header)}\n{json.dumps(payload)}\n")
     cache, traj = _recomputed(work, limits, legs[0], tmp_path)
     assert cache.computed == 1 and cache.leg_store.stats.rejected == 1
@@ -185,14 +185,14 @@ def test_a_tampered_value_fails_the_checksum(work, limits, legs, tmp_path):
 
 def test_a_consistent_but_invalid_entry_fails_validation(work, limits, legs, tmp_path):
     """Even with a matching checksum, a trajectory that breaks a limit is not trusted."""
-    from scara_traj.timing.payload import payload_checksum
+    from scara_traj.timing.store import payload_checksum
 
     _fill(work, limits, legs[:1], tmp_path)
     path = _entry(work, limits, legs[0], tmp_path)
     header, payload = (json.loads(line) for line in path.read_text().splitlines())
-    traj = from_payload(payload)
+    traj = Trajectory.from_dict(payload)
     fast = replace(traj, segments=tuple(_twice_as_fast(s) for s in traj.segments))
-    body = json.dumps(to_payload(fast))
+    body = json.dumps(fast.to_dict())
     header["checksum"] = payload_checksum(body)
     path.write_text(f"{json.dumps(header)}\n{body}\n")
     cache, _ = _recomputed(work, limits, legs[0], tmp_path)
@@ -291,7 +291,7 @@ def test_prefill_in_worker_processes_equals_timing_here(work, limits, legs, tmp_
 def test_payload_round_trip_of_a_toppra_path(work, limits, legs):
     traj = time_leg(legs[0], work, "toppra", limits)
     assert any(isinstance(s, PathSegment) for s in traj.segments)
-    back = from_payload(json.loads(json.dumps(to_payload(traj))))
+    back = Trajectory.from_dict(json.loads(json.dumps(traj.to_dict())))
     assert_identical(traj, back)
     t = np.linspace(0.0, traj.duration_s, 301)
     a, b = traj.sample(t), back.sample(t)
@@ -305,7 +305,7 @@ def test_a_trajectory_of_unknown_segments_is_not_stored(work, limits, legs, tmp_
 
     traj = _stored_time_leg(legs[0], work, limits, None)
     odd = replace(traj, segments=(Other(),) * len(traj.segments))
-    assert to_payload(odd) is None
+    assert odd.to_dict() is None
     assert not LegStore(tmp_path).save(legs[0], work, limits, STORED, odd)
 
 
@@ -414,16 +414,16 @@ def test_cli_says_once_that_the_disk_is_full(tmp_path, capsys, monkeypatch, refe
 def _make_invalid(path: Path, work, limits) -> bool:
     """Rewrite the entry at ``path`` twice as fast, its checksum matching: whether the
     trajectory then fails validation (a leg far from every limit would not)."""
-    from scara_traj.timing.payload import payload_checksum
+    from scara_traj.timing.store import payload_checksum
 
     header, payload = (json.loads(line) for line in path.read_text().splitlines())
-    traj = from_payload(payload)
+    traj = Trajectory.from_dict(payload)
     if not all(isinstance(s, PolySegment) for s in traj.segments):
         return False
     fast = replace(traj, segments=tuple(_twice_as_fast(s) for s in traj.segments))
     if validate(fast, work, limits).ok:
         return False
-    body = json.dumps(to_payload(fast))
+    body = json.dumps(fast.to_dict())
     header["checksum"] = payload_checksum(body)
     path.write_text(f"{json.dumps(header)}\n{body}\n")
     return True

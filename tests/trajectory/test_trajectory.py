@@ -573,3 +573,42 @@ def test_cycle_dwells_are_tagged_where_the_magnet_switches(plan_traj):
         assert starts[k] == pytest.approx(ev.time_s, abs=1e-12)
         assert info.src == info.dst == ev.location
         assert info.carrying == (ev.kind == "magnet_on")
+
+
+@pytest.mark.parametrize("method", ["seed", "toppra", "ruckig"])
+def test_to_dict_round_trip_is_exact(work, carry_leg, method) -> None:
+    """A timed leg (polynomial or path segments) survives JSON text exactly."""
+    import json
+
+    traj = time_leg(carry_leg, work, method, limit_set(work))
+    back = Trajectory.from_dict(json.loads(json.dumps(traj.to_dict())))
+    assert back.method == traj.method and back.jerk_limited == traj.jerk_limited
+    assert back.info == traj.info and back.events == traj.events and back.places == traj.places
+    t = np.linspace(0.0, traj.duration_s, 777)
+    a, b = traj.sample(t), back.sample(t)
+    for f in ("q", "qd", "qdd", "qddd"):
+        assert np.array_equal(getattr(a, f), getattr(b, f)), f
+
+
+def test_from_dict_refuses_what_is_not_a_trajectory(work, carry_leg) -> None:
+    data = time_leg(carry_leg, work, "seed", limit_set(work)).to_dict()
+    data["segments"][0]["breaks"][1] = float("nan")
+    with pytest.raises(ValueError, match="finite"):
+        Trajectory.from_dict(data)
+    data = time_leg(carry_leg, work, "seed", limit_set(work)).to_dict()
+    data["jerk_limited"] = 1
+    with pytest.raises(TypeError, match="boolean"):
+        Trajectory.from_dict(data)
+
+
+def test_the_dwell_rests_on_its_place_with_its_event(work) -> None:
+    q = work.q_pick["c5"]
+    place = ("c5", *work.robot_xy("c5"))
+    d = Trajectory.dwell(q, "magnet_on", place, 0.25, "seed", False)
+    assert d.duration_s == 0.25 and d.places == (place,)
+    assert d.events == (Event(0.0, "magnet_on", "c5", 0.25),)
+    assert d.info[0].kind == "dwell" and d.info[0].carrying
+    s = d.sample(np.linspace(0.0, 0.25, 11))
+    assert np.all(s.q == q) and not np.any(s.qd) and np.all(s.magnet)
+    off = Trajectory.dwell(q, "magnet_off", place, 0.25, "seed", False)
+    assert not off.info[0].carrying and not np.any(off.sample([0.1]).magnet)

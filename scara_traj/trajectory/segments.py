@@ -1,0 +1,217 @@
+"""The two kinds of segment every timed trajectory is made of, and the samples they give.
+
+* :class:`PolySegment` — piecewise cubic polynomials (constant jerk per piece) in every joint:
+  holds, trapezoids, S-curves and ruckig profiles are exactly of this form;
+* :class:`PathSegment` — a geometric path ``q(s)`` with a piecewise-constant path acceleration
+  ``s̈`` between grid points (toppra's parametrisation), sampled through the chain rule.
+
+Both can be sampled at any times (position, velocity, acceleration, jerk), and slowed down
+uniformly by a time-scaling factor.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from scara_traj.budget import sample_count
+from scara_traj.config import readonly_array
+
+DOF = 4
+
+
+@dataclass(frozen=True)
+class Samples:
+    """Joint states at sample times.
+
+    Attributes:
+        t: Times in [s], shape (n,).
+        q: Positions, shape (n, 4), in [rad, rad, m, rad].
+        qd: Velocities, shape (n, 4), per second.
+        qdd: Accelerations, shape (n, 4), per second².
+        qddd: Jerks, shape (n, 4), per second³.
+        magnet: Whether the magnet is on, shape (n,).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    qddd: np.ndarray
+    magnet: np.ndarray
+
+
+class Segment(Protocol):
+    """A piece of trajectory starting at local time 0."""
+
+    @property
+    def duration_s(self) -> float:
+        """Duration in [s]."""
+        ...
+
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd, qddd) at local times ``t`` in [s] (clipped to the segment)."""
+        ...
+
+    def time_scaled(self, factor: float) -> Segment:
+        """The same motion slowed down: velocities × factor, accelerations × factor² ..."""
+        ...
+
+    def knot_times(self) -> np.ndarray:
+        """Interior times in [s] where derivatives may jump (sampled from both sides)."""
+        ...
+
+
+@dataclass(frozen=True)
+class PolySegment:
+    """Piecewise cubic joint motion (constant jerk on each piece).
+
+    On piece k, for local time τ = t − breaks[k] in [0, breaks[k+1] − breaks[k]]::
+
+        q = p + v τ + a τ²/2 + j τ³/6
+
+    Attributes:
+        breaks: Piece boundaries in [s], shape (m + 1,), starting at 0.
+        coeffs: Shape (m, 4, 4): per piece, per joint, (p, v, a, j).
+    """
+
+    breaks: np.ndarray
+    coeffs: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "breaks", readonly_array(self.breaks))
+        object.__setattr__(self, "coeffs", readonly_array(self.coeffs))
+        if self.breaks.ndim != 1 or self.coeffs.shape != (len(self.breaks) - 1, DOF, 4):
+            raise ValueError("PolySegment: breaks (m+1,) and coeffs (m, 4, 4) must agree")
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.breaks[-1])
+
+    @staticmethod
+    def hold(q: np.ndarray, duration_s: float) -> PolySegment:
+        """Rest at ``q`` for ``duration_s``."""
+        c = np.zeros((1, DOF, 4))
+        c[0, :, 0] = q
+        return PolySegment(np.array([0.0, duration_s]), c)
+
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration_s)
+        k = np.clip(np.searchsorted(self.breaks, t, side="right") - 1, 0, len(self.breaks) - 2)
+        tau = (t - self.breaks[k])[:, None]
+        c = self.coeffs[k]
+        p, v, a, j = c[..., 0], c[..., 1], c[..., 2], c[..., 3]
+        q = p + tau * (v + tau * (a / 2 + tau * j / 6))
+        qd = v + tau * (a + tau * j / 2)
+        qdd = a + tau * j
+        return q, qd, qdd, j.copy()
+
+    def knot_times(self) -> np.ndarray:
+        """Interior piece boundaries in [s] (where acceleration or jerk may jump)."""
+        return self.breaks[1:-1]
+
+    def end_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd) at the end."""
+        q, qd, qdd, _ = self.sample(np.array([self.duration_s]))
+        return q[0], qd[0], qdd[0]
+
+    def time_scaled(self, factor: float) -> PolySegment:
+        if not 0 < factor <= 1:
+            raise ValueError(f"time-scaling factor must be in (0, 1] (got {factor})")
+        powers = factor ** np.arange(4)
+        return PolySegment(self.breaks / factor, self.coeffs * powers)
+
+
+class GeometricPath(Protocol):
+    """A path q(s) with derivatives: ``path(s, order)`` returns shape (n, 4)."""
+
+    def __call__(self, s: np.ndarray, order: int = 0) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class PathSegment:
+    """A geometric path timed by a piecewise-constant path acceleration (toppra's output).
+
+    Attributes:
+        path: The geometric path q(s) with derivatives up to order 3.
+        grid: Path parameters of the grid points, shape (N + 1,).
+        sd: Path velocity ṡ at each grid point, shape (N + 1,).
+        times: Time at each grid point in [s], shape (N + 1,), from 0.
+        sdd: Constant path acceleration on each interval, shape (N,).
+    """
+
+    path: GeometricPath = field(compare=False)
+    grid: np.ndarray
+    sd: np.ndarray
+    times: np.ndarray
+    sdd: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("grid", "sd", "times", "sdd"):
+            object.__setattr__(self, name, readonly_array(getattr(self, name)))
+
+    @staticmethod
+    def from_velocities(path: GeometricPath, grid: np.ndarray, sd: np.ndarray) -> PathSegment:
+        """Time a path from ṡ at its grid points (constant s̈ on each interval)."""
+        grid = np.asarray(grid, dtype=float)
+        sd = np.maximum(np.asarray(sd, dtype=float), 0.0)
+        ds = np.diff(grid)
+        dt = 2.0 * ds / np.maximum(sd[:-1] + sd[1:], 1e-300)
+        sdd = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * ds)
+        return PathSegment(path, grid, sd, np.concatenate([[0.0], np.cumsum(dt)]), sdd)
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.times[-1])
+
+    def knot_times(self) -> np.ndarray:
+        """Interior grid-point times in [s] (where the path acceleration may jump)."""
+        return self.times[1:-1]
+
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration_s)
+        k = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2)
+        tau = t - self.times[k]
+        u = self.sdd[k]
+        sd = self.sd[k] + u * tau
+        s = np.minimum(self.grid[k] + self.sd[k] * tau + 0.5 * u * tau * tau, self.grid[k + 1])
+        derivatives = getattr(self.path, "derivatives", None)
+        if derivatives is not None:  # one pass over the path's pieces for all four
+            q, p1, p2, p3 = derivatives(s)
+        else:
+            p1, p2, p3 = (self.path(s, order) for order in (1, 2, 3))
+            q = self.path(s, 0)
+        qd = p1 * sd[:, None]
+        qdd = p2 * (sd * sd)[:, None] + p1 * u[:, None]
+        qddd = p3 * (sd**3)[:, None] + 3.0 * p2 * (sd * u)[:, None]
+        return q, qd, qdd, qddd
+
+    def time_scaled(self, factor: float) -> PathSegment:
+        if not 0 < factor <= 1:
+            raise ValueError(f"time-scaling factor must be in (0, 1] (got {factor})")
+        return PathSegment(
+            self.path, self.grid, self.sd * factor, self.times / factor, self.sdd * factor**2
+        )
+
+
+def local_sample_times(seg: Segment, rate_hz: float) -> np.ndarray:
+    """Sample times of one segment: uniform at ``rate_hz`` or finer, both ends, and both
+    sides of every interior knot (a peak at an acceleration jump is not missed)."""
+    d = seg.duration_s
+    knots = seg.knot_times()
+    n = sample_count(d, rate_hz, 2 * len(knots))  # BudgetError before allocating
+    left = np.clip(knots - 1e-12, 0.0, d)
+    return np.unique(np.concatenate([np.linspace(0.0, d, n), knots, left]))
+
+
+__all__ = [
+    "DOF",
+    "GeometricPath",
+    "PathSegment",
+    "PolySegment",
+    "Samples",
+    "Segment",
+    "local_sample_times",
+]
