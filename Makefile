@@ -15,18 +15,20 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/scara-traj bench
 
+# Every test but the `deep` ones, on every core (pytest-xdist); the 20 slowest listed at the end.
 test: $(STAMP)
 	$(BIN)/ruff check scara_traj scara_traj_entry tests benchmarks
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q --durations=20
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n auto -m "not deep" --durations=20
 
 # The suite without the tests marked `slow` (the quick loop while developing).
 test-fast: $(STAMP)
 	$(BIN)/ruff check scara_traj scara_traj_entry tests benchmarks
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q -m "not slow"
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n auto -m "not slow"
 
-# Hypothesis's exploratory profile: random draws, ten times the examples (see tests/hyp.py).
+# Everything, the `deep` tests too (exhaustive matrices, whole layout searches), with
+# hypothesis's exploratory profile: random draws, ten times the examples (see tests/hyp.py).
 test-deep: $(STAMP)
-	MPLBACKEND=Agg SCARA_TRAJ_HYPOTHESIS=deep $(BIN)/python -m pytest -q
+	MPLBACKEND=Agg SCARA_TRAJ_HYPOTHESIS=deep $(BIN)/python -m pytest -q -n auto
 
 clean:
 	rm -rf $(VENV) build *.egg-info

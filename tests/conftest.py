@@ -12,6 +12,7 @@ from typing import Any  # noqa: E402
 import hyp  # noqa: E402  (tests/ is on pytest's pythonpath: pyproject.toml)
 import pytest  # noqa: E402
 import yaml  # noqa: E402
+from cli_run import run_cli  # noqa: E402
 
 from scara_traj.cell import Workcell  # noqa: E402
 from scara_traj.config import Cell, Robot, load_cell, load_robot  # noqa: E402
@@ -28,14 +29,31 @@ SLOW_METHODS = frozenset({"ocp", "ocp-jerk"})
 """Minimum-time methods (ipopt, about 0.2 s a leg): their parametrised cases are `slow`."""
 
 
+SLOW_FOLDERS = frozenset({"e2e"})
+"""Folders of tests that are `slow` as a whole: end to end (wheel, signals, docs, soak)."""
+REDUCED_SPEEDS = (0.25, 0.5)
+"""Speed factors below 1: a minimum-time method's cases at them are `deep` (its cases at full
+speed stay in `make test`)."""
+
+
+def _params(item: pytest.Item) -> dict:
+    return getattr(getattr(item, "callspec", None), "params", {})
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Mark `slow` every test case parametrised with a minimum-time method, so that
-    `make test-fast` skips them (`make test` runs everything)."""
-    slow = pytest.mark.slow
+    """Mark `slow` every test case parametrised with a minimum-time method and every test of
+    :data:`SLOW_FOLDERS`, so that `make test-fast` skips them (`make test` runs them); mark
+    `deep` (and `slow`) a minimum-time case at a reduced speed, which only `make test-deep`
+    runs; every `deep` test is `slow` too."""
+    root = Path(__file__).parent
     for item in items:
-        params = getattr(getattr(item, "callspec", None), "params", {})
-        if any(isinstance(v, str) and v in SLOW_METHODS for v in params.values()):
-            item.add_marker(slow)
+        values = list(_params(item).values())
+        minimum_time = any(isinstance(v, str) and v in SLOW_METHODS for v in values)
+        folder = Path(item.path).relative_to(root).parts[0]
+        if minimum_time and any(isinstance(v, float) and v in REDUCED_SPEEDS for v in values):
+            item.add_marker(pytest.mark.deep)
+        if folder in SLOW_FOLDERS or minimum_time or item.get_closest_marker("deep"):
+            item.add_marker(pytest.mark.slow)
 
 
 CONFIGS = Path(__file__).parent.parent / "scara_traj" / "data"
@@ -49,14 +67,19 @@ def load_config_dict(name: str) -> dict[str, Any]:
 
 
 @pytest.fixture(scope="session", autouse=True)
-def leg_store_dir(tmp_path_factory):
-    """The persistent leg store (``ocp``, ``ocp-jerk``) of this test session: a folder of its
-    own (shared by its tests, so each leg is solved once), never the user's cache."""
+def leg_store_dir(tmp_path_factory, worker_id):
+    """The persistent leg store (``ocp``, ``ocp-jerk``) of this test run: a folder of its own,
+    never the user's cache, shared by every test and every xdist worker of the run (entries
+    are written atomically), so each leg is solved once per run."""
     import os
 
     from scara_traj.timing.store import ENV_VAR
 
-    folder = tmp_path_factory.mktemp("leg-store")
+    if worker_id == "master":  # no xdist: this process is the whole run
+        folder = tmp_path_factory.mktemp("leg-store")
+    else:  # the workers' base temp folders share a parent: one store for the run
+        folder = tmp_path_factory.getbasetemp().parent / "leg-store"
+        folder.mkdir(exist_ok=True)
     before = os.environ.get(ENV_VAR)
     os.environ[ENV_VAR] = str(folder)
     yield folder
@@ -64,6 +87,39 @@ def leg_store_dir(tmp_path_factory):
         os.environ.pop(ENV_VAR, None)
     else:
         os.environ[ENV_VAR] = before
+
+
+@pytest.fixture(scope="session")
+def seed_leg_store(leg_store_dir):
+    """``seed_leg_store(name, [(cache, legs), ...])``: time those legs into the run's leg store
+    once per run, in a pool of every core (:func:`~scara_traj.timing.fill_caches`), under a
+    lock of the store's folder: the first worker to ask fills it, the others wait and then find
+    every leg there. ``name`` names the seeding (once per run for each name)."""
+    import fcntl
+
+    from scara_traj.timing import fill_caches
+
+    def seed(name: str, jobs) -> None:
+        done = leg_store_dir / f".seeded-{name}"
+        with open(leg_store_dir / ".seed-lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            try:
+                if not done.exists():
+                    fill_caches(jobs)
+                    done.touch()
+                else:  # another worker seeded the store: load the legs from it
+                    fill_caches(jobs, workers=1)
+            finally:
+                fcntl.flock(lock, fcntl.LOCK_UN)
+
+    return seed
+
+
+@pytest.fixture
+def cli():
+    """``cli("export", "--moves", "5 1", ...)``: run the command line in this process; returns a
+    :class:`cli_run.CliResult` (``code, out, err``), ``stdin=`` feeds its standard input."""
+    return run_cli
 
 
 @pytest.fixture

@@ -14,12 +14,13 @@ from scara_traj.validation.rules import JUMP_S
 REFINE_FROM = 0.95
 """Sampled use of a bound (value / bound) from which :func:`peak_times` looks for the
 continuous maximum next to a sample."""
-PEAK_POINTS = 9
-"""Points per bracket and stage of the peak search (ends included: 8 steps)."""
-PEAK_STAGES = 4
+PEAK_POINTS = 17
+"""Points per bracket and stage of the peak search (ends included: 16 steps)."""
+PEAK_STAGES = 2
 """Stages of the peak search: each narrows a bracket to the two steps beside its best point
-(a 1 ms sample step to 1 ms × (2/8)⁴ ≈ 4 µs), then one parabolic step through the best three
-points (exact for a quadratic)."""
+(a 1 ms sample step to 1 ms x (2/16)^2, about 16 us), then one parabolic step through the best
+three points: exact for a quadratic, off by about f''' h^3 (1e-8 of the bound for a use whose
+third derivative is 1e6 per s^3), well inside the validator's 1e-6."""
 
 
 def peak_times(traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet) -> np.ndarray:

@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 import re
 import time
 
 import pytest
+from cli_run import run_cli
 
 from scara_traj.bench_games import game_distribution
-from scara_traj.cli import main
 from scara_traj.cycle import time_cycle
 from scara_traj.timing import LegCache
 from scara_traj.validation import limit_set
@@ -26,11 +24,9 @@ STRATEGIES = ("seed", "seed-scurve", "toppra", "ruckig", "ocp", "ocp-jerk")
 def bench(tmp_path_factory):
     """One ``bench --moves ... --json`` run: (exit code, stdout, stderr, JSON document)."""
     path = tmp_path_factory.mktemp("bench") / "b.json"
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main(["bench", "--moves", MOVES, "--json", str(path)])
+    code, out, err = run_cli("bench", "--moves", MOVES, "--json", str(path))
     doc = json.loads(path.read_text(encoding="utf-8")) if path.exists() else None
-    return code, out.getvalue(), err.getvalue(), doc
+    return code, out, err, doc
 
 
 def test_bench_exit_and_json(bench, work):
@@ -97,10 +93,9 @@ def test_bench_stdout_one_row_per_strategy(bench):
     assert any(ln.startswith("wrote ") for ln in lines)
 
 
-def test_bench_bad_moves_exit_2(capsys, tmp_path):
+def test_bench_bad_moves_exit_2(cli, tmp_path):
     path = tmp_path / "b.json"
-    code = main(["bench", "--moves", "5 5", "--json", str(path)])
-    _, err = capsys.readouterr()
+    code, _, err = cli("bench", "--moves", "5 5", "--json", str(path))
     assert code == 2
     assert len(err.strip().splitlines()) == 1
     assert "Traceback" not in err

@@ -19,10 +19,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_run import run_cli
 
 from scara_traj.cell import Workcell
 from scara_traj.check import MAX_STEP_S, read_trajectory_file, sampled_jerk
-from scara_traj.cli import main
 from scara_traj.config import load_cell, load_robot
 from scara_traj.cycle import time_cycle
 from scara_traj.data import bundled_path
@@ -60,9 +60,9 @@ def exports(work) -> dict[str, tuple[object, dict]]:
     return out
 
 
-def _check(capsys, *args: str) -> tuple[int, list[str], str]:
-    code = main(["check", *map(str, args)])
-    out, err = capsys.readouterr()
+def _check(*args: str) -> tuple[int, list[str], str]:
+    """``scara-traj check ARGS`` (:func:`run_cli`): exit code, stdout lines, stderr."""
+    code, out, err = run_cli("check", *args)
     return code, out.splitlines(), err
 
 
@@ -108,12 +108,12 @@ def _tool(work, s: Samples) -> np.ndarray:
 
 @pytest.mark.parametrize("fmt", ["csv", "json"])
 @pytest.mark.parametrize("method", METHODS)
-def test_every_export_checks_valid(tmp_path, capsys, exports, method, fmt) -> None:
+def test_every_export_checks_valid(tmp_path, exports, method, fmt) -> None:
     traj, meta = exports[method]
     path = tmp_path / f"run.{fmt}"
     text = to_csv(traj, 1000.0, meta) if fmt == "csv" else to_json(traj, meta, 1000.0)
     path.write_text(text, encoding="utf-8")
-    code, lines, err = _check(capsys, path)
+    code, lines, err = _check(path)
     assert (code, err) == (0, ""), lines
     n = len(traj.sample_uniform(1000.0).t)
     jerk = "checked" if method in ("seed-scurve", "ruckig") else "not checked"
@@ -124,21 +124,20 @@ def test_every_export_checks_valid(tmp_path, capsys, exports, method, fmt) -> No
     assert sorted(p.name for p in tmp_path.iterdir()) == [path.name]  # check writes nothing
 
 
-def test_the_cli_export_checks_valid(tmp_path, capsys) -> None:
+def test_the_cli_export_checks_valid(tmp_path) -> None:
     out = tmp_path / "game.csv"
-    assert main(["export", "--method", "ruckig", "--moves", "5", "-o", str(out)]) == 0
-    capsys.readouterr()
-    code, lines, _ = _check(capsys, out)
+    assert run_cli("export", "--method", "ruckig", "--moves", "5", "-o", str(out)).code == 0
+    code, lines, _ = _check(out)
     assert code == 0 and lines[0].startswith("valid: ") and "method ruckig" in lines[0]
 
 
-def test_a_coarse_file_is_valid_at_its_samples_with_a_note(tmp_path, capsys, exports) -> None:
+def test_a_coarse_file_is_valid_at_its_samples_with_a_note(tmp_path, exports) -> None:
     """At 200 Hz every sample-based rule still holds (their bounds scale with the step): exit 0,
     a note names the step and the summary, last, says "at its samples", coarser than 1 kHz."""
     traj, meta = exports["toppra"]
     path = tmp_path / "coarse.csv"
     path.write_text(to_csv(traj, 200.0, meta), encoding="utf-8")
-    code, lines, _ = _check(capsys, path)
+    code, lines, _ = _check(path)
     assert code == 0 and len(lines) == 2
     assert lines[1].startswith("valid at its samples: ")
     step = float(np.diff(read_trajectory_file(path).samples.t).max())
@@ -146,7 +145,7 @@ def test_a_coarse_file_is_valid_at_its_samples_with_a_note(tmp_path, capsys, exp
     assert lines[0].startswith(f"note: steps up to {step * 1e3:.4g} ms, coarser than the 1 kHz")
 
 
-def test_a_coarse_file_still_breaks_its_rules(tmp_path, capsys, exports) -> None:
+def test_a_coarse_file_still_breaks_its_rules(tmp_path, exports) -> None:
     """A coarse file is checked like any other: a raised velocity is a violation (exit 1)."""
     traj, meta = exports["seed"]
     s = to_csv(traj, 200.0, meta).splitlines()
@@ -156,17 +155,17 @@ def test_a_coarse_file_still_breaks_its_rules(tmp_path, capsys, exports) -> None
     cells[5] = repr(float(cells[5]) + 50.0)  # qd1 far over J1's velocity bound
     s[rows[len(rows) // 2]] = ",".join(cells)
     path.write_text("\n".join(s) + "\n", encoding="utf-8")
-    code, lines, _ = _check(capsys, path)
+    code, lines, _ = _check(path)
     assert code == 1 and any(v["rule"] == "velocity" for v in _violations(lines))
 
 
-def test_a_file_shifted_in_time_reports_its_own_times(tmp_path, capsys, exports) -> None:
+def test_a_file_shifted_in_time_reports_its_own_times(tmp_path, exports) -> None:
     s, meta = _samples(exports, "seed")
     s = Samples(s.t + 10.0, s.q, s.qd, s.qdd, s.qddd, s.magnet)
-    assert _check(capsys, write_csv(tmp_path / "late.csv", s, meta))[0] == 0
+    assert _check(write_csv(tmp_path / "late.csv", s, meta))[0] == 0
     i = len(s.t) // 2
     s.qd[i, 0] = 3 * 6.7  # over J1's velocity bound
-    code, lines, _ = _check(capsys, write_csv(tmp_path / "late_bad.csv", s, meta))
+    code, lines, _ = _check(write_csv(tmp_path / "late_bad.csv", s, meta))
     assert code == 1
     hit = [v for v in _violations(lines) if v["rule"] == "velocity"]
     assert hit and float(hit[0]["t"]) == pytest.approx(s.t[i], abs=1e-6)
@@ -175,14 +174,14 @@ def test_a_file_shifted_in_time_reports_its_own_times(tmp_path, capsys, exports)
 # --------------------------------------------------------------------------- broken files
 
 
-def test_a_velocity_spike_breaks_consistency(tmp_path, capsys, work, exports) -> None:
+def test_a_velocity_spike_breaks_consistency(tmp_path, work, exports) -> None:
     """Half J1's bound on one row in a rest: inside every bound, but the positions around it
     do not move — the file's columns disagree at that row."""
     s, meta = _samples(exports, "toppra")
     rest = np.flatnonzero(np.all(s.qd == 0.0, axis=1))
     i = int(rest[len(rest) // 2])
     s.qd[i, 0] = 0.5 * work.robot.limits.velocity[0]
-    code, lines, _ = _check(capsys, write_csv(tmp_path / "spike.csv", s, meta))
+    code, lines, _ = _check(write_csv(tmp_path / "spike.csv", s, meta))
     assert code == 1
     found = _violations(lines)
     assert {v["rule"] for v in found} <= {"consistency", "magnet-rest"}, found
@@ -192,28 +191,26 @@ def test_a_velocity_spike_breaks_consistency(tmp_path, capsys, work, exports) ->
     assert float(hit[0]["t"]) == pytest.approx(s.t[i], abs=1e-6)
 
 
-def test_a_j3_position_step_breaks_consistency(tmp_path, capsys, work, exports) -> None:
+def test_a_j3_position_step_breaks_consistency(tmp_path, work, exports) -> None:
     s, meta = _samples(exports, "ruckig")
     rest = np.flatnonzero(np.all(s.qd == 0.0, axis=1))
     k = int(rest[len(rest) // 3])
     s.q[k:, 2] += 0.002  # 2 mm of the quill from row k on
-    code, lines, _ = _check(capsys, write_csv(tmp_path / "step.csv", s, meta))
+    code, lines, _ = _check(write_csv(tmp_path / "step.csv", s, meta))
     assert code == 1
     hit = [v for v in _violations(lines) if v["rule"] == "consistency" and v["joint"] == "J3"]
     assert len(hit) == 1 and float(hit[0]["t"]) == pytest.approx(s.t[k], abs=1e-6)
     assert float(hit[0]["value"]) == pytest.approx(0.002, rel=1e-3)
 
 
-def test_a_magnet_switching_mid_air_breaks_the_magnet_rules(
-    tmp_path, capsys, work, exports
-) -> None:
+def test_a_magnet_switching_mid_air_breaks_the_magnet_rules(tmp_path, work, exports) -> None:
     s, meta = _samples(exports, "seed")
     z = _tool(work, s)[:, 2]
     moving = np.abs(s.qd[:, 0]) > 0.3 * work.robot.limits.velocity[0]
     up = z > work.cell.clear_z_m - 1e-9
     i = int(np.flatnonzero(moving & up & ~s.magnet)[0])
     s.magnet[i : i + 20] = True
-    code, lines, _ = _check(capsys, write_csv(tmp_path / "air.csv", s, meta))
+    code, lines, _ = _check(write_csv(tmp_path / "air.csv", s, meta))
     assert code == 1
     found = _violations(lines)
     assert {"magnet-position", "magnet-rest"} <= {v["rule"] for v in found}
@@ -221,12 +218,12 @@ def test_a_magnet_switching_mid_air_breaks_the_magnet_rules(
     assert round(float(s.t[i]), 6) in times
 
 
-def test_an_over_speed_row_breaks_velocity(tmp_path, capsys, work, exports) -> None:
+def test_an_over_speed_row_breaks_velocity(tmp_path, work, exports) -> None:
     s, meta = _samples(exports, "toppra")
     i = len(s.t) // 2
     v_max = work.robot.limits.velocity[1]
     s.qd[i, 1] = 1.5 * v_max
-    code, lines, _ = _check(capsys, write_csv(tmp_path / "fast.csv", s, meta))
+    code, lines, _ = _check(write_csv(tmp_path / "fast.csv", s, meta))
     assert code == 1
     hit = [v for v in _violations(lines) if v["rule"] == "velocity"]
     assert [v["joint"] for v in hit] == ["J2"]
@@ -235,26 +232,26 @@ def test_an_over_speed_row_breaks_velocity(tmp_path, capsys, work, exports) -> N
     assert float(hit[0]["t"]) == pytest.approx(s.t[i], abs=1e-6)
 
 
-def test_half_speed_on_a_full_speed_file_flags_velocity(tmp_path, capsys, exports) -> None:
+def test_half_speed_on_a_full_speed_file_flags_velocity(tmp_path, exports) -> None:
     traj, meta = exports["toppra"]
     path = tmp_path / "full.csv"
     path.write_text(to_csv(traj, 1000.0, meta), encoding="utf-8")
-    code, lines, _ = _check(capsys, path, "--speed", "0.5")
+    code, lines, _ = _check(path, "--speed", "0.5")
     assert code == 1 and "speed 0.5" in lines[-1]
     rules = {v["rule"] for v in _violations(lines)}
     assert "velocity" in rules and "acceleration" in rules
 
 
-def test_a_heavier_payload_flags_torque(tmp_path, capsys, exports) -> None:
+def test_a_heavier_payload_flags_torque(tmp_path, exports) -> None:
     traj, meta = exports["seed"]
     path = tmp_path / "seed.json"
     path.write_text(to_json(traj, meta, 1000.0), encoding="utf-8")
-    code, lines, _ = _check(capsys, path, "--payload", "5")
+    code, lines, _ = _check(path, "--payload", "5")
     assert code == 1
     assert {v["rule"] for v in _violations(lines)} >= {"torque"}
 
 
-def test_jerk_is_checked_for_jerk_limited_files_only(tmp_path, capsys, work, exports) -> None:
+def test_jerk_is_checked_for_jerk_limited_files_only(tmp_path, work, exports) -> None:
     """A ruckig file with its J1 acceleration raised by a tenth of its bound for 5 rows of a
     rest: twice the jerk bound between two rows, which a jerk-limited method breaks; without
     jerk no rule sees it (velocity against acceleration allows 2 A h)."""
@@ -265,22 +262,22 @@ def test_jerk_is_checked_for_jerk_limited_files_only(tmp_path, capsys, work, exp
     bump = 0.1 * work.robot.limits.acceleration[0]
     s.qdd[i : i + 5, 0] += bump
     path = write_csv(tmp_path / "jerky.csv", s, meta)
-    code, lines, _ = _check(capsys, path)
+    code, lines, _ = _check(path)
     assert code == 1
     hit = [v for v in _violations(lines) if v["rule"] == "jerk"]
     assert [v["joint"] for v in hit] == ["J1"]
     h = s.t[i] - s.t[i - 1]
     assert abs(float(hit[0]["value"])) == pytest.approx(bump / h, rel=1e-4)
     assert sampled_jerk(s.t, s.qdd)[i - 1, 0] == pytest.approx(bump / h)
-    code, lines, _ = _check(capsys, path, "--no-jerk")
+    code, lines, _ = _check(path, "--no-jerk")
     assert code == 0 and "(jerk not checked)" in lines[0], lines
 
 
-def test_max_violations_cuts_the_list(tmp_path, capsys, exports) -> None:
+def test_max_violations_cuts_the_list(tmp_path, exports) -> None:
     traj, meta = exports["toppra"]
     path = tmp_path / "full.csv"
     path.write_text(to_csv(traj, 1000.0, meta), encoding="utf-8")
-    code, lines, _ = _check(capsys, path, "--speed", "0.5", "--max-violations", "2")
+    code, lines, _ = _check(path, "--speed", "0.5", "--max-violations", "2")
     assert code == 1 and len(lines) == 4
     total = int(re.match(r"invalid: (\d+) violation", lines[-1]).group(1))
     assert total > 2 and lines[2] == f"... and {total - 2} more violation(s)"
@@ -333,7 +330,7 @@ def _edit(text: str, k: int, new: str) -> str:
     ],
 )
 def test_a_file_that_is_not_a_trajectory_is_exit_2(
-    tmp_path, monkeypatch, capsys, good_csv, case, pattern
+    tmp_path, monkeypatch, good_csv, case, pattern
 ) -> None:
     monkeypatch.chdir(tmp_path)
     text = good_csv
@@ -364,7 +361,7 @@ def test_a_file_that_is_not_a_trajectory_is_exit_2(
         Path("bad.csv").write_bytes(good_csv.encode() + "é\n".encode("latin-1"))
     else:
         Path("bad.csv").write_text(text, encoding="utf-8")
-    msg = _one_error_line(*_check(capsys, "bad.csv"))
+    msg = _one_error_line(*_check("bad.csv"))
     assert re.match(pattern, msg), msg
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.csv"]
 
@@ -403,30 +400,28 @@ def test_a_file_that_is_not_a_trajectory_is_exit_2(
         ),
     ],
 )
-def test_a_bad_json_file_is_exit_2(tmp_path, monkeypatch, capsys, doc, message) -> None:
+def test_a_bad_json_file_is_exit_2(tmp_path, monkeypatch, doc, message) -> None:
     monkeypatch.chdir(tmp_path)
     Path("x.json").write_text(doc, encoding="utf-8")
-    assert _one_error_line(*_check(capsys, "x.json")) == message
+    assert _one_error_line(*_check("x.json")) == message
 
 
-def test_missing_file_and_bad_metadata_are_exit_2(tmp_path, monkeypatch, capsys, exports) -> None:
+def test_missing_file_and_bad_metadata_are_exit_2(tmp_path, monkeypatch, exports) -> None:
     monkeypatch.chdir(tmp_path)
-    assert _one_error_line(*_check(capsys, "nope.csv")) == "nope.csv does not exist"
+    assert _one_error_line(*_check("nope.csv")) == "nope.csv does not exist"
     s, meta = _samples(exports, "seed")
     write_csv(Path("mine.csv"), s, {**meta, "robot": "my_scara"})
-    assert _one_error_line(*_check(capsys, "mine.csv")) == (
+    assert _one_error_line(*_check("mine.csv")) == (
         "mine.csv names robot 'my_scara', which is not a bundled config: give --robot FILE"
     )
-    assert _check(capsys, "mine.csv", "--robot", "cobra_s350")[0] == 0
+    assert _check("mine.csv", "--robot", "cobra_s350")[0] == 0
     write_csv(Path("speed.csv"), s, {**meta, "speed": "fast"})
-    assert _one_error_line(*_check(capsys, "speed.csv")) == (
+    assert _one_error_line(*_check("speed.csv")) == (
         "speed.csv has a metadata speed that is not a number: 'fast'"
     )
     write_csv(Path("slow.csv"), s, {**meta, "speed": 0.001})
-    assert _one_error_line(*_check(capsys, "slow.csv")) == (
-        "speed factor must be in 0.01..1 (got 0.001)"
-    )
-    msg = _one_error_line(*_check(capsys, "slow.csv", "--max-violations", "0"))
+    assert _one_error_line(*_check("slow.csv")) == "speed factor must be in 0.01..1 (got 0.001)"
+    msg = _one_error_line(*_check("slow.csv", "--max-violations", "0"))
     assert msg == "check: argument --max-violations: '0' must be >= 1"
 
 
@@ -454,12 +449,12 @@ def _another_tool(work) -> Samples:
     )
 
 
-def test_a_file_from_another_tool_is_checked_with_the_defaults(tmp_path, capsys, work) -> None:
+def test_a_file_from_another_tool_is_checked_with_the_defaults(tmp_path, work) -> None:
     s = _another_tool(work)
     path = tmp_path / "other.csv"
     data = np.column_stack([s.t, s.q, s.qd, s.qdd, s.magnet.astype(int)])
     np.savetxt(path, data, delimiter=",", header=",".join(CSV_COLUMNS), comments="")
-    code, lines, _ = _check(capsys, path)
+    code, lines, _ = _check(path)
     assert code == 0, lines
     assert lines == [
         "valid: 2001 samples, 1.0000 s, method unknown (jerk not checked), speed 1, payload "
@@ -468,7 +463,7 @@ def test_a_file_from_another_tool_is_checked_with_the_defaults(tmp_path, capsys,
     # Its velocity column 5 % too high: the positions no longer follow it.
     data[:, 5:9] *= 1.05
     np.savetxt(path, data, delimiter=",", header=",".join(CSV_COLUMNS), comments="")
-    code, lines, _ = _check(capsys, path)
+    code, lines, _ = _check(path)
     assert code == 1
     found = _violations(lines)
     assert {(v["rule"], v["joint"]) for v in found} >= {
@@ -477,7 +472,7 @@ def test_a_file_from_another_tool_is_checked_with_the_defaults(tmp_path, capsys,
     }
 
 
-def test_a_json_file_from_another_tool(tmp_path, capsys, work) -> None:
+def test_a_json_file_from_another_tool(tmp_path, work) -> None:
     s = _another_tool(work)
     doc = {
         "samples": {
@@ -491,14 +486,14 @@ def test_a_json_file_from_another_tool(tmp_path, capsys, work) -> None:
     path = tmp_path / "other.json"
     path.write_text(json.dumps(doc), encoding="utf-8")
     assert read_trajectory_file(path).meta == {}
-    code, lines, _ = _check(capsys, path, "--jerk")
+    code, lines, _ = _check(path, "--jerk")
     assert code == 0 and "(jerk checked)" in lines[0]
-    code, lines, _ = _check(capsys, path, "--speed", "0.1")
+    code, lines, _ = _check(path, "--speed", "0.1")
     assert code == 1
     assert "velocity" in {v["rule"] for v in _violations(lines)}
 
 
-def test_a_pawn_carried_from_the_first_sample(tmp_path, capsys, exports) -> None:
+def test_a_pawn_carried_from_the_first_sample(tmp_path, exports) -> None:
     """A file cut to start while carrying: the first switch is a magnet_off."""
     s, meta = _samples(exports, "seed")
     on = np.flatnonzero(s.magnet)
@@ -506,7 +501,7 @@ def test_a_pawn_carried_from_the_first_sample(tmp_path, capsys, exports) -> None
     while not s.magnet[i]:
         i += 1
     cut = Samples(*(getattr(s, f)[i:] for f in Samples.__dataclass_fields__))
-    code, lines, _ = _check(capsys, write_csv(tmp_path / "cut.csv", cut, meta))
+    code, lines, _ = _check(write_csv(tmp_path / "cut.csv", cut, meta))
     assert code == 0, lines
 
 
@@ -514,16 +509,14 @@ def test_a_pawn_carried_from_the_first_sample(tmp_path, capsys, exports) -> None
 
 
 @pytest.mark.parametrize("value", ["0.5", "7", "-1", "2", "nan", "inf", "1e-9"])
-def test_a_magnet_that_is_not_0_or_1_is_exit_2(
-    tmp_path, monkeypatch, capsys, good_csv, value
-) -> None:
+def test_a_magnet_that_is_not_0_or_1_is_exit_2(tmp_path, monkeypatch, good_csv, value) -> None:
     """As the JSON reader refuses a magnet that is not true/false (or 0/1), so does the CSV one:
     the file, the line, the sample and the value named."""
     monkeypatch.chdir(tmp_path)
     row = good_csv.splitlines()[_data_line(good_csv, 2)].split(",")
     row[-1] = value
     Path("bad.csv").write_text(_edit(good_csv, 2, ",".join(row)), encoding="utf-8")
-    msg = _one_error_line(*_check(capsys, "bad.csv"))
+    msg = _one_error_line(*_check("bad.csv"))
     line = _data_line(good_csv, 2) + 1
     want = f"bad.csv line {line} (sample 3) has a magnet of {value!r}: it must be 0 (off) or 1 (on)"
     assert msg == want
@@ -539,7 +532,7 @@ def test_a_magnet_that_is_not_0_or_1_is_exit_2(
     }
     doc["samples"]["magnet"][2] = float(value)
     Path("bad.json").write_text(json.dumps(doc), encoding="utf-8")
-    msg = _one_error_line(*_check(capsys, "bad.json"))
+    msg = _one_error_line(*_check("bad.json"))
     assert msg == "bad.json has samples.magnet that are not all true/false (or 0/1)"
 
 
@@ -556,10 +549,10 @@ def test_a_magnet_of_0_or_1_in_any_spelling_is_read(tmp_path, capsys, good_csv, 
 
 
 @pytest.mark.parametrize("device", ["/dev/zero", "/dev/null", "/dev/urandom"])
-def test_a_device_is_refused_unread(capsys, device) -> None:
+def test_a_device_is_refused_unread(device) -> None:
     if not os.path.exists(device):
         pytest.skip(f"no {device}")
-    msg = _one_error_line(*_check(capsys, device))
+    msg = _one_error_line(*_check(device))
     assert msg == f"{device} is not a regular file (a character device): give a CSV or JSON file"
 
 
@@ -586,28 +579,26 @@ def test_dev_zero_under_a_memory_limit_is_one_line_not_a_memory_error(tmp_path) 
     assert list(tmp_path.iterdir()) == []
 
 
-def test_a_file_over_the_byte_cap_is_refused_from_its_size(tmp_path, capsys) -> None:
+def test_a_file_over_the_byte_cap_is_refused_from_its_size(tmp_path) -> None:
     from scara_traj.budget import MAX_FILE_BYTES, MAX_FILE_BYTES_PER_SAMPLE, MAX_SAMPLES
 
     assert MAX_FILE_BYTES == MAX_SAMPLES * MAX_FILE_BYTES_PER_SAMPLE
     path = tmp_path / "big.csv"
     with open(path, "wb") as f:  # sparse: no disk used, and nothing of it may be read
         f.truncate(MAX_FILE_BYTES + 1_000_000)
-    msg = _one_error_line(*_check(capsys, path))
+    msg = _one_error_line(*_check(path))
     assert msg == (
         f"{path} is 1,025 MB, over the 1,024 MB a trajectory file may have (the sample "
         "budget: 2,000,000 samples of at most 512 bytes)"
     )
 
 
-def test_rows_over_the_sample_budget_are_refused_as_read(
-    tmp_path, monkeypatch, capsys, good_csv
-) -> None:
+def test_rows_over_the_sample_budget_are_refused_as_read(tmp_path, monkeypatch, good_csv) -> None:
     monkeypatch.setattr("scara_traj.reading.MAX_SAMPLES", 100)
     path = tmp_path / "long.csv"
     path.write_text(good_csv, encoding="utf-8")
     first = _data_line(good_csv, 0) + 1
-    msg = _one_error_line(*_check(capsys, path))
+    msg = _one_error_line(*_check(path))
     assert msg == (
         f"{path} holds more than 100 samples, over the sample budget (line {first + 100} is "
         "sample 101)"
@@ -676,7 +667,7 @@ def _endless(chunk: bytes):
     ],
 )
 def test_an_endless_pipe_is_refused_as_read(
-    tmp_path, monkeypatch, capsys, good_csv, feed, samples, cap_bytes, message
+    tmp_path, monkeypatch, good_csv, feed, samples, cap_bytes, message
 ) -> None:
     """A pipe (``<(cmd)``, ``/dev/stdin``) is read, but no further than the budget allows:
     ``<(cat /dev/zero)``, ``<(yes "")``, endless comments (budgets lowered to be quick)."""
@@ -691,21 +682,21 @@ def test_an_endless_pipe_is_refused_as_read(
         "comments": itertools.chain([header], _endless(b"# a comment line\n" * 1000)),
     }[feed]
     thread = _feed_fifo(path, chunks)
-    msg = _one_error_line(*_check(capsys, path))
+    msg = _one_error_line(*_check(path))
     thread.join(timeout=10)
     assert msg == f"{path} {message}"
 
 
-def test_a_finite_pipe_is_checked_like_its_file(tmp_path, capsys, good_csv) -> None:
+def test_a_finite_pipe_is_checked_like_its_file(tmp_path, good_csv) -> None:
     path = tmp_path / "pipe"
     os.mkfifo(path)
     thread = _feed_fifo(path, [good_csv.encode()])
-    code, lines, err = _check(capsys, path)
+    code, lines, err = _check(path)
     thread.join(timeout=10)
     file = tmp_path / "same.csv"
     file.write_text(good_csv, encoding="utf-8")
     assert (code, err) == (0, "")
-    assert lines == _check(capsys, file)[1]
+    assert lines == _check(file)[1]
 
 
 # --------------------------------------------------------------------------- the page

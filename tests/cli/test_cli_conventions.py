@@ -14,7 +14,7 @@ import pytest
 
 from scara_traj.bench_games import GAMES, game_distribution
 from scara_traj.cell import location_table
-from scara_traj.cli import HelpFormatter, build_parser, main, version
+from scara_traj.cli import HelpFormatter, build_parser, version
 from scara_traj.cli.common import DEFAULT_ORDER
 from scara_traj.progress import PLAIN_LINES, Progress, progress
 from scara_traj.reading import read_csv
@@ -24,12 +24,6 @@ from scara_traj.validation import limit_set
 
 MOVES = "5 1 9 3 7"
 CIRCLE = re.compile(r"c[1-9][0-9]*")
-
-
-def _run(capsys, *argv: str) -> tuple[int, str, str]:
-    code = main(list(argv))
-    cap = capsys.readouterr()
-    return code, cap.out, cap.err
 
 
 def _subparsers() -> dict[str, argparse.ArgumentParser]:
@@ -42,8 +36,8 @@ def _subparsers() -> dict[str, argparse.ArgumentParser]:
 
 
 @pytest.mark.parametrize("flag", ["--version", "-V"])
-def test_version(capsys, flag):
-    code, out, err = _run(capsys, flag)
+def test_version(cli, flag):
+    code, out, err = cli(flag)
     assert code == 0 and err == ""
     assert out.strip() == f"scara-traj {version()}"
     assert re.fullmatch(r"\d+\.\d+\.\d+\S*", version())
@@ -132,14 +126,13 @@ def test_moves_file_wherever_moves_is_taken():
 # --------------------------------------------------------------------------- -o -
 
 
-def test_csv_to_stdout(capsys, tmp_path):
+def test_csv_to_stdout(cli, tmp_path):
     base = ["export", "--method", "seed", "--moves", "5 1", "--part", "game", "--rate", "50"]
-    code, out, err = _run(capsys, *base, "-o", "-")
+    code, out, err = cli(*base, "-o", "-")
     assert code == 0, err
     assert err.startswith("wrote - (csv)") and err.count("\n") == 1
     (tmp_path / "a.csv").write_text(out)
-    assert main([*base, "-o", str(tmp_path / "b.csv")]) == 0
-    capsys.readouterr()
+    assert cli(*base, "-o", str(tmp_path / "b.csv")).code == 0
     assert out == (tmp_path / "b.csv").read_text()  # stdout holds exactly the file
     assert len(read_csv(tmp_path / "a.csv").t) > 10
 
@@ -152,19 +145,19 @@ def test_csv_to_stdout(capsys, tmp_path):
         (["export", "--method", "seed", "--moves", "5", "--format", "rosbag"], "a rosbag"),
     ],
 )
-def test_binary_and_folder_outputs_refuse_stdout(capsys, argv, what):
-    code, out, err = _run(capsys, *argv, "-o", "-")
+def test_binary_and_folder_outputs_refuse_stdout(cli, argv, what):
+    code, out, err = cli(*argv, "-o", "-")
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and f"cannot write {what}" in err and "stdout" in err
 
 
-def test_moveit_folder_refuses_stdout(capsys):
-    code, _, err = _run(capsys, "urdf", "--moveit", "-")
+def test_moveit_folder_refuses_stdout(cli):
+    code, _, err = cli("urdf", "--moveit", "-")
     assert code == 2 and "MoveIt folder" in err
 
 
-def test_sort_json_to_stdout_keeps_the_table_on_stderr(capsys):
-    code, out, err = _run(capsys, "sort", "--board", "XOX.O.X..", "--method", "seed", "--json", "-")
+def test_sort_json_to_stdout_keeps_the_table_on_stderr(cli):
+    code, out, err = cli("sort", "--board", "XOX.O.X..", "--method", "seed", "--json", "-")
     assert code == 0, err
     data = json.loads(out)  # nothing but the JSON on stdout
     assert data["board"] == "XOX.O.X.."
@@ -174,57 +167,56 @@ def test_sort_json_to_stdout_keeps_the_table_on_stderr(capsys):
 # --------------------------------------------------------------------------- --moves-file
 
 
-def test_moves_file_and_stdin_give_the_same_export(capsys, tmp_path, monkeypatch):
+def test_moves_file_and_stdin_give_the_same_export(cli, tmp_path):
     base = ["export", "--method", "seed", "--part", "game", "--rate", "20", "-o", "-"]
     outs = []
     path = tmp_path / "game.txt"
     path.write_text("# a short game\n5 1\n9\n", encoding="utf-8")
     for extra in (["--moves", "5 1 9"], ["--moves-file", str(path)], ["--moves-file", "-"]):
-        monkeypatch.setattr("sys.stdin", io.StringIO("5 1 9\n"))
-        code, out, err = _run(capsys, *base, *extra)
+        code, out, err = cli(*base, *extra, stdin="5 1 9\n")
         assert code == 0, err
         outs.append(out)
     assert outs[0] == outs[1] == outs[2]
     assert '["c5", "c1", "c9"]' in outs[0]
 
 
-def test_moves_and_moves_file_exclude_each_other(capsys, tmp_path):
-    code, _, err = _run(capsys, "plot", "--moves", "5", "--moves-file", "f", "-o", "x.png")
+def test_moves_and_moves_file_exclude_each_other(cli, tmp_path):
+    code, _, err = cli("plot", "--moves", "5", "--moves-file", "f", "-o", "x.png")
     assert code == 2 and "not allowed with argument" in err
-    code, _, err = _run(capsys, "plot", "-o", "x.png")
+    code, _, err = cli("plot", "-o", "x.png")
     assert code == 2 and "--moves" in err and "--moves-file" in err
 
 
-def test_unreadable_moves_file(capsys, tmp_path):
+def test_unreadable_moves_file(cli, tmp_path):
     missing = tmp_path / "nope.txt"
-    code, _, err = _run(capsys, "bench", "--moves-file", str(missing))
+    code, _, err = cli("bench", "--moves-file", str(missing))
     assert code == 2 and f"cannot read moves file {missing}" in err
 
 
 # --------------------------------------------------------------------------- JSON circle names
 
 
-def test_export_json_names_circles(capsys, tmp_path):
+def test_export_json_names_circles(cli, tmp_path):
     path = tmp_path / "a.json"
     argv = ["export", "--method", "seed", "--moves", MOVES, "--rate", "20", "-o", str(path)]
-    assert main(argv) == 0
+    assert cli(*argv).code == 0
     meta = json.loads(path.read_text())
     assert meta["moves"] == ["c5", "c1", "c9", "c3", "c7"]
 
 
-def test_sort_json_names_circles(capsys, tmp_path):
+def test_sort_json_names_circles(cli, tmp_path):
     path = tmp_path / "s.json"
     argv = ["sort", "--board", "XXXOO....", "--method", "seed", "--speed", "0.5,1"]
-    assert main([*argv, "--json", str(path)]) == 0
+    assert cli(*argv, "--json", str(path)).code == 0
     data = json.loads(path.read_text())
     for order in (data["order"], data["seed_order"], *(r["order"] for r in data["sweep"])):
         assert sorted(order) == ["c1", "c2", "c3", "c4", "c5"]
 
 
 @pytest.mark.slow
-def test_bench_json_names_circles(capsys, tmp_path):
+def test_bench_json_names_circles(cli, tmp_path):
     path = tmp_path / "b.json"
-    assert main(["bench", "--moves", "5 1 9", "--json", str(path)]) == 0
+    assert cli("bench", "--moves", "5 1 9", "--json", str(path)).code == 0
     doc = json.loads(path.read_text())
     assert doc["moves"] == ["c5", "c1", "c9"]
     for row in doc["strategies"].values():
@@ -260,35 +252,35 @@ def test_bench_json_names_circles(capsys, tmp_path):
         (["export", "--live", "--format", "vplus", "--policy", "seed"], "--policy has no effect"),
     ],
 )
-def test_ignored_options_are_refused(capsys, tmp_path, argv, message):
+def test_ignored_options_are_refused(cli, tmp_path, argv, message):
     moves = [] if "--live" in argv else ["--moves", "5"]
     ext = "png" if argv[0] == "plot" else "v2"
-    code, out, err = _run(capsys, *argv, "--method", "seed", *moves, "-o", f"{tmp_path}/x.{ext}")
+    code, out, err = cli(*argv, "--method", "seed", *moves, "-o", f"{tmp_path}/x.{ext}")
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and message in err
     assert list(tmp_path.iterdir()) == []
 
 
-def test_sort_solver_with_seed_order_is_refused(capsys):
+def test_sort_solver_with_seed_order_is_refused(cli):
     argv = ["sort", "--board", "XOX.O.X..", "--order", "seed", "--solver", "highs"]
-    code, _, err = _run(capsys, *argv)
+    code, _, err = cli(*argv)
     assert code == 2 and "--solver has no effect with --order seed" in err
 
 
-def test_a_default_written_out_is_still_refused_but_the_default_is_not(capsys, tmp_path):
+def test_a_default_written_out_is_still_refused_but_the_default_is_not(cli, tmp_path):
     # Giving the default value explicitly counts as given; leaving it out does not.
     base = ["plot", "--method", "seed", "--moves", "5", "--kind", "speed", "--speeds", "1"]
-    code, _, err = _run(capsys, *base, "--part", "both", "-o", str(tmp_path / "a.png"))
+    code, _, err = cli(*base, "--part", "both", "-o", str(tmp_path / "a.png"))
     assert code == 2 and "--part has no effect" in err
-    code, _, err = _run(capsys, *base, "-q", "-o", str(tmp_path / "b.png"))
+    code, _, err = cli(*base, "-q", "-o", str(tmp_path / "b.png"))
     assert code == 0 and err == ""  # --quiet after the subcommand too: no progress lines
 
 
 # --------------------------------------------------------------------------- info --json
 
 
-def test_info_json_round_trip(capsys, work):
-    code, out, err = _run(capsys, "info", "--json", "-")
+def test_info_json_round_trip(cli, work):
+    code, out, err = cli("info", "--json", "-")
     assert code == 0, err
     doc = json.loads(out)
     assert doc["robot"]["name"] == work.robot.name and doc["cell"]["name"] == work.cell.name
@@ -304,9 +296,9 @@ def test_info_json_round_trip(capsys, work):
         assert np.hypot(*loc["robot_xy_m"]) == pytest.approx(row.radius_m, abs=1e-12)
 
 
-def test_info_json_to_a_file(capsys, tmp_path):
+def test_info_json_to_a_file(cli, tmp_path):
     path = tmp_path / "info.json"
-    code, out, _ = _run(capsys, "info", "--json", str(path))
+    code, out, _ = cli("info", "--json", str(path))
     assert code == 0 and out.startswith(f"wrote {path}")
     assert len(json.loads(path.read_text())["locations"]) == 19
 
@@ -371,14 +363,14 @@ def test_all_games_progress_adds_up(work):
     assert len(lines) == PLAIN_LINES and lines[-1] == f"all games: 100 % ({GAMES}/{GAMES})"
 
 
-def test_sort_speed_sweep_progress_on_stderr(capsys):
+def test_sort_speed_sweep_progress_on_stderr(cli):
     argv = ["sort", "--board", "XXXOO....", "--method", "seed", "--speed", "0.5,0.75,1"]
-    code, _, err = _run(capsys, *argv)
+    code, _, err = cli(*argv)
     assert code == 0
     assert _plain(err) == [
         f"sort speed sweep: {p} % ({n}/3)" for p, n in ((33, 1), (66, 2), (100, 3))
     ]
-    code, _, err = _run(capsys, "--quiet", *argv)
+    code, _, err = cli("--quiet", *argv)
     assert code == 0 and err == ""
 
 

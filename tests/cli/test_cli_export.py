@@ -8,8 +8,8 @@ import os
 import numpy as np
 import pytest
 import yaml
+from cli_run import run_cli
 
-from scara_traj.cli import main
 from scara_traj.cli.common import write_atomic
 from scara_traj.errors import OutputError
 from scara_traj.export import CSV_COLUMNS, CSV_UNITS
@@ -17,12 +17,6 @@ from scara_traj.reading import read_csv
 
 MOVES = "5 1 9 3 7"
 BASE = ["export", "--method", "seed", "--moves", MOVES]
-
-
-def _run(capsys, *args: str) -> tuple[int, str, str]:
-    code = main([*BASE, *args])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def _duration(path) -> float:
@@ -42,7 +36,7 @@ def _meta(path) -> dict:
 def both_csv(tmp_path_factory):
     """The default export (``--part both``, speed 1) of the module's game, made once."""
     path = tmp_path_factory.mktemp("export") / "a.csv"
-    assert main([*BASE, "-o", str(path)]) == 0
+    assert run_cli(*BASE, "-o", str(path)).code == 0
     return path
 
 
@@ -60,8 +54,8 @@ def test_export_csv_rereads(both_csv):
     assert meta["units"] == dict(CSV_UNITS)
 
 
-def test_export_prints_one_summary_line(tmp_path, capsys):
-    code, out, err = _run(capsys, "--part", "game", "-o", str(tmp_path / "g.csv"))
+def test_export_prints_one_summary_line(tmp_path, cli):
+    code, out, err = cli(*BASE, "--part", "game", "-o", str(tmp_path / "g.csv"))
     assert code == 0
     assert err == ""
     assert len(out.strip().splitlines()) == 1
@@ -116,29 +110,29 @@ def _check_format(path, fmt: str) -> None:
         ("bag/", "rosbag"),
     ],
 )
-def test_format_by_extension(tmp_path, capsys, name, fmt):
+def test_format_by_extension(tmp_path, cli, name, fmt):
     path = tmp_path / name
     rate = () if fmt == "vplus" else ("--rate", "20")  # V+ takes no rate: refused
-    code, out, err = _run(capsys, *rate, "-o", f"{tmp_path}/{name}")
+    code, out, err = cli(*BASE, *rate, "-o", f"{tmp_path}/{name}")
     assert code == 0, err
     assert f"({fmt})" in out
     _check_format(path, fmt)
 
 
 @pytest.mark.parametrize("fmt", ["csv", "json", "ros", "ros-goal", "rosbag", "vplus"])
-def test_format_option_overrides_extension(tmp_path, capsys, fmt):
+def test_format_option_overrides_extension(tmp_path, cli, fmt):
     path = tmp_path / "out.dat.json"  # the extension says json; --format wins
     rate = () if fmt == "vplus" else ("--rate", "20")  # V+ takes no rate: refused
-    code, out, err = _run(capsys, *rate, "--format", fmt, "-o", str(path))
+    code, out, err = cli(*BASE, *rate, "--format", fmt, "-o", str(path))
     assert code == 0, err
     _check_format(path, fmt)
     assert [p.name for p in tmp_path.iterdir()] == ["out.dat.json"]
 
 
-def test_part_game_shorter_than_both(tmp_path, capsys, both_csv):
+def test_part_game_shorter_than_both(tmp_path, cli, both_csv):
     game, sort = tmp_path / "g.csv", tmp_path / "s.csv"
-    assert _run(capsys, "--part", "game", "-o", str(game))[0] == 0
-    assert _run(capsys, "--part", "sort", "-o", str(sort))[0] == 0
+    assert cli(*BASE, "--part", "game", "-o", str(game)).code == 0
+    assert cli(*BASE, "--part", "sort", "-o", str(sort)).code == 0
     g, s, b = _duration(game), _duration(sort), _duration(both_csv)
     assert 0 < g < b
     assert 0 < s < b
@@ -146,25 +140,25 @@ def test_part_game_shorter_than_both(tmp_path, capsys, both_csv):
     assert _meta(game)["part"] == "game"
 
 
-def test_half_speed_longer(tmp_path, capsys, both_csv):
+def test_half_speed_longer(tmp_path, cli, both_csv):
     slow = tmp_path / "slow.csv"
-    assert _run(capsys, "--speed", "0.5", "-o", str(slow))[0] == 0
+    assert cli(*BASE, "--speed", "0.5", "-o", str(slow)).code == 0
     assert _meta(slow)["speed"] == 0.5
     assert _duration(slow) > 1.2 * _duration(both_csv)
 
 
-def test_payload(tmp_path, capsys, both_csv):
+def test_payload(tmp_path, cli, both_csv):
     heavy = tmp_path / "heavy.json"
-    code, _, err = _run(capsys, "--payload", "2", "-o", str(heavy))
+    code, _, err = cli(*BASE, "--payload", "2", "-o", str(heavy))
     assert code == 0, err
     doc = json.loads(heavy.read_text(encoding="utf-8"))
     assert doc["payload_kg"] == 2.0
     assert doc["duration_s"] >= _duration(both_csv) - 1e-9
 
 
-def test_policy_and_order_options(tmp_path, capsys, both_csv):
+def test_policy_and_order_options(tmp_path, cli, both_csv):
     path = tmp_path / "opt.csv"
-    assert _run(capsys, "--policy", "optimal", "--order", "optimal", "-o", str(path))[0] == 0
+    assert cli(*BASE, "--policy", "optimal", "--order", "optimal", "-o", str(path)).code == 0
     assert _duration(path) <= _duration(both_csv) + 1e-9
 
 
@@ -185,11 +179,10 @@ def test_policy_and_order_options(tmp_path, capsys, both_csv):
         (["--moves", ""], "empty"),  # part both of an empty board: no sort
     ],
 )
-def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys, monkeypatch, args, needle):
+def test_bad_arguments_exit_2_with_one_line(tmp_path, cli, monkeypatch, args, needle):
     monkeypatch.chdir(tmp_path)
     out_file = tmp_path / "a.csv"
-    code = main([*BASE, "-o", str(out_file), *args])
-    out, err = capsys.readouterr()
+    code, out, err = cli(*BASE, "-o", str(out_file), *args)
     assert code == 2
     assert "Traceback" not in err and "Traceback" not in out
     lines = err.strip().splitlines()
@@ -199,10 +192,10 @@ def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys, monkeypatch, args,
     assert list(tmp_path.iterdir()) == []
 
 
-def test_missing_output_folder(tmp_path, capsys, monkeypatch):
+def test_missing_output_folder(tmp_path, cli, monkeypatch):
     monkeypatch.chdir(tmp_path)
     target = tmp_path / "missing" / "a.csv"
-    code, out, err = _run(capsys, "-o", str(target))
+    code, out, err = cli(*BASE, "-o", str(target))
     assert code == 2
     assert "Traceback" not in err
     lines = err.strip().splitlines()
@@ -213,9 +206,8 @@ def test_missing_output_folder(tmp_path, capsys, monkeypatch):
     assert not target.parent.exists()
 
 
-def test_missing_moves_is_a_usage_error(tmp_path, capsys):
-    code = main(["export", "-o", str(tmp_path / "a.csv")])
-    _, err = capsys.readouterr()
+def test_missing_moves_is_a_usage_error(tmp_path, cli):
+    code, _, err = cli("export", "-o", str(tmp_path / "a.csv"))
     assert code == 2
     assert len(err.strip().splitlines()) == 1
     assert "--moves" in err
@@ -298,17 +290,15 @@ def test_write_atomic_missing_folder(tmp_path):
         ["--rate", "-5", "-o", "{tmp}/x.csv"],
     ],
 )
-def test_bad_output_or_rate_is_refused_before_the_timing(tmp_path, capsys, monkeypatch, argv):
+def test_bad_output_or_rate_is_refused_before_the_timing(tmp_path, cli, monkeypatch, argv):
     """A bad -o or --rate costs no timing: the command stops before time_cycle runs."""
     import scara_traj.cli.export as export_cli
-    from scara_traj.cli import main
 
     def boom(*_args, **_kwargs):
         raise AssertionError("time_cycle ran before the bad argument was refused")
 
     monkeypatch.setattr(export_cli, "time_cycle", boom)
     argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
-    rc = main(["export", "--moves", "5 1 9", *argv])
-    err = capsys.readouterr().err
+    rc, _, err = cli("export", "--moves", "5 1 9", *argv)
     assert rc == 2 and err.count("\n") == 1, err
     assert list(tmp_path.iterdir()) == []

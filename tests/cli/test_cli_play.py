@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import io
 import sys
 
 import pytest
-
-from scara_traj.cli import main
 
 WIN_X_SORT = [
     "robot: c1 → s2,1 (player 2)",
@@ -21,14 +18,11 @@ WIN_X_SORT = [
 
 
 @pytest.fixture
-def play(monkeypatch, capsys):
+def play(cli):
     """Runs ``scara-traj play ARGS`` with ``stdin`` as input; returns (code, stdout, stderr)."""
 
     def run(*args: str, stdin: str = ""):
-        monkeypatch.setattr("sys.stdin", io.StringIO(stdin))
-        code = main(["play", *args])
-        out, err = capsys.readouterr()
-        return code, out, err
+        return cli("play", *args, stdin=stdin)
 
     return run
 

@@ -8,7 +8,6 @@ import pytest
 from PIL import Image
 
 from scara_traj import plotting
-from scara_traj.cli import main
 from scara_traj.errors import InvalidMoveError
 
 MOVES = "5 1 9 3 7"
@@ -17,12 +16,6 @@ ANIMATE = ["animate", "--method", "seed", "--moves", MOVES, "--dpi", "30", "--fp
 
 # figure size [in] of every kind
 SIZES = {"joints": (10.0, 12.0), "top": (8.0, 7.2), "compare": (9.0, 8.0), "speed": (8.5, 7.0)}
-
-
-def _run(capsys, *args: str) -> tuple[int, str, str]:
-    code = main(list(args))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.mark.parametrize(
@@ -36,9 +29,9 @@ def _run(capsys, *args: str) -> tuple[int, str, str]:
         ("speed", ["--speeds", "0.5,1.0"]),
     ],
 )
-def test_plot_png_has_the_figure_size(tmp_path, capsys, kind, extra):
+def test_plot_png_has_the_figure_size(tmp_path, cli, kind, extra):
     out_file = tmp_path / f"{kind}.png"
-    code, out, err = _run(capsys, *PLOT, "--kind", kind, *extra, "-o", str(out_file))
+    code, out, err = cli(*PLOT, "--kind", kind, *extra, "-o", str(out_file))
     assert code == 0, err
     # Only the speed sweep reports progress: plain lines on a stderr that is not a terminal.
     progress = [f"sort speed sweep: {p} % ({n}/2)" for p, n in ((50, 1), (100, 2))]
@@ -51,19 +44,17 @@ def test_plot_png_has_the_figure_size(tmp_path, capsys, kind, extra):
     assert [p.name for p in tmp_path.iterdir()] == [out_file.name]  # no temporary left
 
 
-def test_plot_svg_parses(tmp_path, capsys):
+def test_plot_svg_parses(tmp_path, cli):
     out_file = tmp_path / "top.svg"
-    code, _, err = _run(capsys, *PLOT, "--kind", "top", "--part", "sort", "-o", str(out_file))
+    code, _, err = cli(*PLOT, "--kind", "top", "--part", "sort", "-o", str(out_file))
     assert (code, err) == (0, "")
     root = ElementTree.parse(out_file).getroot()
     assert root.tag.endswith("svg")
 
 
-def test_animate_gif_has_frames(tmp_path, capsys):
+def test_animate_gif_has_frames(tmp_path, cli):
     out_file = tmp_path / "game.gif"
-    code, out, err = _run(
-        capsys, *ANIMATE, "--part", "game", "--max-frames", "15", "-o", str(out_file)
-    )
+    code, out, err = cli(*ANIMATE, "--part", "game", "--max-frames", "15", "-o", str(out_file))
     assert (code, err) == (0, "")
     assert "frames" in out
     with Image.open(out_file) as im:
@@ -72,11 +63,9 @@ def test_animate_gif_has_frames(tmp_path, capsys):
         assert im.size == (192, 168)
 
 
-def test_animate_sort_starts_from_the_game_board(tmp_path, capsys):
+def test_animate_sort_starts_from_the_game_board(tmp_path, cli):
     out_file = tmp_path / "sort.gif"
-    code, _, err = _run(
-        capsys, *ANIMATE, "--part", "sort", "--max-frames", "6", "-o", str(out_file)
-    )
+    code, _, err = cli(*ANIMATE, "--part", "sort", "--max-frames", "6", "-o", str(out_file))
     assert (code, err) == (0, "")
     with Image.open(out_file) as im:
         assert im.n_frames > 1
@@ -98,9 +87,9 @@ def test_animate_sort_starts_from_the_game_board(tmp_path, capsys):
         (["plot", "--moves", "5 5", "-o", "x.png"], "already taken"),
     ],
 )
-def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys, monkeypatch, args, message):
+def test_bad_arguments_exit_2_with_one_line(tmp_path, cli, monkeypatch, args, message):
     monkeypatch.chdir(tmp_path)
-    code, out, err = _run(capsys, *args)
+    code, out, err = cli(*args)
     assert code == 2
     assert out == ""
     assert len(err.splitlines()) == 1
@@ -110,16 +99,16 @@ def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys, monkeypatch, args,
 
 
 @pytest.mark.parametrize("cmd", [PLOT, ANIMATE])
-def test_missing_folder_exit_2_no_file(tmp_path, capsys, cmd):
+def test_missing_folder_exit_2_no_file(tmp_path, cli, cmd):
     target = tmp_path / "nope" / ("x.png" if cmd is PLOT else "x.gif")
-    code, out, err = _run(capsys, *cmd, "-o", str(target))
+    code, out, err = cli(*cmd, "-o", str(target))
     assert code == 2
     assert len(err.splitlines()) == 1
     assert "does not exist" in err
     assert not target.parent.exists()
 
 
-def test_render_failure_leaves_no_partial_file(tmp_path, capsys, monkeypatch):
+def test_render_failure_leaves_no_partial_file(tmp_path, cli, monkeypatch):
     target = tmp_path / "x.png"
     target.write_bytes(b"old")
 
@@ -127,7 +116,7 @@ def test_render_failure_leaves_no_partial_file(tmp_path, capsys, monkeypatch):
         raise InvalidMoveError("render failed")
 
     monkeypatch.setattr(plotting, "figure_bytes", boom)
-    code, _, err = _run(capsys, *PLOT, "--part", "game", "-o", str(target))
+    code, _, err = cli(*PLOT, "--part", "game", "-o", str(target))
     assert code == 2 and "render failed" in err
     assert target.read_bytes() == b"old"
     assert [p.name for p in tmp_path.iterdir()] == ["x.png"]
@@ -137,12 +126,9 @@ def test_render_failure_leaves_no_partial_file(tmp_path, capsys, monkeypatch):
     ("cmd", "dpi", "out"),
     [("plot", "1e6", "x.png"), ("plot", "5", "x.png"), ("animate", "1e5", "x.gif")],
 )
-def test_resolution_out_of_range_is_one_line(tmp_path, capsys, cmd, dpi, out):
+def test_resolution_out_of_range_is_one_line(tmp_path, cli, cmd, dpi, out):
     """A resolution matplotlib cannot render (or that would exhaust memory) is refused
     before any work, in one line, and no file is written."""
-    from scara_traj.cli import main
-
-    rc = main([cmd, "--moves", "5 1", "--dpi", dpi, "-o", str(tmp_path / out)])
-    err = capsys.readouterr().err
+    rc, _, err = cli(cmd, "--moves", "5 1", "--dpi", dpi, "-o", str(tmp_path / out))
     assert rc == 2 and err.count("\n") == 1 and "--dpi" in err and "10..600" in err
     assert list(tmp_path.iterdir()) == []

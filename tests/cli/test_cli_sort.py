@@ -6,7 +6,6 @@ import json
 
 import pytest
 
-from scara_traj.cli import main
 from scara_traj.game import Board
 
 KEYS = {
@@ -22,17 +21,9 @@ KEYS = {
 }
 
 
-def _run(argv, capsys):
-    code = main(argv)
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_sort_writes_consistent_json(tmp_path, capsys):
+def test_sort_writes_consistent_json(tmp_path, cli):
     path = tmp_path / "sort.json"
-    code, out, err = _run(
-        ["sort", "--board", "XOX.O.X..", "--method", "seed", "--json", str(path)], capsys
-    )
+    code, out, err = cli("sort", "--board", "XOX.O.X..", "--method", "seed", "--json", str(path))
     assert code == 0, err
     assert "optimal" in out and "report" in out and "gain" in out
     data = json.loads(path.read_text())
@@ -59,21 +50,18 @@ def test_sort_writes_consistent_json(tmp_path, capsys):
         assert (circle, slot, True) in pairs
 
 
-def test_several_speeds_make_a_sweep(tmp_path, capsys):
+def test_several_speeds_make_a_sweep(tmp_path, cli):
     path = tmp_path / "sweep.json"
-    code, out, err = _run(
-        [
-            "sort",
-            "--board",
-            "XXXOO....",
-            "--method",
-            "seed",
-            "--speed",
-            "0.5,1.0",
-            "--json",
-            str(path),
-        ],
-        capsys,
+    code, out, err = cli(
+        "sort",
+        "--board",
+        "XXXOO....",
+        "--method",
+        "seed",
+        "--speed",
+        "0.5,1.0",
+        "--json",
+        str(path),
     )
     assert code == 0, err
     assert "active limits" in out and "gain [%]" in out
@@ -88,23 +76,20 @@ def test_several_speeds_make_a_sweep(tmp_path, capsys):
         assert sorted(row["order"]) == ["c1", "c2", "c3", "c4", "c5"]
 
 
-def test_seed_order_and_start(tmp_path, capsys):
+def test_seed_order_and_start(tmp_path, cli):
     path = tmp_path / "seed.json"
-    code, _, err = _run(
-        [
-            "sort",
-            "--board",
-            "XXXOO....",
-            "--method",
-            "seed",
-            "--order",
-            "seed",
-            "--start",
-            "s1,5",
-            "--json",
-            str(path),
-        ],
-        capsys,
+    code, _, err = cli(
+        "sort",
+        "--board",
+        "XXXOO....",
+        "--method",
+        "seed",
+        "--order",
+        "seed",
+        "--start",
+        "s1,5",
+        "--json",
+        str(path),
     )
     assert code == 0, err
     data = json.loads(path.read_text())
@@ -114,10 +99,8 @@ def test_seed_order_and_start(tmp_path, capsys):
     assert data["cycle_s"] == pytest.approx(data["seed_cycle_s"], abs=1e-9)
 
 
-def test_terminal_board_is_accepted_with_require_terminal(capsys):
-    code, out, err = _run(
-        ["sort", "--board", "XXXOO....", "--method", "seed", "--require-terminal"], capsys
-    )
+def test_terminal_board_is_accepted_with_require_terminal(cli):
+    code, out, err = cli("sort", "--board", "XXXOO....", "--method", "seed", "--require-terminal")
     assert code == 0, err
     assert "has won" in out
 
@@ -133,8 +116,8 @@ def test_terminal_board_is_accepted_with_require_terminal(capsys):
         (["--board", "XXXOO....", "--speed", "2"], "speed"),
     ],
 )
-def test_bad_input_exits_2_with_one_line(argv, match, capsys):
-    code, out, err = _run(["sort", "--method", "seed", *argv], capsys)
+def test_bad_input_exits_2_with_one_line(argv, match, cli):
+    code, out, err = cli("sort", "--method", "seed", *argv)
     assert code == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1 and match in lines[0]

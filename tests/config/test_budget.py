@@ -8,8 +8,6 @@ floors let through but would still sample too much is refused before allocating.
 
 from __future__ import annotations
 
-import contextlib
-import io
 import math
 from pathlib import Path
 
@@ -20,20 +18,12 @@ from conftest import load_config_dict
 
 from scara_traj.budget import MAX_SAMPLES, sample_count
 from scara_traj.cell import Workcell
-from scara_traj.cli import main
 from scara_traj.config import CONFIG_DIR, MIN_RATE_LIMIT, MIN_SPEED, load_cell, load_robot
 from scara_traj.cycle import time_cycle
 from scara_traj.errors import BudgetError, ConfigError, ScaraTrajError
 from scara_traj.game import parse_transcript
 from scara_traj.trajectory import PolySegment, SegmentInfo, Trajectory, local_sample_times
 from scara_traj.validation import limit_set
-
-
-def run_cli(argv: list[str]) -> tuple[int, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        rc = main(argv)
-    return rc, err.getvalue()
 
 
 def assert_one_line_exit_2(rc: int, err: str) -> str:
@@ -68,10 +58,11 @@ def test_the_floors_are_what_the_docs_say() -> None:
     ],
 )
 def test_a_speed_below_one_percent_is_refused_by_the_cli(
-    tmp_path: Path, monkeypatch, argv: list[str], shown: str
+    tmp_path: Path, monkeypatch, cli, argv: list[str], shown: str
 ) -> None:
     monkeypatch.chdir(tmp_path)
-    msg = assert_one_line_exit_2(*run_cli(argv))
+    rc, _, err = cli(*argv)
+    msg = assert_one_line_exit_2(rc, err)
     assert shown in msg
     assert msg.endswith("must be in 0.01..1 (1 % to 100 %, V+ SPEED 1 to 100)")
     assert not list(tmp_path.iterdir())
@@ -96,7 +87,7 @@ def _weak_robot_file(tmp_path: Path, effort: float) -> Path:
     return path
 
 
-def test_a_j1_effort_of_1e_9_is_refused_at_load_naming_the_floor(tmp_path: Path) -> None:
+def test_a_j1_effort_of_1e_9_is_refused_at_load_naming_the_floor(tmp_path: Path, cli) -> None:
     """It used to load, and toppra's slow-down then ran out of memory after a minute."""
     path = _weak_robot_file(tmp_path, 1.0e-9)
     # written the way the issue wrote it, which PyYAML alone reads as a string
@@ -104,16 +95,16 @@ def test_a_j1_effort_of_1e_9_is_refused_at_load_naming_the_floor(tmp_path: Path)
     with pytest.raises(ConfigError) as info:
         load_robot(path)
     assert str(info.value) == "weak.yaml: joints.J1.effort must be >= 0.001 (got 1e-09)"
-    rc, err = run_cli(["export", "--robot", str(path), "--moves", "5", "-o", "x.csv"])
+    rc, _, err = cli("export", "--robot", str(path), "--moves", "5", "-o", "x.csv")
     assert assert_one_line_exit_2(rc, err) == str(info.value)
 
 
-def test_a_j1_effort_at_the_floor_times_within_the_budget(tmp_path: Path) -> None:
+def test_a_j1_effort_at_the_floor_times_within_the_budget(tmp_path: Path, cli) -> None:
     """1e-3 N·m on J1 loads; the seed timing of a game then takes long, but is computed."""
     path = _weak_robot_file(tmp_path, MIN_RATE_LIMIT)
     out = tmp_path / "x.csv"
-    rc, err = run_cli(
-        ["export", "--method", "seed", "--robot", str(path), "--moves", "5"] + ["-o", str(out)]
+    rc, _, err = cli(
+        "export", "--method", "seed", "--robot", str(path), "--moves", "5", "-o", str(out)
     )
     assert rc == 0, err
     rows = out.read_text().count("\n")
@@ -192,11 +183,11 @@ def test_the_budget_counts_every_segment_together() -> None:
         traj.dense_samples(1000.0)
 
 
-def test_an_export_over_the_budget_is_exit_2(tmp_path: Path) -> None:
+def test_an_export_over_the_budget_is_exit_2(tmp_path: Path, cli) -> None:
     """A 1 % game of one move sampled at 100 kHz: over 10 million samples, refused."""
     out = tmp_path / "x.csv"
     argv = ["export", "--method", "seed", "--speed", "0.01", "--rate", "100000"]
-    rc, err = run_cli([*argv, "--moves", "5", "-o", str(out)])
+    rc, _, err = cli(*argv, "--moves", "5", "-o", str(out))
     msg = assert_one_line_exit_2(rc, err)
     assert msg.startswith("sampling a ") and " s trajectory at 100000 Hz needs " in msg
     assert not out.exists()

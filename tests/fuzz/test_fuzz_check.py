@@ -9,18 +9,17 @@ stderr line; never a traceback, and never a file written beside the input.
 from __future__ import annotations
 
 import contextlib
-import io
 import json
 import tempfile
 from pathlib import Path
 
 import pytest
+from cli_run import CliResult, run_cli
 from hyp import examples
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from scara_traj.cell import Workcell
-from scara_traj.cli import main
 from scara_traj.config import load_cell, load_robot
 from scara_traj.cycle import time_cycle
 from scara_traj.data import bundled_path
@@ -99,16 +98,15 @@ def mutated_json(draw: st.DrawFn) -> str:
     return json.dumps(doc)
 
 
-def _run_check(name: str, content: bytes) -> tuple[int, str, str]:
+def _run_check(name: str, content: bytes) -> CliResult:
+    """``scara-traj check NAME`` (:func:`run_cli`) on ``content`` alone in a fresh folder."""
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         (folder / name).write_bytes(content)
-        out, err = io.StringIO(), io.StringIO()
-        with contextlib.chdir(folder), contextlib.redirect_stdout(out):
-            with contextlib.redirect_stderr(err):
-                code = main(["check", name])
+        with contextlib.chdir(folder):
+            result = run_cli("check", name)
         assert sorted(p.name for p in folder.iterdir()) == [name]  # nothing written beside it
-    return code, out.getvalue(), err.getvalue()
+    return result
 
 
 def _assert_clean(code: int, out: str, err: str) -> None:

@@ -15,22 +15,21 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import io
 import shutil
 import signal
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
-from unittest import mock
 
 import pytest
 import yaml
+from cli_run import run_cli
 from hyp import examples
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from hypothesis.errors import InvalidArgument
 
-from scara_traj.cli import build_parser, main
+from scara_traj.cli import build_parser
 
 CONFIGS = Path(__file__).resolve().parents[2] / "scara_traj" / "data"
 ALARM_S = 30
@@ -225,22 +224,16 @@ def _alarm(seconds: int) -> Iterator[None]:
 
 
 def _run(argv: list[str], files: Path, stdin: str = "") -> tuple[list[str], int, str, Path]:
-    """Run ``main`` on ``argv`` with placeholders resolved, in a fresh output folder.
+    """Run ``main`` (:func:`run_cli`) on ``argv`` with placeholders resolved, in a fresh output
+    folder, ``stdin`` on its standard input.
 
     The folder is also the working directory, so that relative output paths land there.
     """
     out_dir = Path(tempfile.mkdtemp(prefix="out", dir=files.parent))
     real = [a.replace("{files}", str(files)).replace("{out}", str(out_dir)) for a in argv]
-    out, err = io.StringIO(), io.StringIO()
-    with (
-        contextlib.chdir(out_dir),
-        _alarm(ALARM_S),
-        contextlib.redirect_stdout(out),
-        contextlib.redirect_stderr(err),
-        mock.patch("sys.stdin", io.StringIO(stdin)),
-    ):
-        rc = main(real)
-    return real, rc, err.getvalue(), out_dir
+    with contextlib.chdir(out_dir), _alarm(ALARM_S):
+        rc, _, err = run_cli(*real, stdin=stdin)
+    return real, rc, err, out_dir
 
 
 def _check(argv: list[str], rc: int, err: str, out_dir: Path) -> None:
@@ -337,16 +330,12 @@ def test_every_subcommand_is_fuzzed() -> None:
 
 
 @pytest.mark.parametrize("argv", [["--help"], ["info", "--help"], ["export", "-h"]])
-def test_help_exits_zero(argv: list[str]) -> None:
-    """``--help`` prints the usage and exits 0 (through argparse's SystemExit)."""
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        try:
-            rc = main(argv)
-        except SystemExit as exc:
-            rc = exc.code
+def test_help_exits_zero(cli, argv: list[str]) -> None:
+    """``--help`` prints the usage and exits 0 (through argparse's SystemExit, which ``main``
+    turns into its exit code)."""
+    rc, out, _ = cli(*argv)
     assert rc == 0
-    assert "usage:" in out.getvalue()
+    assert "usage:" in out
 
 
 # --- Regressions: inputs that once escaped as tracebacks -------------------------------------

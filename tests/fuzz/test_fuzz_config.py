@@ -11,22 +11,20 @@ stderr line and no traceback. Garbage bytes and YAML-like noise as a config file
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import datetime
-import io
 import math
 from pathlib import Path
 from typing import Any
 
 import pytest
 import yaml
+from cli_run import run_cli
 from hyp import examples
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from scara_traj.cell import Workcell
-from scara_traj.cli import main
 from scara_traj.config import cell_from_dict, load_cell, load_robot, robot_from_dict
 from scara_traj.errors import ConfigError, UnreachableError
 
@@ -190,13 +188,6 @@ def _build(robot, cell) -> None:
         pass
 
 
-def _run_cli(argv: list[str]) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        rc = main(argv)
-    return rc, out.getvalue(), err.getvalue()
-
-
 def _assert_clean_exit(rc: int, err: str) -> None:
     assert rc in (0, 2), (rc, err)
     assert "Traceback" not in err
@@ -264,7 +255,7 @@ def test_mutated_robot_file_and_cli_info(scratch: Path, mutant) -> None:
     assert (from_dict is None) == (from_file is None)
     if from_file is not None:
         assert from_file == from_dict
-    rc, _, err = _run_cli(["info", "--robot", str(path)])
+    rc, _, err = run_cli("info", "--robot", str(path))
     _assert_clean_exit(rc, err)
     if from_file is None:
         assert rc == 2
@@ -280,7 +271,7 @@ def test_mutated_cell_file_and_cli_info(scratch: Path, mutant) -> None:
         load_cell(path)
     except ConfigError:
         pass
-    rc, _, err = _run_cli(["info", "--cell", str(path)])
+    rc, _, err = run_cli("info", "--cell", str(path))
     _assert_clean_exit(rc, err)
 
 
@@ -304,7 +295,7 @@ def test_garbage_bytes_as_config(scratch: Path, raw: bytes) -> None:
         with pytest.raises(ConfigError):
             loader(path)
     for flag in ("--robot", "--cell"):
-        rc, _, err = _run_cli(["info", flag, str(path)])
+        rc, _, err = run_cli("info", flag, str(path))
         assert rc == 2
         _assert_clean_exit(rc, err)
 
@@ -379,6 +370,6 @@ def test_control_characters_in_a_key_stay_on_one_line(tmp_path: Path) -> None:
     data["geometry"]["l3\rm"] = 1.0
     path = tmp_path / "cr.yaml"
     _dump(path, data)
-    rc, _, err = _run_cli(["info", "--robot", str(path)])
+    rc, _, err = run_cli("info", "--robot", str(path))
     assert rc == 2
     assert len(err.splitlines()) == 1, repr(err)

@@ -9,9 +9,7 @@ and for ``urdf -o``.
 
 from __future__ import annotations
 
-import contextlib
 import errno
-import io
 import json
 import os
 import socket
@@ -22,10 +20,10 @@ import threading
 from pathlib import Path
 
 import pytest
+from cli_run import run_cli
 
 import scara_traj.atomic as atomic
 import scara_traj.cli.export as cli_export
-from scara_traj.cli import main
 from scara_traj.cli.common import write_atomic
 from scara_traj.errors import ExportError, OutputError
 
@@ -95,14 +93,14 @@ def _fail_replace(monkeypatch: pytest.MonkeyPatch) -> list[tuple]:
     return calls
 
 
-def _run(argv: list[str]) -> tuple[int | None, str, BaseException | None]:
-    """``main(argv)``: exit code (None if it raised), stderr, and what it raised."""
-    err = io.StringIO()
-    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-        try:
-            return main(argv), err.getvalue(), None
-        except Exception as exc:  # noqa: BLE001 - reported by the caller
-            return None, err.getvalue(), exc
+def _run_interrupted(*argv: str) -> tuple[int | None, str, BaseException | None]:
+    """:func:`run_cli` of a run that may raise: exit code (None if it raised), stderr, and what
+    it raised."""
+    try:
+        code, _, err = run_cli(*argv)
+    except Exception as exc:  # noqa: BLE001 - reported by the caller
+        return None, "", exc
+    return code, err, None
 
 
 # --- the primitives of scara_traj.atomic ----------------------------------------------------
@@ -474,17 +472,17 @@ def test_dev_stdout_writes_to_the_process_stdout(tmp_path: Path) -> None:
         ("no/such/robot.urdf", "cannot write no/such/robot.urdf: folder no/such does not exist"),
     ],
 )
-def test_cli_refuses_bad_output_paths(tmp_path: Path, monkeypatch, output: str, message: str):
+def test_cli_refuses_bad_output_paths(tmp_path: Path, monkeypatch, cli, output: str, message: str):
     (tmp_path / "out").mkdir()
     monkeypatch.chdir(tmp_path)
-    rc, err, exc = _run(["urdf", "-o", output])
-    assert (rc, exc) == (2, None) and err.count("\n") == 1 and message in err, err
+    rc, _, err = cli("urdf", "-o", output)
+    assert rc == 2 and err.count("\n") == 1 and message in err, err
     assert _listing(tmp_path) == ["out"] and _listing(tmp_path / "out") == []
 
 
-def test_cli_writes_to_dev_null() -> None:
-    rc, err, exc = _run(["urdf", "-o", "/dev/null"])
-    assert (rc, exc) == (0, None), err
+def test_cli_writes_to_dev_null(cli) -> None:
+    rc, _, err = cli("urdf", "-o", "/dev/null")
+    assert rc == 0, err
     assert stat.S_ISCHR(os.lstat("/dev/null").st_mode)
 
 
@@ -505,7 +503,7 @@ def test_export_interrupted_by_a_full_disk(tmp_path: Path, huge_csv: str, disk_f
     target = tmp_path / "traj.csv"
     target.write_text(OLD)
     opened = disk_full(1 << 20)
-    rc, err, exc = _run([*EXPORT, "-o", str(target)])
+    rc, err, exc = _run_interrupted(*EXPORT, "-o", str(target))
     assert opened and opened[0].written_before_failure == 1 << 20
     assert target.read_text() == OLD
     assert _listing(tmp_path) == ["traj.csv"]
@@ -517,7 +515,7 @@ def test_export_with_a_failing_rename(tmp_path: Path, huge_csv: str, monkeypatch
     target = tmp_path / "traj.csv"
     target.write_text(OLD)
     calls = _fail_replace(monkeypatch)
-    rc, err, exc = _run([*EXPORT, "-o", str(target)])
+    rc, err, exc = _run_interrupted(*EXPORT, "-o", str(target))
     assert len(calls) == 1
     assert target.read_text() == OLD
     assert _listing(tmp_path) == ["traj.csv"]
@@ -528,15 +526,15 @@ def test_export_to_a_new_file_interrupted_leaves_nothing(
     tmp_path: Path, huge_csv: str, disk_full
 ) -> None:
     disk_full(1000)
-    _run([*EXPORT, "-o", str(tmp_path / "traj.csv")])
+    _run_interrupted(*EXPORT, "-o", str(tmp_path / "traj.csv"))
     assert _listing(tmp_path) == []
 
 
-def test_export_writes_the_whole_file_otherwise(tmp_path: Path, huge_csv: str) -> None:
+def test_export_writes_the_whole_file_otherwise(tmp_path: Path, huge_csv: str, cli) -> None:
     target = tmp_path / "traj.csv"
     target.write_text(OLD)
-    rc, err, exc = _run([*EXPORT, "-o", str(target)])
-    assert (rc, exc) == (0, None), err
+    rc, _, err = cli(*EXPORT, "-o", str(target))
+    assert rc == 0, err
     assert target.read_text() == huge_csv
     assert _listing(tmp_path) == ["traj.csv"]
 
@@ -545,7 +543,7 @@ def test_urdf_interrupted_by_a_full_disk(tmp_path: Path, disk_full) -> None:
     target = tmp_path / "robot.urdf"
     target.write_text(OLD)
     opened = disk_full(200)
-    rc, err, exc = _run(["urdf", "-o", str(target)])
+    rc, err, exc = _run_interrupted("urdf", "-o", str(target))
     assert opened and opened[0].written_before_failure == 200
     assert target.read_text() == OLD
     assert _listing(tmp_path) == ["robot.urdf"]
@@ -556,29 +554,27 @@ def test_urdf_with_a_failing_rename(tmp_path: Path, monkeypatch) -> None:
     target = tmp_path / "robot.urdf"
     target.write_text(OLD)
     calls = _fail_replace(monkeypatch)
-    rc, err, exc = _run(["urdf", "-o", str(target)])
+    rc, err, exc = _run_interrupted("urdf", "-o", str(target))
     assert len(calls) == 1
     assert target.read_text() == OLD
     assert _listing(tmp_path) == ["robot.urdf"]
     assert rc == 2 or isinstance(exc, OSError), (rc, err, exc)
 
 
-def test_urdf_success_replaces_the_old_file(tmp_path: Path) -> None:
+def test_urdf_success_replaces_the_old_file(tmp_path: Path, cli) -> None:
     target = tmp_path / "robot.urdf"
     target.write_text(OLD)
-    rc, err, exc = _run(["urdf", "-o", str(target)])
-    assert (rc, exc) == (0, None), err
+    rc, _, err = cli("urdf", "-o", str(target))
+    assert rc == 0, err
     assert target.read_text().startswith("<?xml")
     assert _listing(tmp_path) == ["robot.urdf"]
 
 
 @pytest.mark.parametrize("failure", ["disk full", "rename"])
-def test_full_disk_is_exit_2(tmp_path: Path, disk_full, monkeypatch, failure: str) -> None:
+def test_full_disk_is_exit_2(tmp_path: Path, disk_full, monkeypatch, cli, failure: str) -> None:
     if failure == "disk full":
         disk_full(100)
     else:
         _fail_replace(monkeypatch)
-    err = io.StringIO()
-    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-        rc = main(["urdf", "-o", str(tmp_path / "robot.urdf")])
-    assert rc == 2 and err.getvalue().count("\n") == 1
+    rc, _, err = cli("urdf", "-o", str(tmp_path / "robot.urdf"))
+    assert rc == 2 and err.count("\n") == 1

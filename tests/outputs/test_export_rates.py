@@ -42,12 +42,18 @@ def timed(work):
 
 
 def _cases():
-    """(method, game, rate): the draw at 100 Hz to 1 kHz in the quick set, the rest `slow`."""
+    """(method, game, rate): the draw at 100 Hz to 1 kHz in the quick set, both games at 100 Hz
+    and 1 kHz in `make test` (`slow`), the other rates `deep`."""
     for method in method_names():
         for game in sorted(GAMES):
             for rate in RATES_HZ:
                 quick = game == "draw" and rate <= 1000.0
-                marks = () if quick else (pytest.mark.slow,)
+                if quick:
+                    marks = ()
+                elif rate in (100.0, 1000.0):
+                    marks = (pytest.mark.slow,)
+                else:
+                    marks = (pytest.mark.deep,)
                 yield pytest.param(method, game, rate, marks=marks, id=f"{method}-{game}-{rate:g}")
 
 

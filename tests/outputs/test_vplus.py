@@ -377,17 +377,9 @@ def test_live_program_heavy_payload_slows_as_the_seed_timing(work):
 # --------------------------------------------------------------------------- CLI
 
 
-def _cli(capsys, *argv: str) -> tuple[int, str, str]:
-    from scara_traj.cli import main
-
-    code = main(["export", *argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_cli_prints_the_programs_duration_and_one_note(tmp_path, capsys, work):
+def test_cli_prints_the_programs_duration_and_one_note(tmp_path, cli, work):
     path = tmp_path / "g.v2"
-    code, out, err = _cli(capsys, "--method", "ruckig", "--moves", "5 1 9 3 7", "-o", str(path))
+    code, out, err = cli("export", "--method", "ruckig", "--moves", "5 1 9 3 7", "-o", str(path))
     assert code == 0, err
     lines = out.splitlines()
     assert len(lines) == 2 and lines[1].startswith("note: ruckig's profile cannot be expressed")
@@ -396,7 +388,7 @@ def test_cli_prints_the_programs_duration_and_one_note(tmp_path, capsys, work):
     want = cycle_program(work, MOVES, "ruckig", limit_set(work), order=DEFAULT_ORDER).duration_s
     assert f"{want:.4f} s" in lines[0] and f"{want:.3f} s" in lines[1]
     assert path.read_text().count(".PROGRAM") == 2
-    code, out, _ = _cli(capsys, "--method", "seed", "--moves", "5 1 9 3 7", "-o", str(path))
+    code, out, _ = cli("export", "--method", "seed", "--moves", "5 1 9 3 7", "-o", str(path))
     assert code == 0 and "note:" not in out
 
 
@@ -408,7 +400,7 @@ def test_cli_prints_the_programs_duration_and_one_note(tmp_path, capsys, work):
         ("--format", "vplus", "-o", "x.v2"),
     ],
 )
-def test_cli_live_misuse_exits_2(tmp_path, capsys, argv):
+def test_cli_live_misuse_exits_2(tmp_path, cli, argv):
     argv = tuple(str(tmp_path / a) if a.startswith("x.") else a for a in argv)
-    code, _, err = _cli(capsys, *argv)
+    code, _, err = cli("export", *argv)
     assert code == 2 and len(err.strip().splitlines()) == 1

@@ -38,6 +38,11 @@ def _sample_boards() -> list[Board]:
 
 
 BOARDS = _sample_boards()
+QUICK_BOARDS = [
+    pytest.param(b, id=str(b), marks=() if i % PER_SIZE == 0 else pytest.mark.slow)
+    for i, b in enumerate(BOARDS)
+]
+"""The sample, one board of each pawn count in the quick set (the rest `slow`)."""
 
 
 @pytest.fixture(scope="module")
@@ -132,7 +137,7 @@ def test_move_times_from_bad_data(times):
 # -------------------------------------------------------------------------- MILP = DP
 
 
-@pytest.mark.parametrize("board", BOARDS, ids=str)
+@pytest.mark.parametrize("board", QUICK_BOARDS)
 def test_milp_equals_dp_and_beats_seed(work, cache, times, board):
     milp = sq.optimise_sort(work, board, cache, times=times)
     dp = sq.dp_sort(board, times)

@@ -113,6 +113,7 @@ def test_seed_plan_does_not_depend_on_method(cycles):
         assert seed.plan.sort_jobs == ruck.plan.sort_jobs
 
 
+@pytest.mark.slow
 def test_optimal_not_slower_than_seed_toppra_draw(work, limits):
     cache = LegCache(work, "toppra", limits)
     seed = time_cycle(work, DRAW, "toppra", limits, "seed", "seed", cache)

@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 from independent import assert_valid
 
-from scara_traj.cli import main
 from scara_traj.errors import InvalidMoveError, LimitViolation, ParameterError
 from scara_traj.game import Board
 from scara_traj.kinematics import forward
@@ -117,6 +116,7 @@ def test_waiting_point_rejects_bad_sets(seed):
 # --------------------------------------------------------------------------- latency model
 
 
+@pytest.mark.slow
 def test_prepositioned_never_above_reactive_on_sampled_games(work, seed):
     cache, search = seed
     for moves in random_games(20, random.Random(12)):
@@ -297,6 +297,7 @@ def test_latency_stats_of_a_small_table():
     assert s.worst_s == 3.0 and s.game_min_s == s.game_max_s == 2.0
 
 
+@pytest.mark.deep
 @pytest.mark.slow
 def test_all_games_table_matches_game_latency(work, seed):
     cache, search = seed
@@ -315,11 +316,12 @@ def test_all_games_table_matches_game_latency(work, seed):
 # --------------------------------------------------------------------------- bench --latency
 
 
-def test_bench_latency_json_shape(tmp_path, capsys):
+@pytest.mark.slow
+def test_bench_latency_json_shape(tmp_path, cli):
     out = tmp_path / "lat.json"
     argv = ["bench", "--latency", "--latency-methods", "seed,ruckig", "--moves", "5 1 9"]
-    assert main([*argv, "--json", str(out)]) == 0
-    printed = capsys.readouterr().out
+    code, printed, _ = cli(*argv, "--json", str(out))
+    assert code == 0
     assert "pre-positioned" in printed and f"wrote {out}" in printed
     doc = json.loads(out.read_text())
     assert set(doc["latency"]) == {"seed", "ruckig"}
@@ -333,7 +335,7 @@ def test_bench_latency_json_shape(tmp_path, capsys):
     assert doc["moves"] == ["c5", "c1", "c9"]
 
 
-def test_bench_latency_unknown_method_is_one_line(capsys):
-    assert main(["bench", "--latency", "--latency-methods", "seed,nope"]) == 2
-    err = capsys.readouterr().err
+def test_bench_latency_unknown_method_is_one_line(cli):
+    code, _, err = cli("bench", "--latency", "--latency-methods", "seed,nope")
+    assert code == 2
     assert err.count("\n") == 1 and "'nope'" in err

@@ -12,7 +12,6 @@ import yaml
 from independent import assert_valid
 
 from scara_traj import Workcell, load_cell, load_robot
-from scara_traj.cli import main
 from scara_traj.config import cell_from_dict
 from scara_traj.config.cell import PAWN_MARGIN_M, build_locations
 from scara_traj.cycle import time_cycle
@@ -103,6 +102,7 @@ def test_constraints_catch_each_fault():
     assert "table" in violation(ROBOT, CELL, small, lay).reason
 
 
+@pytest.mark.deep
 @pytest.mark.slow
 def test_the_search_estimate_of_the_sort_matches_the_exact_report_order():
     from scara_traj.game import Board
@@ -125,6 +125,7 @@ def test_the_search_estimate_of_the_sort_matches_the_exact_report_order():
     assert game_cycles(m).mean() == pytest.approx(optimal_slot_distribution(work, cache)["mean_s"])
 
 
+@pytest.mark.deep
 @pytest.mark.slow
 def test_an_optimised_cell_loads_reaches_and_plays_a_valid_game(tmp_path):
     spec = LayoutSpec("rows", reach_table(ROBOT, CELL))
@@ -195,20 +196,21 @@ def test_the_evaluations_reported_are_the_budget(monkeypatch, budget, generation
     np.testing.assert_array_equal(seen[10], build_space(CELL, spec).seed)
 
 
-def test_the_cli_reports_the_evaluations_asked_for(monkeypatch, capsys, tmp_path):
+def test_the_cli_reports_the_evaluations_asked_for(monkeypatch, cli, tmp_path):
     import json
 
     _stub_search(monkeypatch)
     doc = tmp_path / "layout.json"
     args = ["layout", "--method", "seed", "--evaluations", "10", "--workers", "1"]
-    assert main([*args, "--json", str(doc)]) == 0
-    out, err = capsys.readouterr()
+    code, out, err = cli(*args, "--json", str(doc))
+    assert code == 0
     assert "cobra_s350: 10 evaluations (1 generations) and the input cell's, " in out
     assert "layout cobra_s350: 10/10 evaluations" in err
     assert json.loads(doc.read_text())["evaluations"] == 10
 
 
-def test_bad_requests_are_one_line_exit_2(capsys):
+@pytest.mark.slow
+def test_bad_requests_are_one_line_exit_2(cli):
     cases = [
         (["--table", "0.2,0,0.1,0.3"], "empty"),
         (["--table", "0,0,0.1,0.1"], "cannot fit"),
@@ -219,14 +221,14 @@ def test_bad_requests_are_one_line_exit_2(capsys):
     for extra, text in cases:
         if extra[0] == "--scheduler":
             pytest.importorskip("distributed")
-        code = main(["layout", "--evaluations", "10", *extra])
-        err = capsys.readouterr().err
+        code, _, err = cli("layout", "--evaluations", "10", *extra)
         assert code == 2, extra
         assert err.count("\n") == 1 and text in err, err
 
 
+@pytest.mark.deep
 @pytest.mark.slow
-def test_the_latency_objective_writes_a_cell_no_slower_to_answer(tmp_path):
+def test_the_latency_objective_writes_a_cell_no_slower_to_answer(tmp_path, cli):
     import json
 
     from scara_traj.layout.evaluate import EXACT_LEVELS, latency_of
@@ -234,7 +236,7 @@ def test_the_latency_objective_writes_a_cell_no_slower_to_answer(tmp_path):
 
     out, doc = tmp_path / "cell_lat.yaml", tmp_path / "lat.json"
     args = ["layout", "--objective", "latency", "--method", "seed", "--evaluations", "10"]
-    assert main([*args, "--workers", "2", "-o", str(out), "--json", str(doc)]) == 0
+    assert cli(*args, "--workers", "2", "-o", str(out), "--json", str(doc)).code == 0
     res = json.loads(doc.read_text())
     before, after = res["before"], res["after"]
     assert res["objective"] == "latency"
@@ -263,3 +265,68 @@ def test_library_refusals():
         Table(0, 0, 0, 1)
     with pytest.raises(LayoutError, match="cannot fit"):
         build_space(CELL, LayoutSpec("rows", Table(0, 0, 0.12, 1)))
+
+
+def _stub_objective(monkeypatch, after_worse: bool = False) -> np.ndarray:
+    """A search on a synthetic objective (distance of the board's first circle to a target
+    point of the table, in seconds) with figures that follow it: real CMA-ES, decoding and
+    cell building, no leg timing. Returns the target. ``after_worse``: the figures rank the
+    found cell worse than the input (the search's estimate misled)."""
+    from scara_traj.cell import cell_to_robot
+    from scara_traj.layout import optimise
+    from scara_traj.layout.evaluate import Evaluation, Figures
+    from scara_traj.layout.space import layout_cell
+
+    spec = LayoutSpec("rows", reach_table(ROBOT, CELL))
+    space = build_space(CELL, spec)
+
+    def c1(cell) -> np.ndarray:  # the first circle in the robot frame [m]
+        loc = next(loc for loc in build_locations(cell) if loc.name == "c1")
+        return np.array(cell_to_robot(cell, loc.x_m, loc.y_m))
+
+    target = c1(CELL) + np.array([0.03, -0.02])
+
+    def score(cell) -> float:
+        return 10.0 + float(np.hypot(*(c1(cell) - target)))
+
+    def fig(value: float) -> Figures:
+        return Figures(value, value + 1, value / 2, value / 2, 0.6, 0.25, 0.1, 0.25, False)
+
+    def evaluate(x: tuple[float, ...]) -> Evaluation:
+        s = score(layout_cell(CELL, space.decode(np.asarray(x))))
+        return Evaluation(s, True, "", fig(s))
+
+    def estimate(robot, cell, *args, **kw) -> Figures:
+        s = score(cell)
+        return fig(s + (1.0 if after_worse and cell is not CELL else 0.0))
+
+    monkeypatch.setattr(optimise, "evaluate_vector", evaluate)
+    monkeypatch.setattr(optimise, "init_search", lambda *args: None)
+    monkeypatch.setattr(optimise, "estimate_figures", estimate)
+    return target
+
+
+def _optimise_stubbed(generations: int = 3):
+    spec = LayoutSpec("rows", reach_table(ROBOT, CELL))
+    popsize = 4 + int(3 * np.log(len(build_space(CELL, spec).seed)))
+    with SerialExecutor() as ex:
+        return optimise_layout(
+            ROBOT, CELL, spec, "seed", evaluations=generations * popsize, executor=ex, exact=False
+        )
+
+
+def test_the_layout_improves_on_the_input_cell_where_it_can(monkeypatch):
+    """A search that finds a better layout returns it (not the input cell) with its figures."""
+    _stub_objective(monkeypatch)
+    res = _optimise_stubbed()
+    assert res.after.mean_s < res.before.mean_s - 1e-4, (res.before.mean_s, res.after.mean_s)
+    assert res.cell != CELL and res.layout != res.seed_layout
+    assert res.search_best_s == pytest.approx(res.after.mean_s)
+
+
+def test_a_cell_ranked_worse_than_the_input_is_not_returned(monkeypatch):
+    """When the figures rank the found cell worse than the input, the input cell comes back."""
+    _stub_objective(monkeypatch, after_worse=True)
+    res = _optimise_stubbed()
+    assert res.cell == CELL and res.layout == res.seed_layout
+    assert res.after == res.before

@@ -333,19 +333,22 @@ def test_a_store_on_a_file_is_refused(tmp_path):
         LegStore(path)
 
 
-def test_cli_cache_on_a_file_exits_2(tmp_path, capsys):
+def test_cli_cache_on_a_file_exits_2(tmp_path, cli):
     path = tmp_path / "f"
     path.write_text("")
-    code = main(["export", "--moves", "5", "-o", str(tmp_path / "x.csv"), "--cache", str(path)])
+    code, _, err = cli(
+        "export", "--moves", "5", "-o", str(tmp_path / "x.csv"), "--cache", str(path)
+    )
     assert code == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "not a folder" in err[0]
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "not a folder" in lines[0]
 
 
-def test_cli_cache_and_no_cache_exclude_each_other(tmp_path, capsys):
+def test_cli_cache_and_no_cache_exclude_each_other(tmp_path, cli):
     args = ["export", "--moves", "5", "-o", str(tmp_path / "x.csv")]
-    assert main([*args, "--cache", str(tmp_path), "--no-cache"]) == 2
-    assert "not allowed with" in capsys.readouterr().err
+    code, _, err = cli(*args, "--cache", str(tmp_path), "--no-cache")
+    assert code == 2
+    assert "not allowed with" in err
 
 
 # --------------------------------------------------------------------------- said, once

@@ -15,7 +15,6 @@ from independent import assert_valid
 import scara_traj.bound.ocp as ocp_mod
 from scara_traj.bound import minimum_time_bound
 from scara_traj.bound.ocp import collocated
-from scara_traj.cli import main
 from scara_traj.errors import InfeasibleError
 from scara_traj.planner import make_leg, station_of
 from scara_traj.timing import LegCache, get_method, time_leg
@@ -164,49 +163,46 @@ def test_an_infeasible_leg_is_infeasible_error(work, limits):
 
 
 @pytest.mark.slow
-def test_cli_export_plot_animate_take_ocp(tmp_path, capsys):
+def test_cli_export_plot_animate_take_ocp(tmp_path, cli):
     cache = tmp_path / "cache"
     common = ["--moves", "5 1", "--policy", "seed", "--order", "seed", "--cache", str(cache)]
     csv = tmp_path / "g.csv"
-    assert main(["export", "--method", "ocp-jerk", *common, "-o", str(csv)]) == 0
+    assert cli("export", "--method", "ocp-jerk", *common, "-o", str(csv)).code == 0
     header = csv.read_text().splitlines()[0]
     assert "t" in header.split(",")[0]
     n_entries = len(list(cache.glob("*/*.json")))
     assert n_entries > 0
     png = tmp_path / "p.png"
-    assert main(["plot", "--method", "ocp-jerk", *common, "-o", str(png)]) == 0
+    assert cli("plot", "--method", "ocp-jerk", *common, "-o", str(png)).code == 0
     assert png.stat().st_size > 0
     assert len(list(cache.glob("*/*.json"))) == n_entries  # every leg served from the cache
-    capsys.readouterr()
 
 
-def test_cli_no_cache_writes_nothing(tmp_path, monkeypatch, capsys):
+def test_cli_no_cache_writes_nothing(tmp_path, monkeypatch, cli):
     monkeypatch.setenv("SCARA_TRAJ_CACHE", str(tmp_path / "env"))
     out = tmp_path / "g.json"
     args = ["export", "--method", "ocp", "--moves", "5", "--policy", "seed", "--order", "seed"]
-    assert main([*args, "--no-cache", "-o", str(out)]) == 0
+    assert cli(*args, "--no-cache", "-o", str(out)).code == 0
     assert not (tmp_path / "env").exists()
     assert json.loads(out.read_text())["method"] == "ocp"
-    assert main([*args, "-o", str(out)]) == 0  # the environment variable moves the cache
+    assert cli(*args, "-o", str(out)).code == 0  # the environment variable moves the cache
     assert list((tmp_path / "env").glob("*/*.json"))
-    capsys.readouterr()
 
 
 @pytest.mark.slow
-def test_cli_sort_with_ocp_uses_the_pool_and_the_cache(tmp_path, capsys):
+def test_cli_sort_with_ocp_uses_the_pool_and_the_cache(tmp_path, cli):
     cache = tmp_path / "cache"
     out = tmp_path / "sort.json"
     args = ["sort", "--board", "XO.X.O...", "--method", "ocp", "--cache", str(cache)]
-    assert main([*args, "--json", str(out)]) == 0
+    assert cli(*args, "--json", str(out)).code == 0
     first = json.loads(out.read_text())
     entries = sorted(p.name for p in cache.glob("*/*.json"))
     assert entries
-    assert main([*args, "--json", str(out)]) == 0
+    assert cli(*args, "--json", str(out)).code == 0
     again = json.loads(out.read_text())
     for key in ("order", "slots", "cycle_s", "seed_cycle_s", "move_times"):
         assert again[key] == first[key], key  # the same legs, bit for bit
     assert sorted(p.name for p in cache.glob("*/*.json")) == entries
-    capsys.readouterr()
 
 
 def test_leg_cache_of_ocp_persists_by_default(work, limits, leg_store_dir):

@@ -13,6 +13,7 @@ from collections import Counter
 
 import numpy as np
 import pytest
+from hyp import examples
 
 from scara_traj.cell import Workcell
 from scara_traj.errors import InfeasibleError, UnreachableError
@@ -21,9 +22,10 @@ from scara_traj.planner import Station, free_station, make_leg
 from scara_traj.timing import time_leg
 from scara_traj.validation import LimitSet, limit_set, validate
 
-pytestmark = pytest.mark.slow  # 500 random legs per method: tens of seconds
+pytestmark = pytest.mark.slow  # random legs per method: tens of seconds
 
-N_PAIRS = 500
+N_PAIRS = examples(100)
+"""Random legs per method: 100, and 1000 with the deep profile (`make test-deep`)."""
 SEED = 20_240_613
 METHODS = ("toppra", "ruckig")
 

@@ -225,6 +225,7 @@ def test_cli_parser_without_the_toy_rejects_it(capsys):
     assert f"invalid choice: '{TOY}'" in err
 
 
+@pytest.mark.deep
 @pytest.mark.slow  # bench times every registered method, the minimum-time ones included
 def test_bench_measures_the_toy_against_its_family_baseline(tmp_path, toy):
     path = tmp_path / "b.json"

@@ -86,9 +86,10 @@ def plans(work: Workcell, names) -> dict[str, Plan]:
 class Timings:
     """Limit sets, leg caches and timed cycles, shared by the whole module."""
 
-    def __init__(self, work: Workcell, plans: dict[str, Plan]) -> None:
+    def __init__(self, work: Workcell, plans: dict[str, Plan], seed_store=None) -> None:
         self.work = work
         self.plans = plans
+        self._seed_store = seed_store
         self._limits: dict[tuple[float, float | None], LimitSet] = {}
         self._caches: dict[tuple, LegCache] = {}
         self._cycles: dict[tuple, Trajectory] = {}
@@ -105,11 +106,26 @@ class Timings:
             self._caches[key] = LegCache(self.work, method, self.limits(speed, payload))
         return self._caches[key]
 
+    def _seed_minimum_time_legs(self) -> None:
+        """The first time a minimum-time method is asked for: its legs of both cycles at every
+        speed, timed into the run's leg store on every core (once per run)."""
+        seed, self._seed_store = self._seed_store, None
+        jobs = [
+            (self.cache(m, k), self.plans[c].legs)
+            for m in method_names()
+            if get_method(m).persist
+            for k in SPEEDS
+            for c in CYCLES
+        ]
+        seed("test_timing", jobs)
+
     def leg(self, leg: Leg, method: str, speed: float = 1.0, payload=None) -> Trajectory:
         return self.cache(method, speed, payload).leg(leg)
 
     def cycle(self, cycle: str, method: str, speed: float = 1.0, payload=None) -> Trajectory:
         key = (cycle, method, speed, payload)
+        if get_method(method).persist and self._seed_store is not None:
+            self._seed_minimum_time_legs()
         if key not in self._cycles:
             cache = self.cache(method, speed, payload)
             self._cycles[key] = time_plan(
@@ -119,8 +135,8 @@ class Timings:
 
 
 @pytest.fixture(scope="module")
-def timings(work: Workcell, plans) -> Timings:
-    return Timings(work, plans)
+def timings(work: Workcell, plans, seed_leg_store) -> Timings:
+    return Timings(work, plans, seed_leg_store)
 
 
 def _leg(work: Workcell, a: str, b: str, carrying: bool, src_down: bool = True) -> Leg:
@@ -245,15 +261,21 @@ def test_toppra_cycle_beats_seed(timings, cycle, speed) -> None:
 
 
 @pytest.mark.parametrize("cycle", CYCLES)
-def test_cycle_method_and_speed_order(timings, cycle) -> None:
-    """ruckig beats the S-curve stop-and-go and durations never grow with the speed."""
+def test_stop_and_go_orders_at_every_speed(timings, cycle) -> None:
+    """ruckig beats the S-curve stop-and-go, and the trapezoid beats the S-curve."""
     for speed in SPEEDS:
-        d = {m: timings.cycle(cycle, m, speed).duration_s for m in method_names()}
+        d = {
+            m: timings.cycle(cycle, m, speed).duration_s for m in ("seed", "seed-scurve", "ruckig")
+        }
         assert d["ruckig"] <= d["seed-scurve"] + TOL, d
         assert d["seed"] <= d["seed-scurve"] + TOL, d
-    for method in method_names():
-        d = [timings.cycle(cycle, method, k).duration_s for k in SPEEDS]
-        assert d[0] >= d[1] >= d[2], (method, d)
+
+
+@pytest.mark.parametrize("method", method_names())
+@pytest.mark.parametrize("cycle", CYCLES)
+def test_durations_never_grow_with_the_speed(timings, cycle, method) -> None:
+    d = [timings.cycle(cycle, method, k).duration_s for k in SPEEDS]
+    assert d[0] >= d[1] >= d[2], (method, d)
 
 
 # --------------------------------------------------------------------------- payload
@@ -348,6 +370,7 @@ def _slower(timings, legs, fast: str, slow: str) -> list[tuple[str, float, float
     return out
 
 
+@pytest.mark.slow
 def test_optimal_methods_beat_stop_and_go_on_carrying_legs(work, timings) -> None:
     legs = _carry_legs(work)
     assert len(legs) == 90
