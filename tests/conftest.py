@@ -13,6 +13,7 @@ import hyp  # noqa: E402  (tests/ is on pytest's pythonpath: pyproject.toml)
 import pytest  # noqa: E402
 import yaml  # noqa: E402
 from cli_run import run_cli  # noqa: E402
+from tiers import REDUCED_SPEEDS, SLOW_FOLDERS, SLOW_METHODS  # noqa: E402
 
 from scara_traj.cell import Workcell  # noqa: E402
 from scara_traj.config import Cell, Robot, load_cell, load_robot  # noqa: E402
@@ -23,17 +24,6 @@ HYPOTHESIS_PROFILE = hyp.load()
 def pytest_report_header(config: pytest.Config) -> str:
     """Name the hypothesis profile in the run's header (reproducible runs say so)."""
     return f"hypothesis profile: {HYPOTHESIS_PROFILE} (set {hyp.PROFILE_ENV}=deep to explore)"
-
-
-SLOW_METHODS = frozenset({"ocp", "ocp-jerk"})
-"""Minimum-time methods (ipopt, about 0.2 s a leg): their parametrised cases are `slow`."""
-
-
-SLOW_FOLDERS = frozenset({"e2e"})
-"""Folders of tests that are `slow` as a whole: end to end (wheel, signals, docs, soak)."""
-REDUCED_SPEEDS = (0.25, 0.5)
-"""Speed factors below 1: a minimum-time method's cases at them are `deep` (its cases at full
-speed stay in `make test`)."""
 
 
 def _params(item: pytest.Item) -> dict:

@@ -80,9 +80,9 @@ class Cell:
 
     def to_dict(self) -> dict:
         """The config mapping of this cell: :meth:`from_dict` (and :func:`load_cell`, written
-        as YAML) gives the cell back, its lengths to 1e-9 m. Two storage rows along the cell's x axis are written
-        as ``storage.rows`` and a pitch, any other arrangement slot by slot as
-        ``storage.positions``; lengths are rounded to 1e-9 m."""
+        as YAML) gives the cell back, its lengths rounded to 1e-9 m. Two storage rows along the
+        cell's x axis are written as ``storage.rows`` and a pitch, any other arrangement slot
+        by slot as ``storage.positions``."""
         cell = self
         if cell.storage_xy:
             storage: dict = {

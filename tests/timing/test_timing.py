@@ -13,6 +13,7 @@ from dataclasses import replace
 import matplotlib
 import numpy as np
 import pytest
+from tiers import SLOW_METHODS
 
 from scara_traj.cell import Workcell
 from scara_traj.errors import InfeasibleError
@@ -107,14 +108,15 @@ class Timings:
         return self._caches[key]
 
     def _seed_minimum_time_legs(self) -> None:
-        """The first time a minimum-time method is asked for: its legs of both cycles at every
-        speed, timed into the run's leg store on every core (once per run)."""
+        """The first time a minimum-time method is asked for: its legs of both cycles at full
+        speed, timed into the run's leg store on every core (once per run; the reduced speeds
+        are `deep`, timed when asked)."""
         seed, self._seed_store = self._seed_store, None
         jobs = [
             (self.cache(m, k), self.plans[c].legs)
             for m in method_names()
-            if get_method(m).persist
-            for k in SPEEDS
+            if m in SLOW_METHODS
+            for k in (1.0,)
             for c in CYCLES
         ]
         seed("test_timing", jobs)
@@ -124,7 +126,7 @@ class Timings:
 
     def cycle(self, cycle: str, method: str, speed: float = 1.0, payload=None) -> Trajectory:
         key = (cycle, method, speed, payload)
-        if get_method(method).persist and self._seed_store is not None:
+        if method in SLOW_METHODS and self._seed_store is not None:
             self._seed_minimum_time_legs()
         if key not in self._cycles:
             cache = self.cache(method, speed, payload)
@@ -271,7 +273,10 @@ def test_stop_and_go_orders_at_every_speed(timings, cycle) -> None:
         assert d["seed"] <= d["seed-scurve"] + TOL, d
 
 
-@pytest.mark.parametrize("method", method_names())
+@pytest.mark.parametrize(
+    "method",
+    [pytest.param(m, marks=pytest.mark.deep if m in SLOW_METHODS else ()) for m in method_names()],
+)
 @pytest.mark.parametrize("cycle", CYCLES)
 def test_durations_never_grow_with_the_speed(timings, cycle, method) -> None:
     d = [timings.cycle(cycle, method, k).duration_s for k in SPEEDS]

@@ -1,0 +1,14 @@
+"""The tiers of the suite: what `make test-fast` skips (`slow`) and what only `make test-deep`
+runs (`deep`), by method, folder and speed (conftest.py marks the cases)."""
+
+from __future__ import annotations
+
+SLOW_METHODS = frozenset({"ocp", "ocp-jerk"})
+"""Minimum-time methods (ipopt, about 0.2 s a leg): their parametrised cases are `slow`."""
+
+
+SLOW_FOLDERS = frozenset({"e2e"})
+"""Folders of tests that are `slow` as a whole: end to end (wheel, signals, docs, soak)."""
+REDUCED_SPEEDS = (0.25, 0.5)
+"""Speed factors below 1: a minimum-time method's cases at them are `deep` (its cases at full
+speed stay in `make test`)."""
