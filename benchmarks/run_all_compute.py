@@ -247,12 +247,12 @@ def move_task(item: tuple) -> dict:
 
 def cycle_task(item: tuple) -> dict:
     """The reference game and its sort by one strategy at one speed, from a fresh LegCache."""
-    from scara_traj.cli.bench import STRATEGIES
+    from scara_traj.cli.bench import strategies
     from scara_traj.cycle import time_cycle
 
     robot, cell, strategy, speed, moves = item
     work, limits = _work(robot, cell), _limits(robot, cell, speed)
-    policy, order = STRATEGIES[strategy]
+    policy, order = strategies()[strategy]
     t0 = time.perf_counter()
     legs = LegCache(work, strategy, limits, store=False)
     timed = time_cycle(work, moves, strategy, limits, policy, order, legs)
@@ -422,13 +422,13 @@ def run_moves(mode: Mode, workers: int) -> list[dict]:
 
 
 def run_cycles(mode: Mode, workers: int) -> dict:
-    from scara_traj.cli.bench import STRATEGIES
+    from scara_traj.cli.bench import strategies
 
     moves = tuple(parse_transcript(REFERENCE_GAME.read_text(), 3))
     items = [
         (S350, TICTACTOE, s, k, moves)
         for k in sorted(mode.speeds, reverse=True)
-        for s in STRATEGIES
+        for s in strategies()
         if s in mode.methods
     ]
     _progress(f"(b) reference game per strategy at speeds {mode.speeds}")

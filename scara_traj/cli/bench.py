@@ -15,7 +15,6 @@ import json
 import sys
 import time
 from pathlib import Path
-from types import MappingProxyType
 
 from scara_traj.cli.common import (
     add_motion_args,
@@ -48,13 +47,6 @@ def strategy(method: TimingMethod) -> tuple[str, str]:
 def strategies() -> dict[str, tuple[str, str]]:
     """Every registered method's (slot policy, sort order), in registry order."""
     return {m.name: strategy(m) for m in methods()}
-
-
-def __getattr__(name: str) -> object:
-    # STRATEGIES: a read-only view of strategies(), rebuilt on access so it follows the registry.
-    if name == "STRATEGIES":
-        return MappingProxyType(strategies())
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

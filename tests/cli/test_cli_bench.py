@@ -11,13 +11,14 @@ from cli_run import run_cli
 
 from scara_traj.bench_games import game_distribution
 from scara_traj.cycle import time_cycle
-from scara_traj.timing import LegCache
+from scara_traj.timing import LegCache, method_names
 from scara_traj.validation import limit_set
 
 pytestmark = pytest.mark.slow  # a bench of every method, cold: about a minute
 
 MOVES = "5 1 9 3 7"
-STRATEGIES = ("seed", "seed-scurve", "toppra", "ruckig", "ocp", "ocp-jerk")
+STRATEGIES = tuple(method_names())
+"""One strategy per registered timing method."""
 
 
 @pytest.fixture(scope="module")

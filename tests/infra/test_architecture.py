@@ -249,3 +249,14 @@ def test_every_exception_class_lives_in_errors() -> None:
                 if ids & bases or any(i.endswith("Error") for i in ids):
                     found.append(f"{name}.{node.name}")
     assert not found, found
+
+
+def test_no_module_level_getattr() -> None:
+    """A module's names are what it defines: no module ``__getattr__`` computing them."""
+    found = [
+        name
+        for name, path in MODULES.items()
+        for node in ast.parse(path.read_text(encoding="utf-8")).body
+        if isinstance(node, ast.FunctionDef) and node.name == "__getattr__"
+    ]
+    assert not found, found
