@@ -125,6 +125,7 @@ def test_game_distribution_seed(work):
     assert elapsed < 60
 
 
+@pytest.mark.deep
 def test_optimal_slots_over_all_games(work):
     """The numpy assignment over all games: its seed-policy sums equal the tree walk's, the
     optimal policy is never worse, and it equals the per-game DP of sequencing on samples."""

@@ -18,6 +18,8 @@ SECTIONS = (
     "## (e) Growth: sort MILP and DP on larger boards",
 )
 
+pytestmark = pytest.mark.deep  # the quick report of benchmarks/run_all.py: tens of seconds
+
 
 @pytest.fixture(scope="module")
 def run_all():

@@ -303,7 +303,7 @@ def _sort_jobs(interp: Interpreter, work: Workcell, start: int) -> list[Job]:
     return jobs
 
 
-@pytest.mark.slow
+@pytest.mark.deep
 def test_live_program_plays_every_sampled_game(work, live):
     prog, setup, table, cache = live
     by_key = {e.key: e for e in table}

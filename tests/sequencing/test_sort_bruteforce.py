@@ -93,7 +93,7 @@ def test_every_small_board_is_enumerated():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.deep)])
 def test_dp_sort_equals_brute_force_on_every_board_up_to_five_pawns(seed):
     times = random_times(seed)
     plain = times.to_dict()
