@@ -32,6 +32,9 @@ from scara_traj.timing import time_leg
 from scara_traj.timing.registry import get_method, method_names
 from scara_traj.validation import limit_set, validate
 
+pytestmark = pytest.mark.slow  # the minimum-time bound: ipopt on every leg
+
+
 MOVES = (("s1,1", "c5"), ("s2,5", "c9"))
 
 

@@ -52,6 +52,7 @@ def test_ruckig_never_slower_than_seed_scurve_on_a_draw_leg(work, payload_kg, sp
     assert slower == []
 
 
+@pytest.mark.slow
 def test_heavy_payload_is_won_by_chained_strategies(work) -> None:
     """At 5 kg the stop-and-go candidate never wins; the chained ones beat it on every
     carrying leg and are never slower than the former strategy (``global``)."""
