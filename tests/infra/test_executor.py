@@ -194,6 +194,7 @@ def test_pieces_lost_on_every_retry_raise_a_sweep_error():
         map_ordered(_always_die, [1, 2], ex, chunksize=1, retries=1)
 
 
+@pytest.mark.slow
 def test_an_unreachable_scheduler_is_one_clear_error():
     pytest.importorskip("distributed")
     with (
@@ -398,6 +399,7 @@ def _write_slowly(path: str) -> None:
         Path(path).write_text("whole")
 
 
+@pytest.mark.slow
 def test_a_stopped_worker_finishes_its_write_first(tmp_path):
     """stop_pool's SIGTERM ends a worker at once, but not inside finish_before_stop (a leg
     store's write and rename): it ends right after it, leaving no half-written file."""
