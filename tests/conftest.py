@@ -31,10 +31,10 @@ def _params(item: pytest.Item) -> dict:
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Mark `slow` every test case parametrised with a minimum-time method and every test of
-    :data:`SLOW_FOLDERS`, so that `make test-fast` skips them (`make test` runs them); mark
-    `deep` (and `slow`) a minimum-time case at a reduced speed, which only `make test-deep`
-    runs; every `deep` test is `slow` too."""
+    """Mark `slow` every test case parametrised with a minimum-time method, every test that runs
+    a whole command (the ``cli`` fixture) and every test of :data:`SLOW_FOLDERS`, so that
+    `make test-fast` skips them (`make test` runs them); mark `deep` (and `slow`) a minimum-time
+    case at a reduced speed, which only `make test-deep` runs; every `deep` test is `slow` too."""
     root = Path(__file__).parent
     for item in items:
         values = list(_params(item).values())
@@ -42,7 +42,13 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         folder = Path(item.path).relative_to(root).parts[0]
         if minimum_time and any(isinstance(v, float) and v in REDUCED_SPEEDS for v in values):
             item.add_marker(pytest.mark.deep)
-        if folder in SLOW_FOLDERS or minimum_time or item.get_closest_marker("deep"):
+        whole_command = "cli" in getattr(item, "fixturenames", ())
+        if (
+            folder in SLOW_FOLDERS
+            or minimum_time
+            or whole_command
+            or item.get_closest_marker("deep")
+        ):
             item.add_marker(pytest.mark.slow)
 
 
