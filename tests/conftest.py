@@ -31,21 +31,24 @@ def _params(item: pytest.Item) -> dict:
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Mark `slow` every test case parametrised with a minimum-time method, every test that runs
-    a whole command (the ``cli`` fixture) and every test of :data:`SLOW_FOLDERS`, so that
-    `make test-fast` skips them (`make test` runs them); mark `deep` (and `slow`) a minimum-time
-    case at a reduced speed, which only `make test-deep` runs; every `deep` test is `slow` too."""
+    """Mark `slow` every test case parametrised with a minimum-time method or a reduced speed,
+    every test that runs a whole command (the ``cli`` fixture) and every test of
+    :data:`SLOW_FOLDERS`, so that `make test-fast` skips them (`make test` runs them); mark `deep`
+    (and `slow`) a minimum-time case at a reduced speed, which only `make test-deep` runs; every
+    `deep` test is `slow` too."""
     root = Path(__file__).parent
     for item in items:
         values = list(_params(item).values())
         minimum_time = any(isinstance(v, str) and v in SLOW_METHODS for v in values)
         folder = Path(item.path).relative_to(root).parts[0]
-        if minimum_time and any(isinstance(v, float) and v in REDUCED_SPEEDS for v in values):
+        reduced = any(isinstance(v, float) and v in REDUCED_SPEEDS for v in values)
+        if minimum_time and reduced:
             item.add_marker(pytest.mark.deep)
         whole_command = "cli" in getattr(item, "fixturenames", ())
         if (
             folder in SLOW_FOLDERS
             or minimum_time
+            or reduced
             or whole_command
             or item.get_closest_marker("deep")
         ):

@@ -12,5 +12,5 @@ SLOW_FOLDERS = frozenset({"e2e", "fuzz", "cli"})
 fuzz tests (hypothesis through the loaders and the command line) and the command line's own
 (each runs a whole command: configs, a timed cycle, an output)."""
 REDUCED_SPEEDS = (0.25, 0.5)
-"""Speed factors below 1: a minimum-time method's cases at them are `deep` (its cases at full
-speed stay in `make test`)."""
+"""Speed factors below 1: a case at one of them is `slow`, and `deep` for a minimum-time method
+(its cases at full speed stay in `make test`)."""

@@ -189,8 +189,8 @@ def test_every_export_of_a_generated_cell_checks_valid(case, method, seed) -> No
 @pytest.mark.parametrize(
     ("robot", "template", "how", "method"),
     [
-        ("cobra_s350", "grid4x4.yaml", "none", "ruckig"),
-        ("cobra_s350", "grid5x5.yaml", "mirror", "toppra"),
+        pytest.param("cobra_s350", "grid4x4.yaml", "none", "ruckig", marks=pytest.mark.slow),
+        pytest.param("cobra_s350", "grid5x5.yaml", "mirror", "toppra", marks=pytest.mark.slow),
         ("cobra_s600", "tictactoe.yaml", "mirror", "seed"),
     ],
 )

@@ -193,7 +193,14 @@ def _program_seconds(interp: Interpreter, work: Workcell) -> float:
     return total
 
 
-@pytest.mark.parametrize(("speed", "payload"), [(1.0, None), (0.6, None), (1.0, 5.0)])
+@pytest.mark.parametrize(
+    ("speed", "payload"),
+    [
+        (1.0, None),
+        pytest.param(0.6, None, marks=pytest.mark.slow),
+        pytest.param(1.0, 5.0, marks=pytest.mark.slow),
+    ],
+)
 def test_program_runs_the_seed_timing(work, speed, payload):
     """Modelling V+ on the program's own SPEED/ACCEL gives the seed trajectory's duration;
     heavy payload: the motions the seed timing slowed carry their own SPEED/ACCEL."""

@@ -375,6 +375,7 @@ def reference_csv(tmp_path_factory) -> str:
     return text
 
 
+@pytest.mark.slow
 def test_cli_says_once_that_the_store_cannot_be_written(tmp_path, capsys, reference_csv):
     """The store's folder cannot be made (its parent is a file; chmod does not stop root):
     one line at the end, written by the CLI although the legs were timed, and their writes
@@ -442,6 +443,7 @@ def _tamper(root: Path, work, limits) -> list[Path]:
     return [truncated, invalid]
 
 
+@pytest.mark.slow
 def test_cli_says_once_how_many_entries_it_rejected(tmp_path, capsys, work, limits, reference_csv):
     """Two tampered entries: rejected by this process and again by the worker that
     recomputes each, counted once each, in one line; the entries are overwritten (the next

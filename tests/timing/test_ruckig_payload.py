@@ -37,7 +37,10 @@ def _draw_legs(work, limits: LimitSet) -> list[Leg]:
 
 
 @pytest.mark.parametrize("speed", [1.0, pytest.param(0.5, marks=pytest.mark.slow)])
-@pytest.mark.parametrize("payload_kg", [0.02, 2.0, 5.0])
+@pytest.mark.parametrize(
+    "payload_kg",
+    [0.02, pytest.param(2.0, marks=pytest.mark.slow), pytest.param(5.0, marks=pytest.mark.slow)],
+)
 def test_ruckig_never_slower_than_seed_scurve_on_a_draw_leg(work, payload_kg, speed) -> None:
     limits = limit_set(work, speed, payload_kg)
     legs = _draw_legs(work, limits)
