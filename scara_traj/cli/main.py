@@ -39,6 +39,7 @@ SUBCOMMANDS: tuple[str, ...] = (
     "animate",
     "check",
     "layout",
+    "config",
 )
 
 
