@@ -25,7 +25,7 @@ from scara_traj.cli.common import (
     read_moves,
     write_output,
 )
-from scara_traj.cli.latency_bench import add_latency_args, run_latency
+from scara_traj.cli.latency_bench import add_latency_args, method_list, run_latency
 from scara_traj.config import CONFIG_DIR
 from scara_traj.config.cell import circle_name
 from scara_traj.cycle import time_cycle
@@ -38,9 +38,17 @@ from scara_traj.validation import limit_set, validate
 REFERENCE_GAME = CONFIG_DIR / "reference_game.txt"
 
 
-def strategy(method: TimingMethod) -> tuple[str, str]:
-    """The (slot policy, sort order) ``method`` is benchmarked with: the report's choices for
-    a family's baseline, the optimal ones for every other method."""
+PLANS = ("seed", "optimal")
+"""What ``--plan`` takes: every row with the report's slots and order, or every row with the
+optimal ones (one plan for every method: the rows then differ by the timing alone)."""
+
+
+def strategy(method: TimingMethod, plan: str | None = None) -> tuple[str, str]:
+    """The (slot policy, sort order) ``method`` is benchmarked with: ``plan``'s for both when
+    given, else the report's choices for a family's baseline and the optimal ones for every
+    other method."""
+    if plan is not None:
+        return (plan, plan)
     return ("seed", "seed") if method.is_baseline else ("optimal", "optimal")
 
 
@@ -60,6 +68,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="ADDRESS",
         default=None,
         help="time the --all-games legs on this Dask scheduler (tcp://host:8786)",
+    )
+    p.add_argument(
+        "--plan",
+        choices=PLANS,
+        default=None,
+        help="the slots and sort order of every row: seed (the report's) or optimal; default: "
+        "each method's own (seed for the stop-and-go baselines, optimal for the others)",
     )
     p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON")
     add_setup_args(p)
@@ -94,6 +109,41 @@ def _all_games(work, limits, caches, quiet: bool = False, scheduler: str | None 
     }
 
 
+def _print_table(work, limits, moves, rows: dict[str, dict], entries) -> dict[str, float]:
+    """Print the table of ``rows`` (each with its ``ratio_to_seed`` added when ``seed`` is one
+    of them); returns each method's ratio to its family's baseline when that is not ``seed``
+    and was benchmarked too."""
+    base = rows["seed"]["total_s"] if "seed" in rows else None
+    print(
+        f"scara-traj bench: robot {work.robot.name}, cell {work.cell.name}, speed "
+        f"{limits.speed:g}, payload {limits.payload_kg:g} kg"
+    )
+    print(f"game {' '.join(map(str, moves))}; every trajectory densely validated")
+    print(
+        f"{'strategy':12} {'slots/order':17} {'game [s]':>9} {'sort [s]':>9} {'total [s]':>10} "
+        f"{'/seed':>6}  active limits"
+    )
+    for name, r in rows.items():
+        ratio = "-"
+        if base is not None:
+            r["ratio_to_seed"] = r["total_s"] / base
+            ratio = f"{r['ratio_to_seed']:.3f}"
+        print(
+            f"{name:12} {r['policy'] + '/' + r['order']:17} {r['game_s']:9.3f} "
+            f"{r['sort_s']:9.3f} {r['total_s']:10.3f} {ratio:>6}  "
+            f"{', '.join(r['active_limits']) or '-'}"
+        )
+    # Methods measured against a family baseline other than seed (already in the table).
+    family = {
+        m.name: rows[m.name]["total_s"] / rows[m.baseline]["total_s"]
+        for m in entries
+        if not m.is_baseline and m.baseline != "seed" and m.baseline in rows
+    }
+    for name, ratio in family.items():
+        print(f"{name} / {next(m.baseline for m in entries if m.name == name)}: {ratio:.3f}")
+    return family
+
+
 def run(args: argparse.Namespace) -> int:
     args.moves = read_moves(args)
     if args.scheduler is not None:
@@ -112,10 +162,11 @@ def run(args: argparse.Namespace) -> int:
     moves = parse_transcript(text, work.cell.grid_size)
     rows: dict[str, dict] = {}
     caches: dict[str, LegCache] = {}
-    entries = methods()
+    chosen = method_list(args.methods)
+    entries = [m for m in methods() if m.name in chosen]
     store = leg_store(args)
     for entry in entries:
-        name, (policy, order) = entry.name, strategy(entry)
+        name, (policy, order) = entry.name, strategy(entry, args.plan)
         t0 = time.perf_counter()
         cache = LegCache(work, name, limits, store=store)
         if entry.persist:
@@ -140,32 +191,8 @@ def run(args: argparse.Namespace) -> int:
             "game_slots": [j.pick for j in timed.plan.game_jobs],
             "compute_s": time.perf_counter() - t0,
         }
-    base = rows["seed"]["total_s"]
-    print(
-        f"scara-traj bench: robot {work.robot.name}, cell {work.cell.name}, speed "
-        f"{limits.speed:g}, payload {limits.payload_kg:g} kg"
-    )
-    print(f"game {' '.join(map(str, moves))}; every trajectory densely validated")
-    print(
-        f"{'strategy':12} {'slots/order':17} {'game [s]':>9} {'sort [s]':>9} {'total [s]':>10} "
-        f"{'/seed':>6}  active limits"
-    )
-    for name, r in rows.items():
-        r["ratio_to_seed"] = r["total_s"] / base
-        print(
-            f"{name:12} {r['policy'] + '/' + r['order']:17} {r['game_s']:9.3f} "
-            f"{r['sort_s']:9.3f} {r['total_s']:10.3f} {r['ratio_to_seed']:6.3f}  "
-            f"{', '.join(r['active_limits']) or '-'}"
-        )
-    # Methods measured against a family baseline other than seed (already in the table).
-    family = {
-        m.name: rows[m.name]["total_s"] / rows[m.baseline]["total_s"]
-        for m in entries
-        if not m.is_baseline and m.baseline != "seed"
-    }
+    family = _print_table(work, limits, moves, rows, entries)
     baseline_of = {m.name: m.baseline for m in entries}
-    for name, ratio in family.items():
-        print(f"{name} / {baseline_of[name]}: {ratio:.3f}")
     doc = {
         "strategies": rows,
         "robot": work.robot.name,
@@ -173,6 +200,7 @@ def run(args: argparse.Namespace) -> int:
         "speed": limits.speed,
         "payload_kg": limits.payload_kg,
         "moves": [circle_name(m) for m in moves],
+        "plan": args.plan or "own",
     }
     for name, ratio in family.items():
         doc[f"{name}_to_{baseline_of[name]}".replace("-", "_")] = ratio

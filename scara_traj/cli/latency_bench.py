@@ -1,6 +1,6 @@
 """``scara-traj bench --latency``: response latency of the reference game, per timing method.
 
-For every method of the registry (or those of ``--latency-methods``), the mean and worst
+For every method of the registry (or those of ``--methods``), the mean and worst
 latency over the reference game's moves, reactive (the report's: fetch after the input) and
 pre-positioned (ample think time; at 0 s it equals reactive), plus the expected and worst
 case over the free circles at each move; ``--all-games`` adds the distribution over all
@@ -11,6 +11,7 @@ names the next slot before the input.
 from __future__ import annotations
 
 import argparse
+import difflib
 import json
 import sys
 import time
@@ -34,25 +35,36 @@ def add_latency_args(p: argparse.ArgumentParser) -> None:
         "docs/latency.md); with --all-games, over every game",
     )
     p.add_argument(
+        "--methods",
         "--latency-methods",
+        dest="methods",
         default=None,
         metavar="METHOD,METHOD,...",
-        help="timing methods of --latency, comma-separated (default: every registered one)",
+        help="the timing methods to benchmark, comma-separated, in registry order (default: "
+        "every registered one; --latency-methods is its old name)",
     )
 
 
-def _methods(text: str | None) -> list[str]:
+def method_list(text: str | None) -> list[str]:
+    """The registered methods ``--methods`` names, in registry order (all of them for None).
+
+    Raises:
+        UsageError: naming the first unknown method (and the closest known one).
+    """
     known = method_names()
     if text is None:
         return list(known)
     names = [n.strip() for n in text.split(",")]
     bad = [n for n in names if n not in known]
     if bad or not all(names):
+        name = bad[0] if bad else ""
+        close = difflib.get_close_matches(name, known, n=1)
+        hint = f" (did you mean {close[0]}?)" if close else ""
         raise UsageError(
-            f"bench: --latency-methods: unknown method {bad[0] if bad else '(empty)'!r}; "
+            f"bench: --methods: unknown method {name or '(empty)'!r}{hint}; "
             f"known: {', '.join(known)}"
         )
-    return list(dict.fromkeys(names))
+    return [m for m in known if m in names]
 
 
 def _summary(values: list[float]) -> dict[str, float]:
@@ -94,7 +106,7 @@ def run_latency(args: argparse.Namespace, reference: Path) -> int:
     moves = parse_transcript(text, work.cell.grid_size)
     if not moves:
         raise UsageError("bench: --latency needs at least one move")
-    names = _methods(args.latency_methods)
+    names = method_list(args.methods)
     if args.all_games and work.cell.grid_size != 3:
         raise UsageError("bench: --all-games is for the 3x3 grid")
     doc: dict = {

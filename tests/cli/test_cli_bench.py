@@ -144,3 +144,27 @@ def test_optimal_slots_over_all_games(work):
     for moves in ((5, 1, 9, 3, 2, 8, 4, 6, 7), (1, 2, 3, 4, 5, 6, 7)):
         slots = optimise_game_slots(work, moves, cache)
         assert slots.cycle_s <= slots.seed_cycle_s + 1e-12
+
+
+def test_methods_and_plan_narrow_the_bench_to_one_plan(cli, tmp_path) -> None:
+    """``--methods seed,toppra --plan seed`` times those two on the report's slots and order
+    (no minimum-time leg is timed), and toppra's total is the export's duration on that plan."""
+    doc_path = tmp_path / "b.json"
+    code, out, err = cli("bench", "--methods", "toppra,seed", "--plan", "seed", "--json", doc_path)
+    assert code == 0, err
+    doc = json.loads(doc_path.read_text())
+    assert list(doc["strategies"]) == ["seed", "toppra"] and doc["plan"] == "seed"
+    assert all(r["policy"] == r["order"] == "seed" for r in doc["strategies"].values())
+    assert "ocp" not in out + err
+    code, out, err = cli(
+        "export", "--method", "toppra", "--policy", "seed", "--order", "seed",
+        "--moves", " ".join(doc["moves"]).replace("c", ""), "-o", tmp_path / "e.csv",
+    )  # fmt: skip
+    assert code == 0, err
+    duration = float(out.split("toppra both, ")[1].split(" s")[0])
+    assert duration == pytest.approx(doc["strategies"]["toppra"]["total_s"], abs=1e-4)
+
+
+def test_an_unknown_method_is_one_line_with_the_closest_name(cli) -> None:
+    code, out, err = cli("bench", "--methods", "seed,topra")
+    assert code == 2 and err.count("\n") == 1 and "did you mean toppra?" in err and not out
