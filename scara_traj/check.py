@@ -36,6 +36,7 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
+import yaml
 
 from scara_traj.cell import Workcell
 from scara_traj.config import readonly_array
@@ -46,7 +47,7 @@ from scara_traj.trajectory import DOF, Event, Samples, SegmentInfo, Trajectory
 from scara_traj.validation import RATE_HZ, LimitSet, validate_samples
 from scara_traj.validation.rules import JUMP_S, REL_TOL
 
-FORMATS: tuple[str, ...] = ("csv", "json")
+FORMATS: tuple[str, ...] = ("csv", "json", "ros")
 """The file formats :func:`read_trajectory_file` reads."""
 EXTERNAL_METHOD = "unknown"
 """The method named for a file without metadata (made by another tool)."""
@@ -159,11 +160,88 @@ def read_json(text: str, name: str = "<JSON text>") -> SampledFile:
     return SampledFile(name, "json", samples, meta)
 
 
+def _ros_time(name: str, value: Any) -> float:
+    if not (isinstance(value, Mapping) and {"sec", "nanosec"} <= set(value)):
+        raise ExportError(name, f"has a time_from_start that is not {{sec, nanosec}}: {value!r}")
+    sec, nsec = value["sec"], value["nanosec"]
+    if not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in (sec, nsec)):
+        raise ExportError(name, f"has a time_from_start that is not whole numbers >= 0: {value!r}")
+    return sec + nsec * 1e-9
+
+
+def _ros_magnet(name: str, switches: list[tuple[float, bool]], t: np.ndarray) -> np.ndarray:
+    """The magnet state at times ``t`` from its switches (off at the start)."""
+    state = np.zeros(len(t), dtype=bool)
+    for time_s, on in sorted(switches):
+        state = np.where(t >= time_s - 5e-10, on, state)  # times are whole nanoseconds
+    return state
+
+
+def read_ros_yaml(text: str, name: str = "<ROS YAML>") -> SampledFile:
+    """Read a ROS export: a ``trajectory_msgs/JointTrajectory`` YAML with ``magnet_events``
+    (:func:`scara_traj.export.to_ros`) or a ``FollowJointTrajectory`` goal with its ``#
+    magnet:`` lines (:func:`~scara_traj.export.to_ros_goal`); the metadata is ``scara_traj``
+    (a key, or a ``# scara_traj:`` line of the goal).
+
+    Raises:
+        ExportError: naming the file and what is missing or malformed.
+    """
+    try:
+        doc = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+    except yaml.YAMLError as err:
+        raise ExportError(name, f"is not valid YAML ({str(err).splitlines()[0]})") from None
+    except RecursionError:
+        raise ExportError(name, "is not valid YAML (nested too deeply)") from None
+    if not isinstance(doc, dict):
+        raise ExportError(name, "is YAML but not a JointTrajectory (no points)")
+    switches: list[tuple[float, bool]] = []
+    meta: dict[str, Any] = {}
+    if "trajectory" in doc:  # a FollowJointTrajectory goal: its magnet in comment lines
+        for line in text.splitlines():
+            key, _, value = line.removeprefix("# ").partition(": ")
+            if line.startswith("# ") and key in ("magnet", "scara_traj"):
+                try:
+                    item = json.loads(value)
+                except ValueError:
+                    raise ExportError(name, f"has a # {key}: line that is not JSON") from None
+                if key == "magnet":
+                    switches.append((float(item["time_s"]), bool(item["magnet_on"])))
+                else:
+                    meta = dict(item)
+        doc = doc["trajectory"]
+    if not isinstance(doc, dict) or not isinstance(doc.get("points"), list) or not doc["points"]:
+        raise ExportError(name, "is YAML but not a JointTrajectory (no points)")
+    if isinstance(doc.get("scara_traj"), dict):
+        meta = dict(doc["scara_traj"])
+    for ev in doc.get("magnet_events") or []:
+        if not isinstance(ev, dict) or not isinstance(ev.get("magnet_on"), bool):
+            raise ExportError(name, "has a magnet event that is not {time_from_start, magnet_on}")
+        switches.append((_ros_time(name, ev.get("time_from_start")), ev["magnet_on"]))
+    n = len(doc["points"])
+    t = np.array([_ros_time(name, p.get("time_from_start")) for p in doc["points"]])
+    arrays = {
+        key: _json_array(name, {key: [p.get(key) for p in doc["points"]]}, key, (n, DOF))
+        for key in ("positions", "velocities", "accelerations")
+    }
+    samples = Samples(
+        t,
+        arrays["positions"],
+        arrays["velocities"],
+        arrays["accelerations"],
+        np.zeros((n, DOF)),
+        _ros_magnet(name, switches, t),
+    )
+    return SampledFile(name, "ros", samples, meta)
+
+
 def _file_format(path: Path, f: BoundedFile) -> str:
-    """``json`` or ``csv``: by the extension, else JSON when the text starts with ``{`` (after
-    whitespace, within the first :data:`~scara_traj.reading.MAX_LINE_CHARS` bytes)."""
+    """``json``, ``ros`` (``.yaml``/``.yml``) or ``csv``: by the extension, else JSON when the
+    text starts with ``{`` (after whitespace, within the first
+    :data:`~scara_traj.reading.MAX_LINE_CHARS` bytes)."""
     if path.suffix.lower() == ".json":
         return "json"
+    if path.suffix.lower() in (".yaml", ".yml"):
+        return "ros"
     if path.suffix.lower() == ".csv":
         return "csv"
     return "json" if f.head().lstrip().startswith("{") else "csv"
@@ -185,11 +263,12 @@ def read_trajectory_file(path: str | os.PathLike[str]) -> SampledFile:
     name = os.fspath(path)
     p = Path(name)
     with open_bounded(name) as f:
-        if _file_format(p, f) == "json":
+        fmt = _file_format(p, f)
+        if fmt in ("json", "ros"):
             text = f.text()
             if not text.strip():
                 raise ExportError(name, "is empty")
-            return read_json(text, name)
+            return read_json(text, name) if fmt == "json" else read_ros_yaml(text, name)
         samples, meta = read_csv_with_metadata(f)  # "is empty" for blank lines only
     return SampledFile(name, "csv", samples, meta)
 

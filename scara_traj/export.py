@@ -227,19 +227,23 @@ def _dump(doc: Any) -> str:
     return yaml.dump(doc, Dumper=dumper, sort_keys=False)
 
 
-def to_ros(traj: Trajectory, rate_hz: float = 100.0) -> str:
+def to_ros(traj: Trajectory, rate_hz: float = 100.0, meta: Mapping[str, Any] | None = None) -> str:
     """A ``trajectory_msgs/JointTrajectory``-shaped YAML document, plus the magnet events.
 
     ``points`` carry positions, velocities, accelerations and ``time_from_start`` as
     ``{sec, nanosec}``; the last point is at the duration. ``magnet_events`` (not a field of
-    the message: drop it before filling one) lists every switch (:func:`magnet_switches`) as
-    ``{time_from_start, magnet_on, location}``.
+    the message: drop it, and ``scara_traj``, before filling one) lists every switch
+    (:func:`magnet_switches`) as ``{time_from_start, magnet_on, location}``; ``scara_traj``
+    holds ``meta`` (:func:`metadata`: robot, cell, method, limits …) when given, for
+    ``scara-traj check``.
     """
     doc = _trajectory_msg(traj, rate_hz)
     doc["magnet_events"] = [
         {"time_from_start": ros_duration(s.time_s), "magnet_on": s.on, "location": s.location}
         for s in magnet_switches(traj)
     ]
+    if meta:
+        doc["scara_traj"] = {k: v for k, v in meta.items() if k != "events"}
     return _dump(doc)
 
 
@@ -264,6 +268,7 @@ def to_ros_goal(
     goal_position_tolerance: Sequence[float] = GOAL_POSITION_TOLERANCE,
     path_position_tolerance: Sequence[float] = PATH_POSITION_TOLERANCE,
     goal_time_tolerance_s: float = 0.1,
+    meta: Mapping[str, Any] | None = None,
 ) -> str:
     """A ``control_msgs/action/FollowJointTrajectory`` goal as YAML, for
     ``ros2 action send_goal <controller>/follow_joint_trajectory
@@ -308,4 +313,8 @@ def to_ros_goal(
         + "\n"
         for s in magnet_switches(traj)
     ]
+    if meta:  # for scara-traj check: robot, cell, method, limits
+        head.append(
+            f"# scara_traj: {json.dumps({k: v for k, v in meta.items() if k != 'events'})}\n"
+        )
     return "".join(head) + _dump(doc)

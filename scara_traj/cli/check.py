@@ -10,7 +10,9 @@ any is checked with the defaults (docs/errors.md, "Checking a trajectory file").
 from __future__ import annotations
 
 import argparse
+import hashlib
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 from scara_traj.cell import Workcell
@@ -92,18 +94,40 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _config(given: str | None, meta: Mapping[str, Any], key: str, default: str, f: str) -> str:
-    """The config to load: as given, else the bundled one the file's metadata names, else the
-    default."""
+    """The config to load: as given; else the file the export was made with (its
+    ``<key>_file``, when it is still there with the same ``<key>_sha256``); else the bundled one
+    the file's metadata names; else the default."""
     if given is not None:
         return given
+    path, digest = meta.get(f"{key}_file"), meta.get(f"{key}_sha256")
+    if isinstance(path, str) and Path(path).is_file():
+        if not isinstance(digest, str) or _sha256(Path(path)) == digest:
+            return path
+        raise ExportError(
+            f, f"was exported with the {key} {path}, which has changed since: give --{key} FILE"
+        )
     name = meta.get(key)
     if name is None:
         return default
     if not isinstance(name, str) or f"{name}.yaml" not in BUNDLED:
+        where = f" (exported with {path}, which is gone)" if isinstance(path, str) else ""
         raise ExportError(
-            f, f"names {key} {name!r}, which is not a bundled config: give --{key} FILE"
+            f, f"names {key} {name!r}, which is not a bundled config{where}: give --{key} FILE"
         )
-    return config_file(name)
+    bundled = config_file(name)
+    if isinstance(path, str) and isinstance(digest, str) and _sha256(Path(bundled)) != digest:
+        # The file is gone and the bundled config of that name is not what it held.
+        raise ExportError(
+            f, f"was exported with the {key} {path}, which is gone: give --{key} FILE"
+        )
+    return bundled
+
+
+def _sha256(path: Path) -> str:
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return ""
 
 
 def _meta_number(sampled: SampledFile, key: str) -> float | None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import hashlib
 import os
 import re
 import stat
@@ -240,6 +241,22 @@ def speed_value(text: str) -> float:
 def speed_list(text: str) -> list[float]:
     """Parse comma-separated speed factors."""
     return [speed_value(t) for t in text.split(",") if t.strip()] or [1.0]
+
+
+def config_provenance(args: argparse.Namespace) -> dict[str, str]:
+    """Where the robot and the cell of a command came from, for an export's metadata:
+    ``robot_file``/``cell_file`` (absolute paths) and ``robot_sha256``/``cell_sha256`` (of their
+    bytes), so that ``check`` finds the very configs again (docs/errors.md, ``check``)."""
+    out: dict[str, str] = {}
+    for key in ("robot", "cell"):
+        path = Path(getattr(args, key)).resolve()
+        try:
+            data = path.read_bytes()
+        except OSError:  # loaded a moment ago; gone now: no provenance to give
+            continue
+        out[f"{key}_file"] = str(path)
+        out[f"{key}_sha256"] = hashlib.sha256(data).hexdigest()
+    return out
 
 
 def load_work(args: argparse.Namespace) -> Workcell:

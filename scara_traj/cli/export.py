@@ -10,6 +10,7 @@ from scara_traj.cli.common import (
     add_cycle_args,
     add_method_arg,
     add_moves_args,
+    config_provenance,
     cycle_cache,
     load_work,
     rate_value,
@@ -84,6 +85,7 @@ def run(args: argparse.Namespace) -> int:
     traj = timed.part(args.part)
     meta = metadata(traj, work, limits)
     meta.update(moves=[circle_name(m) for m in moves], part=args.part, board=timed.plan.board)
+    meta.update(config_provenance(args))
     fmt = _format(args)
     text = ""
     if fmt == "rosbag":
@@ -93,9 +95,9 @@ def run(args: argparse.Namespace) -> int:
     elif fmt == "json":
         text = to_json(traj, meta, args.rate)
     elif fmt == "ros":
-        text = to_ros(traj, args.rate)
+        text = to_ros(traj, args.rate, meta)
     elif fmt == "ros-goal":
-        text = to_ros_goal(traj, args.rate)
+        text = to_ros_goal(traj, args.rate, meta=meta)
     if fmt != "rosbag":
         write_output(args.output, lambda f: f.write(text))
     print(

@@ -8,6 +8,7 @@ import time
 
 import pytest
 from cli_run import run_cli
+from tiers import SLOW_METHODS
 
 from scara_traj.bench_games import game_distribution
 from scara_traj.cycle import time_cycle
@@ -17,17 +18,24 @@ from scara_traj.validation import limit_set
 pytestmark = pytest.mark.slow  # a bench of every method, cold: about a minute
 
 MOVES = "5 1 9 3 7"
-STRATEGIES = tuple(method_names())
-"""One strategy per registered timing method."""
+STRATEGIES = tuple(m for m in method_names() if m not in SLOW_METHODS)
+"""The strategies of the module's bench run: every registered timing method but the minimum-time
+ones (whose cycles ``test_the_minimum_time_rows_beat_their_warm_starts``, `deep`, benches)."""
+
+
+def _bench(tmp_path_factory, methods):
+    """One ``bench --moves ... --methods ... --json`` run: (exit code, stdout, stderr, JSON)."""
+    path = tmp_path_factory.mktemp("bench") / "b.json"
+    code, out, err = run_cli(
+        "bench", "--moves", MOVES, "--methods", ",".join(methods), "--json", str(path)
+    )
+    doc = json.loads(path.read_text(encoding="utf-8")) if path.exists() else None
+    return code, out, err, doc
 
 
 @pytest.fixture(scope="module")
 def bench(tmp_path_factory):
-    """One ``bench --moves ... --json`` run: (exit code, stdout, stderr, JSON document)."""
-    path = tmp_path_factory.mktemp("bench") / "b.json"
-    code, out, err = run_cli("bench", "--moves", MOVES, "--json", str(path))
-    doc = json.loads(path.read_text(encoding="utf-8")) if path.exists() else None
-    return code, out, err, doc
+    return _bench(tmp_path_factory, STRATEGIES)
 
 
 def test_bench_exit_and_json(bench, work):
@@ -63,8 +71,16 @@ def test_bench_orderings(bench):
     assert s["seed-scurve"]["total_s"] > s["seed"]["total_s"]
     assert s["seed"]["policy"] == s["seed"]["order"] == "seed"
     assert s["toppra"]["policy"] == s["toppra"]["order"] == "optimal"
-    # Never slower than its warm start on a leg, and the slots and sort optimal for its own
-    # leg times: the minimum-time methods beat toppra and ruckig on the whole cycle.
+
+
+@pytest.mark.deep
+def test_the_minimum_time_rows_beat_their_warm_starts(tmp_path_factory):
+    """Never slower than its warm start on a leg, and the slots and sort optimal for its own
+    leg times: the minimum-time methods beat toppra and ruckig on the whole cycle."""
+    code, _, err, doc = _bench(tmp_path_factory, method_names())
+    assert code == 0, err
+    s = doc["strategies"]
+    assert set(s) == set(method_names())
     assert s["ocp"]["total_s"] <= s["toppra"]["total_s"]
     assert s["ocp-jerk"]["total_s"] <= s["ruckig"]["total_s"]
     assert s["ocp"]["total_s"] < s["ocp-jerk"]["total_s"]

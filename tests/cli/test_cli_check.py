@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 import os
 import re
 import subprocess
@@ -722,3 +723,43 @@ def test_the_check_section_is_documented() -> None:
         assert f"`{message}`" in section, message
     for rule in ("at its samples", "consistency", "magnet-position", "magnet-rest"):
         assert rule in section
+
+
+@pytest.mark.parametrize("fmt", ["ros", "ros-goal"])
+@pytest.mark.parametrize(("method", "rate"), [("seed", "100"), ("toppra", "1000")])
+def test_the_ros_exports_are_checked_like_the_csv(cli, tmp_path, fmt, method, rate) -> None:
+    """``check`` reads the ROS YAML and the FollowJointTrajectory goal of an export (their
+    metadata included) and finds them valid as it finds the CSV of the same run."""
+    common = ["--method", method, "--moves", "5 1 9 3 7", "--rate", rate]
+    assert cli("export", *common, "-o", tmp_path / "r.csv").code == 0
+    assert cli("export", *common, "--format", fmt, "-o", tmp_path / "r.yaml").code == 0
+    code, csv_out, _ = cli("check", tmp_path / "r.csv")
+    assert code == 0
+    code, out, err = cli("check", tmp_path / "r.yaml")
+    assert code == 0, out + err
+    assert out.splitlines()[-1] == csv_out.splitlines()[-1]  # the same verdict, samples, method
+
+
+def test_a_ros_file_that_is_not_a_trajectory_is_one_line(cli, tmp_path) -> None:
+    for text in ("points: []\n", "[1, 2]\n", "a: [\n", "points:\n- {positions: [0, 0, 0, 0]}\n"):
+        (tmp_path / "bad.yaml").write_text(text)
+        code, out, err = cli("check", tmp_path / "bad.yaml")
+        assert code == 2 and err.count("\n") == 1 and "bad.yaml" in err, (text, err)
+
+
+def test_a_turned_custom_cell_is_found_without_cell(cli, tmp_path) -> None:
+    """The export records the cell's file and hash: ``check`` finds a 15°-turned cell itself,
+    and refuses (one line, exit 2) when that file changed or is gone rather than guess."""
+    cell = tmp_path / "turned.yaml"
+    assert cli("config", "write", "tictactoe", "-o", cell).code == 0
+    cell.write_text(cell.read_text().replace("yaw_rad: 0.0}", f"yaw_rad: {math.radians(15)}}}"))
+    moves = ["--moves", "5 1 9 3 7", "--method", "toppra"]
+    assert cli("export", *moves, "--cell", cell, "-o", tmp_path / "t.csv").code == 0
+    code, out, err = cli("check", tmp_path / "t.csv")
+    assert code == 0 and out.startswith("valid: "), out + err
+    cell.write_text(cell.read_text().replace("yaw_rad: 0.26", "yaw_rad: 0.3"))
+    code, out, err = cli("check", tmp_path / "t.csv")
+    assert code == 2 and "has changed since: give --cell FILE" in err and err.count("\n") == 1
+    cell.unlink()
+    code, out, err = cli("check", tmp_path / "t.csv")
+    assert code == 2 and "which is gone: give --cell FILE" in err and not out

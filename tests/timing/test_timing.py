@@ -345,7 +345,7 @@ MAGNET_EDGE_BUG = (
 
 @pytest.mark.parametrize(
     "method",
-    method_names(),
+    [pytest.param(m, marks=pytest.mark.deep if m in SLOW_METHODS else ()) for m in method_names()],
 )
 def test_heavy_payload_cycle_valid_and_slower(work, timings, plans, names, method) -> None:
     limits = timings.limits(1.0, HEAVY_KG)
