@@ -7,9 +7,11 @@ games just finished), and the CLI or a benchmark script hands it the ``update`` 
 when stderr is a file or a pipe (a log, CI), at most :data:`PLAIN_LINES` lines per task, each
 ending in a newline and none joined by carriage returns::
 
-    all games: 10 % (153101/1531008)
+    all games: 10 % (153101/1531008), 00:03 elapsed, about 00:27 left
     ...
-    all games: 100 % (1531008/1531008)
+    all games: 100 % (1531008/1531008), 00:30 elapsed
+
+(the elapsed time and the estimate are tqdm's own format, :data:`TIMING` matches them).
 
 A disabled progress (``scara-traj --quiet``, or ``enabled=False``) writes nothing.
 
@@ -26,7 +28,9 @@ lines (:meth:`Report.lines`). The CLI clears the reports when a command starts
 from __future__ import annotations
 
 import importlib
+import re
 import sys
+import time
 from collections.abc import Iterable, Iterator
 from typing import IO, Any, Protocol, TypeVar
 
@@ -34,6 +38,8 @@ T = TypeVar("T")
 
 PLAIN_LINES = 10
 """Most lines a task writes when its stream is not a terminal (one per tenth of the work)."""
+TIMING = re.compile(r", [0-9:]+ elapsed(, about [0-9:]+ left)?$")
+"""The end of a plain line: the time since the task began, and an estimate of what is left."""
 
 
 def _is_tty(stream: IO[str]) -> bool:
@@ -74,6 +80,7 @@ class Progress:
         self._lines = max(1, int(lines))
         self._written = 0  # plain lines written
         self._closed = False
+        self._t0 = time.monotonic()
         self._bar = None
         if self.enabled and _is_tty(self._stream):
             from tqdm import tqdm
@@ -111,11 +118,18 @@ class Progress:
             self._line()
 
     def _line(self) -> None:
+        from tqdm import tqdm
+
+        elapsed = time.monotonic() - self._t0
+        when = f", {tqdm.format_interval(elapsed)} elapsed"
         if self.total:
             pct = 100 * min(self.done, self.total) // self.total
-            text = f"{self.desc}: {pct} % ({self.done}/{self.total})"
+            text = f"{self.desc}: {pct} % ({self.done}/{self.total}){when}"
+            if 0 < self.done < self.total:
+                left = elapsed * (self.total - self.done) / self.done
+                text += f", about {tqdm.format_interval(left)} left"
         else:
-            text = f"{self.desc}: done ({self.done})"
+            text = f"{self.desc}: done ({self.done}){when}"
         self._stream.write(text + "\n")
         self._stream.flush()
 

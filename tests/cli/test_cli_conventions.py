@@ -16,7 +16,7 @@ from scara_traj.bench_games import GAMES, game_distribution
 from scara_traj.cell import location_table
 from scara_traj.cli import HelpFormatter, build_parser, version
 from scara_traj.cli.common import DEFAULT_ORDER
-from scara_traj.progress import PLAIN_LINES, Progress, progress
+from scara_traj.progress import PLAIN_LINES, TIMING, Progress, progress
 from scara_traj.reading import read_csv
 from scara_traj.timing import LegCache
 from scara_traj.timing.fill import fill_cache
@@ -307,9 +307,13 @@ def test_info_json_to_a_file(cli, tmp_path):
 
 
 def _plain(text: str) -> list[str]:
+    """The plain progress lines of ``text``, each without its elapsed time and estimate
+    (checked there, volatile)."""
     assert "\r" not in text
     assert text == "" or text.endswith("\n")
-    return text.splitlines()
+    lines = text.splitlines()
+    assert all(TIMING.search(line) for line in lines), lines
+    return [TIMING.sub("", line) for line in lines]
 
 
 def test_progress_plain_lines_when_not_a_terminal():

@@ -9,6 +9,7 @@ from PIL import Image
 
 from scara_traj import plotting
 from scara_traj.errors import InvalidMoveError
+from scara_traj.progress import TIMING
 
 MOVES = "5 1 9 3 7"
 PLOT = ["plot", "--method", "seed", "--moves", MOVES, "--dpi", "30"]
@@ -35,7 +36,9 @@ def test_plot_png_has_the_figure_size(tmp_path, cli, kind, extra):
     assert code == 0, err
     # Only the speed sweep reports progress: plain lines on a stderr that is not a terminal.
     progress = [f"sort speed sweep: {p} % ({n}/2)" for p, n in ((50, 1), (100, 2))]
-    assert err.splitlines() == (progress if kind == "speed" else [])
+    assert [TIMING.sub("", line) for line in err.splitlines()] == (
+        progress if kind == "speed" else []
+    )
     assert out.startswith(f"wrote {out_file} ({kind}, png)")
     w, h = SIZES[kind]
     with Image.open(out_file) as im:
