@@ -109,11 +109,7 @@ def _all_games(work, limits, caches, quiet: bool = False, scheduler: str | None 
     }
 
 
-def _print_table(work, limits, moves, rows: dict[str, dict], entries) -> dict[str, float]:
-    """Print the table of ``rows`` (each with its ``ratio_to_seed`` added when ``seed`` is one
-    of them); returns each method's ratio to its family's baseline when that is not ``seed``
-    and was benchmarked too."""
-    base = rows["seed"]["total_s"] if "seed" in rows else None
+def _print_header(work, limits, moves) -> None:
     print(
         f"scara-traj bench: robot {work.robot.name}, cell {work.cell.name}, speed "
         f"{limits.speed:g}, payload {limits.payload_kg:g} kg"
@@ -121,19 +117,29 @@ def _print_table(work, limits, moves, rows: dict[str, dict], entries) -> dict[st
     print(f"game {' '.join(map(str, moves))}; every trajectory densely validated")
     print(
         f"{'strategy':12} {'slots/order':17} {'game [s]':>9} {'sort [s]':>9} {'total [s]':>10} "
-        f"{'/seed':>6}  active limits"
+        f"{'/seed':>6}  active limits",
+        flush=True,
     )
-    for name, r in rows.items():
-        ratio = "-"
-        if base is not None:
-            r["ratio_to_seed"] = r["total_s"] / base
-            ratio = f"{r['ratio_to_seed']:.3f}"
-        print(
-            f"{name:12} {r['policy'] + '/' + r['order']:17} {r['game_s']:9.3f} "
-            f"{r['sort_s']:9.3f} {r['total_s']:10.3f} {ratio:>6}  "
-            f"{', '.join(r['active_limits']) or '-'}"
-        )
-    # Methods measured against a family baseline other than seed (already in the table).
+
+
+def _print_row(name: str, r: dict, rows: dict[str, dict]) -> None:
+    """Print one row as soon as it is timed (the fast methods' rows come first), with its
+    ``ratio_to_seed`` added when ``seed`` was benchmarked (it is first in registry order)."""
+    ratio = "-"
+    if "seed" in rows:
+        r["ratio_to_seed"] = r["total_s"] / rows["seed"]["total_s"]
+        ratio = f"{r['ratio_to_seed']:.3f}"
+    print(
+        f"{name:12} {r['policy'] + '/' + r['order']:17} {r['game_s']:9.3f} "
+        f"{r['sort_s']:9.3f} {r['total_s']:10.3f} {ratio:>6}  "
+        f"{', '.join(r['active_limits']) or '-'}",
+        flush=True,
+    )
+
+
+def _family_ratios(rows: dict[str, dict], entries) -> dict[str, float]:
+    """Each method's ratio to its family's baseline when that is not ``seed`` and was
+    benchmarked too, printed."""
     family = {
         m.name: rows[m.name]["total_s"] / rows[m.baseline]["total_s"]
         for m in entries
@@ -165,6 +171,7 @@ def run(args: argparse.Namespace) -> int:
     chosen = method_list(args.methods)
     entries = [m for m in methods() if m.name in chosen]
     store = leg_store(args)
+    _print_header(work, limits, moves)
     for entry in entries:
         name, (policy, order) = entry.name, strategy(entry, args.plan)
         t0 = time.perf_counter()
@@ -191,7 +198,8 @@ def run(args: argparse.Namespace) -> int:
             "game_slots": [j.pick for j in timed.plan.game_jobs],
             "compute_s": time.perf_counter() - t0,
         }
-    family = _print_table(work, limits, moves, rows, entries)
+        _print_row(name, rows[name], rows)
+    family = _family_ratios(rows, entries)
     baseline_of = {m.name: m.baseline for m in entries}
     doc = {
         "strategies": rows,
