@@ -97,20 +97,21 @@ def add_motion_args(p: argparse.ArgumentParser, speeds: bool = False) -> None:
 
 
 def add_cache_args(p: argparse.ArgumentParser) -> None:
-    """``--cache DIR`` and ``--no-cache``: where the persistent leg store of the slow methods
-    (``ocp``, ``ocp-jerk``) lives, or none (:mod:`scara_traj.timing.store`)."""
+    """``--cache DIR`` and ``--no-cache``: where the persistent leg store of the methods that
+    persist lives, or none (:mod:`scara_traj.timing.store`)."""
     group = p.add_mutually_exclusive_group()
     group.add_argument(
         "--cache",
         default=None,
         metavar="DIR",
-        help="folder of the persistent leg cache of the ocp methods (default: "
-        "$SCARA_TRAJ_CACHE, else the user's cache folder, ~/.cache/scara-traj)",
+        help="folder of the persistent leg store of the methods that persist (toppra, ruckig, "
+        "ocp, ocp-jerk; default: $SCARA_TRAJ_CACHE, else the user's cache folder, "
+        "~/.cache/scara-traj; see scara-traj cache)",
     )
     group.add_argument(
         "--no-cache",
         action="store_true",
-        help="neither read nor write the persistent leg cache (solve every leg again)",
+        help="neither read nor write the persistent leg store (time every leg again)",
     )
 
 

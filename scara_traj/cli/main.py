@@ -40,6 +40,7 @@ SUBCOMMANDS: tuple[str, ...] = (
     "check",
     "layout",
     "config",
+    "cache",
 )
 
 

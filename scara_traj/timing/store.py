@@ -38,11 +38,13 @@ pieces of its :class:`~scara_traj.timing.paths.LegPath`. A trajectory with any o
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import hashlib
 import json
 import os
+import re
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -236,6 +238,27 @@ def _matches_leg(traj: Trajectory, leg: Leg, method: str) -> bool:
     )
 
 
+_HEX = re.compile(r"[0-9a-f]{2}")
+_KEY = re.compile(r"[0-9a-f]{64}")
+
+
+@dataclass(frozen=True)
+class StoreSummary:
+    """What a leg store holds.
+
+    Attributes:
+        root: Its folder.
+        entries: How many entries.
+        size_bytes: Their size on disk [bytes].
+        by_method: Entries per timing method.
+    """
+
+    root: Path
+    entries: int
+    size_bytes: int
+    by_method: Mapping[str, int]
+
+
 @dataclass
 class LegStore:
     """Timed legs on disk, one file per leg (see the module's description).
@@ -279,6 +302,47 @@ class LegStore:
             known = (work, limits, _dumps(context_material(work, limits, method)))
             self._contexts[ident] = known
         return _key(known[2], leg)
+
+    def entry_files(self) -> list[Path]:
+        """The files of the store's entries (``<root>/<2 hex>/<64 hex>.json``), nothing else."""
+        if not self.root.is_dir():
+            return []
+        return sorted(
+            f
+            for f in self.root.glob("??/*.json")
+            if _HEX.fullmatch(f.parent.name) and _KEY.fullmatch(f.stem) and f.is_file()
+        )
+
+    def summary(self) -> StoreSummary:
+        """How many entries the store holds, their size and their methods (from the headers;
+        ``?`` for an entry whose header cannot be read)."""
+        by_method: dict[str, int] = {}
+        size = 0
+        files = self.entry_files()
+        for f in files:
+            try:
+                size += f.stat().st_size
+                with open(f, "rb") as fh:
+                    method = json.loads(fh.readline(4096)).get("method", "?")
+            except (OSError, ValueError, AttributeError):
+                method = "?"
+            key = method if isinstance(method, str) else "?"
+            by_method[key] = by_method.get(key, 0) + 1
+        return StoreSummary(self.root, len(files), size, dict(sorted(by_method.items())))
+
+    def clear(self) -> StoreSummary:
+        """Remove every entry (and the folders they leave empty); what was removed. Files
+        that are not entries are left where they are."""
+        gone = self.summary()
+        for f in self.entry_files():
+            with contextlib.suppress(FileNotFoundError):
+                f.unlink()
+        if self.root.is_dir():
+            for folder in self.root.iterdir():
+                if folder.is_dir() and _HEX.fullmatch(folder.name):
+                    with contextlib.suppress(OSError):
+                        folder.rmdir()  # only when empty
+        return gone
 
     def load(self, leg: Leg, work: Workcell, limits: LimitSet, method: str) -> Trajectory | None:
         """The stored timing of ``leg``, checked and densely validated; None if there is none
@@ -397,6 +461,7 @@ __all__ = [
     "FORMAT",
     "LegStore",
     "SOURCES",
+    "StoreSummary",
     "default_root",
     "context_material",
     "key_material",

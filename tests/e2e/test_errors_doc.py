@@ -301,7 +301,7 @@ CASES: dict[str, Callable[[Path], list[str]]] = {
     # ---- command line and output files
     "the following arguments are required: COMMAND": argv(),
     "argument COMMAND: invalid choice: 'fly' (choose from 'info', 'urdf', 'play', 'export', "
-    "'sort', 'bench', 'plot', 'animate', 'check', 'layout', 'config')": argv("fly"),
+    "'sort', 'bench', 'plot', 'animate', 'check', 'layout', 'config', 'cache')": argv("fly"),
     "unrecognized arguments: --verbose": argv("info", "--verbose"),
     "export: the following arguments are required: -o/--output": argv("export", "--moves", "5"),
     "play: argument --policy: invalid choice: 'optimal' (choose from 'seed')": argv(

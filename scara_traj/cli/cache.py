@@ -1,0 +1,125 @@
+"""``scara-traj cache``: the persistent leg store — where it is, what it holds, empty it, fill it.
+
+``cache info`` prints the store's folder, its entries and their size per timing method;
+``cache clear`` removes every entry (nothing else in the folder); ``cache prefill`` times into it
+every leg ``bench`` asks for (the reference game, or ``--moves``) for the methods that persist
+(``--methods``), in worker processes, so that the first ``bench`` or ``export`` is quick.
+``--cache DIR`` names another store than the default (``$SCARA_TRAJ_CACHE``, else the user's
+cache folder).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from scara_traj.cli.args import QUIET_HELP
+from scara_traj.cli.common import (
+    add_motion_args,
+    add_moves_args,
+    add_setup_args,
+    load_work,
+    read_moves,
+)
+from scara_traj.cli.latency_bench import method_list
+from scara_traj.errors import UsageError
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("cache", help="show, clear or fill the persistent leg store")
+    actions = p.add_subparsers(dest="action", metavar="ACTION", required=True)
+    for name, text in (
+        ("info", "where the store is, its entries and their size per method"),
+        ("clear", "remove every entry of the store"),
+        ("prefill", "time into the store every leg bench asks for"),
+    ):
+        a = actions.add_parser(name, help=text)
+        if name != "prefill":
+            a.add_argument(
+                "--cache",
+                default=None,
+                metavar="DIR",
+                help="the store's folder (default: $SCARA_TRAJ_CACHE, else the user's cache "
+                "folder, ~/.cache/scara-traj)",
+            )
+        else:  # --cache comes with the motion arguments
+            add_moves_args(a, help="transcript (default: bench's reference game)")
+            a.add_argument(
+                "--methods",
+                default=None,
+                metavar="METHOD,METHOD,...",
+                help="timing methods to fill (default: every method that persists)",
+            )
+            add_setup_args(a)
+            add_motion_args(a)
+    for a in actions.choices.values():  # -q after the action too (main adds it to p)
+        a.add_argument(
+            "-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help=QUIET_HELP
+        )
+    p.set_defaults(run=run)
+
+
+def _store(args: argparse.Namespace):  # noqa: ANN202 - a LegStore
+    from scara_traj.timing import LegStore
+
+    return LegStore(Path(args.cache)) if args.cache is not None else LegStore.default()
+
+
+def _megabytes(size_bytes: int) -> str:
+    return f"{size_bytes / 1e6:.1f} MB"
+
+
+def _prefill(args: argparse.Namespace, store) -> int:  # noqa: ANN001 - a LegStore
+    from scara_traj.cli.bench import REFERENCE_GAME, strategy
+    from scara_traj.cycle_legs import cycle_legs
+    from scara_traj.game import parse_transcript
+    from scara_traj.progress import Progress
+    from scara_traj.timing import LegCache, fill_caches, get_method
+    from scara_traj.validation import limit_set
+
+    if args.no_cache:
+        raise UsageError("cache prefill: --no-cache leaves nothing to fill")
+    names = method_list(args.methods)
+    chosen = [get_method(n) for n in names if get_method(n).persist]
+    if not chosen:
+        raise UsageError(f"cache prefill: none of {', '.join(names)} persists its legs")
+    work = load_work(args)
+    limits = limit_set(work, args.speed, args.payload)
+    text = read_moves(args)
+    moves = parse_transcript(text if text is not None else REFERENCE_GAME.read_text(), 3)
+    jobs = []
+    for m in chosen:
+        policy, order = strategy(m)
+        legs = cycle_legs(work, moves, limits, policy, order)
+        jobs.append((LegCache(work, m.name, limits, store=store), legs))
+    with Progress(0, "leg store", not getattr(args, "quiet", False), sys.stderr) as bar:
+        timed = fill_caches(jobs, progress=bar)
+    total = sum(len(legs) for _, legs in jobs)
+    print(
+        f"leg store {store.root}: {total} legs of {', '.join(m.name for m in chosen)}, "
+        f"{timed} timed now, {total - timed} there already"
+    )
+    return 0
+
+
+def run(args: argparse.Namespace) -> int:
+    store = _store(args)
+    if args.action == "prefill":
+        return _prefill(args, store)
+    if args.action == "clear":
+        gone = store.clear()
+        size = _megabytes(gone.size_bytes)
+        print(f"leg store {store.root}: removed {gone.entries} entries ({size})")
+        return 0
+    info = store.summary()
+    if not store.root.exists():
+        print(f"leg store {store.root}: empty (not created yet)")
+        return 0
+    methods = ", ".join(f"{m} {n}" for m, n in info.by_method.items()) or "none"
+    print(f"leg store {store.root}: {info.entries} entries, {_megabytes(info.size_bytes)}")
+    print(f"entries per method: {methods}")
+    return 0
+
+
+__all__ = ["add_parser", "run"]

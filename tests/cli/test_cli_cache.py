@@ -1,0 +1,43 @@
+"""``scara-traj cache``: the leg store shown, filled and emptied."""
+
+from __future__ import annotations
+
+import re
+
+
+def _entries(out: str) -> int:
+    return int(re.search(r": (\d+) entries", out).group(1))
+
+
+def test_info_of_a_store_not_made_yet(cli, tmp_path) -> None:
+    code, out, _ = cli("cache", "info", "--cache", tmp_path / "none")
+    assert code == 0 and "empty (not created yet)" in out
+
+
+def test_prefill_fills_once_info_counts_and_clear_removes_only_entries(cli, tmp_path) -> None:
+    store = tmp_path / "store"
+    fill = ["cache", "prefill", "--cache", store, "--methods", "toppra,ruckig", "--moves", "5 1"]
+    code, out, err = cli(*fill)
+    assert code == 0, err
+    n = int(re.search(r": (\d+) legs of toppra, ruckig, (\d+) timed now", out).group(1))
+    assert re.search(rf": {n} legs of toppra, ruckig, {n} timed now, 0 there already", out)
+    code, out, _ = cli("cache", "info", "--cache", store)
+    assert code == 0 and _entries(out) == n
+    assert f"ruckig {n // 2}, toppra {n // 2}" in out
+    code, out, _ = cli(*fill)  # a second fill finds every leg
+    assert code == 0 and f"0 timed now, {n} there already" in out
+    (store / "notes.txt").write_text("mine")
+    code, out, _ = cli("cache", "clear", "--cache", store)
+    assert code == 0 and f"removed {n} entries" in out
+    assert [p.name for p in store.iterdir()] == ["notes.txt"]  # only entries are removed
+    assert _entries(cli("cache", "info", "--cache", store).out) == 0
+
+
+def test_prefill_refusals_are_one_line(cli, tmp_path) -> None:
+    for argv, text in (
+        (["--methods", "seed"], "persists"),
+        (["--no-cache"], "nothing to fill"),
+        (["--methods", "ocpp"], "did you mean ocp?"),
+    ):
+        code, out, err = cli("cache", "prefill", *argv)
+        assert code == 2 and err.count("\n") == 1 and text in err, (argv, err)
