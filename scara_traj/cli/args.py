@@ -44,7 +44,8 @@ def _default_text(value: object) -> str:
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
     """``--help`` with every default: ``(default: X)`` after each option's help, unless the
-    help already tells its default (``default``), or there is none (None, off)."""
+    help already tells its default (``default``), or there is none (None, off, or a flag such
+    as ``--no-preposition``, whose default is not to give it)."""
 
     def _get_help_string(self, action: argparse.Action) -> str:
         text = action.help or ""
@@ -54,6 +55,7 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
             or default is False
             or default is argparse.SUPPRESS
             or not action.option_strings
+            or action.nargs == 0  # a flag: given or not (store_true, store_false, counts)
             or "default" in text.lower()
         ):
             return text

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 
 from scara_traj.cli.common import (
     add_cycle_args,
@@ -12,6 +13,7 @@ from scara_traj.cli.common import (
     add_moves_args,
     config_provenance,
     cycle_cache,
+    given,
     load_work,
     rate_value,
     read_moves,
@@ -56,12 +58,30 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
+NOT_EXPORTS = {
+    "png": "an image (scara-traj plot)",
+    "svg": "an image (scara-traj plot)",
+    "pdf": "a document",
+    "jpg": "an image",
+    "jpeg": "an image",
+    "gif": "an animation (scara-traj animate)",
+    "urdf": "a robot model (scara-traj urdf)",
+    "html": "a web page",
+}
+"""Extensions ``-o`` refuses without ``--format`` (they were written as CSV): what they are."""
+
+
 def _format(args: argparse.Namespace) -> str:
     if args.format:
         return args.format
     if args.output.endswith(("/", os.sep)):
         return "rosbag"
     ext = args.output.rsplit(".", 1)[-1].lower() if "." in args.output else ""
+    if ext in NOT_EXPORTS:
+        raise UsageError(
+            f"export: -o {args.output}: .{ext} is {NOT_EXPORTS[ext]}, not an export (CSV, JSON, "
+            "ROS YAML, V+ or a rosbag folder/): give another name or --format"
+        )
     return {"json": "json", "yaml": "ros", "yml": "ros", "v2": "vplus", "pg": "vplus"}.get(
         ext, "csv"
     )
@@ -134,8 +154,8 @@ def _run_vplus(args: argparse.Namespace, work, limits) -> int:
     write_output(args.output, lambda f: f.write(prog.text))
     print(f"wrote {args.output} (vplus): {prog.family} {what}")
     note = prog.note(args.order)
-    if note:
-        print(note)
+    if note and given(args, "method") and not getattr(args, "quiet", False):
+        print(note, file=sys.stderr)  # a note on what was asked: stderr, as every note
     return 0
 
 

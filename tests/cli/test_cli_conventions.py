@@ -59,7 +59,8 @@ def test_help_shows_every_default_once(name):
             continue
         text = _help_of(parser, action)
         d = action.default
-        if d is not None and d is not False and d is not argparse.SUPPRESS:
+        flag = action.nargs == 0  # given or not: no default to show
+        if d is not None and d is not False and d is not argparse.SUPPRESS and not flag:
             assert "default" in text, (name, action.option_strings, text)
         assert text.count("(default") <= 1, (name, action.option_strings, text)
 
@@ -216,9 +217,10 @@ def test_sort_json_names_circles(cli, tmp_path):
 @pytest.mark.slow
 def test_bench_json_names_circles(cli, tmp_path):
     path = tmp_path / "b.json"
-    assert cli("bench", "--moves", "5 1 9", "--json", str(path)).code == 0
+    methods = "seed,toppra"  # one baseline and one optimised: the circles are named alike
+    assert cli("bench", "--moves", "5 1 9", "--methods", methods, "--json", str(path)).code == 0
     doc = json.loads(path.read_text())
-    assert doc["moves"] == ["c5", "c1", "c9"]
+    assert doc["moves"] == ["c5", "c1", "c9"] and list(doc["strategies"]) == ["seed", "toppra"]
     for row in doc["strategies"].values():
         assert all(CIRCLE.fullmatch(c) for c in row["sort_order"])
 
@@ -400,3 +402,13 @@ def test_prefill_reports_the_legs_it_times(work):
     with Progress(0, "toppra legs", stream=again) as bar:
         assert fill_cache(cache, legs, workers=1, progress=bar) == 0
     assert again.getvalue() == ""
+
+
+def test_no_flag_help_shows_a_default() -> None:
+    """A flag is given or not: its help says no ``(default: True)`` (``--no-preposition``
+    said so, as if it were on by default)."""
+    for name, parser in _subparsers().items():
+        for action in parser._actions:
+            if action.option_strings and action.nargs == 0:
+                help_text = parser.formatter_class("x")._get_help_string(action)
+                assert not re.search(r"\(default: (True|False)\)", help_text), (name, help_text)

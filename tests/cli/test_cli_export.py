@@ -95,6 +95,17 @@ def _check_format(path, fmt: str) -> None:
         assert text.count("SIGNAL 97") == 2 * 5  # game picks 5 pawns, the sort 5 back
 
 
+@pytest.mark.parametrize("name", ["x.png", "x.SVG", "x.gif", "x.urdf"])
+def test_an_image_or_model_name_is_refused_without_format(tmp_path, cli, name):
+    """``-o x.png`` was written as CSV without a word; now refused in one line, nothing written
+    (``--format csv`` still writes CSV under any name)."""
+    code, out, err = cli(*BASE, "-o", tmp_path / name)
+    assert code == 2 and not out and err.count("\n") == 1 and "not an export" in err
+    assert list(tmp_path.iterdir()) == []
+    code, out, err = cli(*BASE, "--format", "csv", "-o", tmp_path / name)
+    assert code == 0 and "(csv)" in out, err
+
+
 # Formats are exported at 20 Hz: PyYAML takes seconds for a 1 kHz cycle.
 @pytest.mark.parametrize(
     ("name", "fmt"),

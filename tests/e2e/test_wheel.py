@@ -116,7 +116,7 @@ def test_info_from_another_folder(venv: Path, tmp_path: Path) -> None:
 
 def test_bench_from_another_folder(venv: Path, tmp_path: Path) -> None:
     exe = str(venv / "bin" / "scara-traj")
-    done = _run([exe, "bench", "--moves", "5 1 9 3 7"], tmp_path)
+    done = _run([exe, "bench", "--moves", "5 1 9 3 7", "--methods", "seed,toppra"], tmp_path)
     assert done.returncode == 0, done.stderr
     assert "game 5 1 9 3 7" in done.stdout
     assert {"seed", "toppra"} <= {line.split()[0] for line in done.stdout.splitlines() if line}

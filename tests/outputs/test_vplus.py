@@ -388,15 +388,21 @@ def test_cli_prints_the_programs_duration_and_one_note(tmp_path, cli, work):
     path = tmp_path / "g.v2"
     code, out, err = cli("export", "--method", "ruckig", "--moves", "5 1 9 3 7", "-o", str(path))
     assert code == 0, err
-    lines = out.splitlines()
-    assert len(lines) == 2 and lines[1].startswith("note: ruckig's profile cannot be expressed")
+    lines, notes = out.splitlines(), err.splitlines()  # the note goes to stderr
+    assert len(lines) == 1 and len(notes) == 1
+    assert notes[0].startswith("note: ruckig's profile cannot be expressed")
     from scara_traj.cli.common import DEFAULT_ORDER  # the CLI's --order default
 
     want = cycle_program(work, MOVES, "ruckig", limit_set(work), order=DEFAULT_ORDER).duration_s
-    assert f"{want:.4f} s" in lines[0] and f"{want:.3f} s" in lines[1]
+    assert f"{want:.4f} s" in lines[0] and f"{want:.3f} s" in notes[0]
     assert path.read_text().count(".PROGRAM") == 2
-    code, out, _ = cli("export", "--method", "seed", "--moves", "5 1 9 3 7", "-o", str(path))
-    assert code == 0 and "note:" not in out
+    code, out, err = cli("export", "--method", "seed", "--moves", "5 1 9 3 7", "-o", str(path))
+    assert code == 0 and "note:" not in out + err
+    # Not asked for a method (the default, toppra) or -q: no note.
+    code, out, err = cli("export", "--moves", "5 1 9 3 7", "-o", str(path))
+    assert code == 0 and "note:" not in out + err
+    code, out, err = cli("export", "--method", "ruckig", "--moves", "5 1 9", "-o", str(path), "-q")
+    assert code == 0 and "note:" not in out + err
 
 
 @pytest.mark.parametrize(
