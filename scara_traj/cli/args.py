@@ -4,6 +4,8 @@ default in ``--help``, and which options the command line gave (:func:`given`)."
 from __future__ import annotations
 
 import argparse
+import difflib
+import sys
 
 from scara_traj.errors import UsageError
 
@@ -81,4 +83,32 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # type: ignore[override]
         sub = self.prog.removeprefix("scara-traj").strip()
+        if message.startswith("unrecognized arguments: "):
+            message += self._did_you_mean(message.removeprefix("unrecognized arguments: "))
         raise UsageError(f"{sub}: {message}" if sub else message)
+
+    def parse_known_args(self, args=None, namespace=None):  # type: ignore[no-untyped-def]
+        self._argv = list(sys.argv[1:] if args is None else args)
+        return super().parse_known_args(args, namespace)
+
+    def _command_parser(self) -> argparse.ArgumentParser:
+        """The parser of the subcommand (and action) the command line names, else this one."""
+        parser: argparse.ArgumentParser = self
+        for word in getattr(self, "_argv", []):
+            subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+            if subs and word in subs[0].choices:
+                parser = subs[0].choices[word]
+        return parser
+
+    def _did_you_mean(self, unknown: str) -> str:
+        """`` (did you mean --method?)`` for the first unknown option close to one of the
+        subcommand's own."""
+        parser = self._command_parser()
+        known = sorted({s for a in parser._actions for s in a.option_strings if s[:2] == "--"})
+        for word in unknown.split():
+            name = word.split("=", 1)[0]
+            if name.startswith("--"):
+                close = difflib.get_close_matches(name, known, n=1, cutoff=0.75)
+                if close:
+                    return f" (did you mean {close[0]}?)"
+        return ""

@@ -412,3 +412,25 @@ def test_no_flag_help_shows_a_default() -> None:
             if action.option_strings and action.nargs == 0:
                 help_text = parser.formatter_class("x")._get_help_string(action)
                 assert not re.search(r"\(default: (True|False)\)", help_text), (name, help_text)
+
+
+@pytest.mark.parametrize(
+    ("argv", "hint"),
+    [
+        (["export", "--methd", "ruckig", "--moves", "5", "-o", "x.csv"], "--method"),
+        (["sort", "--speeds", "0.5", "--board", "XXXOO...."], "--speed"),
+        (["cache", "prefill", "--methds", "toppra"], "--methods"),
+        (["--quite", "info"], "--quiet"),
+    ],
+)
+def test_an_unknown_option_says_the_closest_of_its_command(cli, tmp_path, monkeypatch, argv, hint):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = cli(*argv)
+    assert code == 2 and not out and err.count("\n") == 1
+    assert err.rstrip().endswith(f"(did you mean {hint}?)"), err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_unknown_option_far_from_any_says_no_more(cli) -> None:
+    code, _, err = cli("info", "--zzzzzz")
+    assert code == 2 and "did you mean" not in err

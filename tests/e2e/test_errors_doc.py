@@ -303,6 +303,15 @@ CASES: dict[str, Callable[[Path], list[str]]] = {
     "argument COMMAND: invalid choice: 'fly' (choose from 'info', 'urdf', 'play', 'export', "
     "'sort', 'bench', 'plot', 'animate', 'check', 'layout', 'config', 'cache')": argv("fly"),
     "unrecognized arguments: --verbose": argv("info", "--verbose"),
+    "unrecognized arguments: --methd ruckig (did you mean --method?)": argv(
+        "export", "--methd", "ruckig", "--moves", "5", "-o", "x.csv"
+    ),
+    "bench: --methods: unknown method 'topra' (did you mean toppra?); known: seed, seed-scurve, "
+    "toppra, ruckig, ocp, ocp-jerk": argv("bench", "--methods", "seed,topra"),
+    "config: no bundled config 'cobra' (bundled: cobra_s350, cobra_s600, tictactoe, grid4x4, "
+    "grid5x5; a config of your own is passed with --robot FILE or --cell FILE)": argv(
+        "config", "show", "cobra"
+    ),
     "export: the following arguments are required: -o/--output": argv("export", "--moves", "5"),
     "play: argument --policy: invalid choice: 'optimal' (choose from 'seed')": argv(
         "play", "--policy", "optimal"
