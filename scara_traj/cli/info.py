@@ -79,6 +79,7 @@ def info_document(work: Workcell) -> dict:
             "slots_per_player": c.slots_per_player,
             "arm": c.arm,
             "base_xy_m": [c.base_x_m, c.base_y_m],
+            "base_yaw_rad": c.base_yaw_rad,
             "start": c.start,
             "pick_z_m": c.pick_z_m,
             "clear_z_m": c.clear_z_m,
@@ -123,8 +124,8 @@ def run(args: argparse.Namespace) -> int:
         )
     print(
         f"cell   {c.name}: {c.grid_size}x{c.grid_size} grid, {c.slots_per_player} slots per "
-        f"player, arm {c.arm}, base at ({c.base_x_m:.4f}, {c.base_y_m:.4f}) m, "
-        f"start above {c.start}"
+        f"player, arm {c.arm}, base at ({c.base_x_m:.4f}, {c.base_y_m:.4f}) m, yaw "
+        f"{math.degrees(c.base_yaw_rad):.2f} deg, start above {c.start}"
     )
     print(
         f"       pick height {c.pick_z_m:.3f} m, clearance height {c.clear_z_m:.3f} m, "

@@ -27,7 +27,8 @@ class Cell:
         name: Short identifier.
         base_x_m: Robot base (J1 axis) x in the cell frame [m].
         base_y_m: Robot base y in the cell frame [m].
-        base_yaw_rad: Robot base yaw about z [rad].
+        base_yaw_rad: Heading of the robot frame in the cell frame, counter-clockwise about z
+            (the J1 axis is the pivot) [rad]; docs/models.md, "Turning the board".
         arm: ``lefty`` or ``righty``.
         slots_per_player: Storage slots of each player.
         storage_pitch_m: Slot pitch along x [m].

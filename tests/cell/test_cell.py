@@ -386,3 +386,36 @@ def test_cell_variants_change_only_what_they_say(config_dict, how) -> None:
     assert (out["arm"] != before["arm"]) == (how == "mirror")
     with pytest.raises(ValueError, match="mirror must be one of"):
         CellVariant(mirror="sideways").apply(template)
+
+
+def test_raising_the_base_yaw_turns_the_cell_clockwise_about_j1(config_dict) -> None:
+    """docs/models.md, "Turning the board": +θ on ``base.yaw_rad`` turns every location, as the
+    robot sees it, by θ clockwise about J1 (the pivot is the robot, distances stay)."""
+    from scara_traj.cell import cell_to_robot
+    from scara_traj.cell_variants import CellVariant
+    from scara_traj.config import Cell
+    from scara_traj.config.cell import build_locations
+
+    data = config_dict("tictactoe.yaml")
+    theta = math.radians(15)
+    base = Cell.from_dict(data)
+    turned = Cell.from_dict(CellVariant(yaw_rad=data["base"]["yaw_rad"] + theta).apply(data))
+    for loc in build_locations(base):
+        x0, y0 = cell_to_robot(base, loc.x_m, loc.y_m)
+        x1, y1 = cell_to_robot(turned, loc.x_m, loc.y_m)
+        assert math.hypot(x1, y1) == pytest.approx(math.hypot(x0, y0), abs=1e-12)
+        turn = math.remainder(math.atan2(y1, x1) - math.atan2(y0, x0), 2 * math.pi)
+        assert turn == pytest.approx(-theta, abs=1e-12), loc.name
+
+
+def test_info_shows_the_yaw(cli, tmp_path) -> None:
+    cell = tmp_path / "turned.yaml"
+    assert cli("config", "write", "tictactoe", "-o", cell).code == 0
+    cell.write_text(cell.read_text().replace("yaw_rad: 0.0}", "yaw_rad: 0.2617993877991494}"))
+    code, out, err = cli("info", "--cell", cell)
+    assert code == 0, err
+    assert "arm lefty" in out and "yaw 15.00 deg" in out
+    code, out, _ = cli("info", "--cell", cell, "--json", "-")
+    import json
+
+    assert json.loads(out)["cell"]["base_yaw_rad"] == pytest.approx(math.radians(15))
