@@ -85,19 +85,34 @@ def _job_line(job: Job) -> str:
     return f"robot: {job.pick} → {job.place} (player {job.player})"
 
 
-def _finish(work: Workcell, board: Board, state: CellState) -> None:
-    """Prints the result and the sort of a finished game, or that it is not over."""
+def _finish(
+    work: Workcell, board: Board, state: CellState, moves: list[int], latency: _Latency
+) -> None:
+    """Prints the result and the sort of a finished game, or that it is not over; then the
+    game's transcript and its cycle time (game and sort, timed as ``export`` does)."""
     if not board.is_terminal:
         print(f"game not over: {_who(board.to_play)} to play; no sort")
-        return
-    if board.winner:
-        print(f"result: {_who(board.winner)} wins")
     else:
-        print("result: draw")
-    jobs = sort_jobs_seed(work, board, state.empty_slots())
-    print(f"sort (seed order, {len(jobs)} pawns):")
-    for job in jobs:
-        print(_job_line(job))
+        print(f"result: {_who(board.winner)} wins" if board.winner else "result: draw")
+        jobs = sort_jobs_seed(work, board, state.empty_slots())
+        print(f"sort (seed order, {len(jobs)} pawns):")
+        for job in jobs:
+            print(_job_line(job))
+    if not moves:
+        return
+    from scara_traj.cycle import time_cycle
+
+    cache = latency.cache
+    timed = time_cycle(work, moves, cache.method, cache.limits, latency.policy, "seed", cache)
+    print(f"transcript: {' '.join(map(str, moves))}")
+    if board.is_terminal and timed.sort is not None:
+        total = timed.game_s + timed.sort_s
+        print(
+            f"cycle ({cache.method}): game {timed.game_s:.3f} s + sort {timed.sort_s:.3f} s"
+            f" = {total:.3f} s"
+        )
+    else:
+        print(f"cycle ({cache.method}): game {timed.game_s:.3f} s (no sort: the game is not over)")
 
 
 class _Latency:
@@ -118,35 +133,41 @@ class _Latency:
         """The latency of the last of ``moves``."""
         return game_latency(self.work, moves, self.cache, self.policy, self.search).moves[-1]
 
-    def line(self, moves: list[int], think_s: float | None = None) -> str:
-        """The latency line of the last of ``moves``; ``think_s``: the player's think time."""
+    def line(self, moves: list[int], think_s: float | None = None, last: bool = False) -> str:
+        """The latency of the last of ``moves`` (``think_s``: the player's think time), and,
+        unless it is the game's ``last`` move, where the next pawn waits: one or two lines,
+        each under 80 characters."""
         m = self.of(moves)
         if not self.preposition:
             return f"latency: {m.reactive_s:.3f} s (reactive: the pawn fetched after the input)"
-        x, y = (float(v) for v in robot_to_cell(self.work.cell, m.wait.place.x_m, m.wait.place.y_m))
-        above = [c.name for c in self.work.circles() if abs(c.x_m - x) + abs(c.y_m - y) < 1e-6]
-        where = f"above {above[0]}" if above else f"at ({1e3 * x:.1f}, {1e3 * y:.1f}) mm"
         now = (
             ""
             if think_s is None
             else (f"{m.prepositioned_s(think_s):.3f} s after {think_s:.1f} s of thought, ")
         )
-        return (
+        text = (
             f"latency: {now}{m.prepositioned_s():.3f} s given time to think, "
-            f"{m.prepositioned_s(0.0):.3f} s answering at once (reactive "
-            f"{m.reactive_s:.3f} s); pawn held {where}"
+            f"{m.prepositioned_s(0.0):.3f} s at once (reactive {m.reactive_s:.3f} s)"
         )
+        if last:  # no next pawn to hold
+            return text
+        x, y = (float(v) for v in robot_to_cell(self.work.cell, m.wait.place.x_m, m.wait.place.y_m))
+        above = [c.name for c in self.work.circles() if abs(c.x_m - x) + abs(c.y_m - y) < 1e-6]
+        where = f"above {above[0]}" if above else f"at ({1e3 * x:.1f}, {1e3 * y:.1f}) mm"
+        return f"{text}\nwaiting: the next pawn held {where}"
 
 
 def _replay(work: Workcell, text: str, policy: SlotPolicy, latency: _Latency) -> int:
     moves = parse_transcript(text, work.cell.grid_size)
     plan = game_with_jobs(work, moves, policy)
+    n = len(plan.game.moves)
     for index, (circle, job) in enumerate(zip(plan.game.moves, plan.jobs, strict=True), 1):
         print(f"move {index}: {_who(job.player)} plays circle {circle}")
         print(_job_line(job))
-        print(latency.line(list(plan.game.moves[:index])))
+        last = index == n and plan.game.final.is_terminal
+        print(latency.line(list(plan.game.moves[:index]), last=last))
     print(plan.game.final.render())
-    _finish(work, plan.game.final, plan.state)
+    _finish(work, plan.game.final, plan.state, list(plan.game.moves), latency)
     return 0
 
 
@@ -197,6 +218,7 @@ def _interactive(
             t0 = time.monotonic()
             read = _read_circle(board)
             if read is None:
+                _finish(work, board, state, played, latency)
                 return 0
             circle = read
             think = time.monotonic() - t0 if sys.stdin.isatty() else None
@@ -204,9 +226,9 @@ def _interactive(
         played.append(circle)
         job, state = place_job(state, circle, policy)
         print(_job_line(job))
-        print(latency.line(played, think))
+        print(latency.line(played, think, last=board.is_terminal))
         print(board.render())
-    _finish(work, board, state)
+    _finish(work, board, state, played, latency)
     return 0
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import sys
 
 import pytest
@@ -50,10 +51,17 @@ def test_piped_game_re_asks_on_bad_input(play):
     assert "robot: s2,1 → c1 (player 2)" in out
     assert "robot: s1,4 → c8 (player 1)" in out
     assert "result: player 1 (X) wins" in out
-    tail = out.splitlines()[-len(WIN_X_SORT) :]
+    tail = _body(out)[-len(WIN_X_SORT) :]
     assert tail == WIN_X_SORT
     assert " 1 | 2 | 3" in out  # the empty board shows the free circle numbers
     assert "Traceback" not in out
+
+
+def _body(out: str) -> list[str]:
+    """The lines before the last two, which give the transcript and the cycle time."""
+    lines = out.splitlines()
+    assert lines[-2].startswith("transcript: ") and lines[-1].startswith("cycle ("), lines[-2:]
+    return lines[:-2]
 
 
 def test_piped_draw(play):
@@ -62,7 +70,11 @@ def test_piped_draw(play):
     assert code == 0
     assert "result: draw" in out
     assert "sort (seed order, 9 pawns):" in out
-    assert out.splitlines()[-1] == "robot: c9 → s1,5 (player 1)"
+    assert _body(out)[-1] == "robot: c9 → s1,5 (player 1)"
+    assert out.splitlines()[-2] == "transcript: 1 2 3 5 4 6 8 7 9"
+    assert re.fullmatch(
+        r"cycle \(toppra\): game [0-9.]+ s \+ sort [0-9.]+ s = [0-9.]+ s", out.splitlines()[-1]
+    )
 
 
 @pytest.mark.parametrize("computer", [1, 2])
@@ -85,15 +97,18 @@ def test_the_computer_wins_against_a_careless_human(play):
 def test_q_quits(play):
     code, out, err = play(stdin="5\nq\n1\n")
     assert code == 0 and err == ""
-    assert out.splitlines()[-1].endswith("quit")
+    body = _body(out)
+    assert body[-2].endswith("quit") and body[-1].startswith("game not over")
+    assert out.splitlines()[-2] == "transcript: 5"
     assert "robot: s1,1 → c5 (player 1)" in out
-    assert "result" not in out and "sort" not in out
+    assert "result" not in out and "sort (seed order" not in out
 
 
 def test_end_of_input_ends_cleanly(play):
     code, out, err = play(stdin="5\n1")
     assert code == 0 and err == ""
-    assert out.splitlines()[-1] == "input ended"
+    assert _body(out)[-2] == "input ended"
+    assert out.splitlines()[-2] == "transcript: 5 1"
     assert "robot: s2,1 → c1 (player 2)" in out
     assert "result" not in out
 
@@ -111,11 +126,12 @@ def test_moves_winner_and_sort(play):
     lines = out.splitlines()
     assert lines[0] == "move 1: player 1 (X) plays circle 5"
     assert lines[1] == "robot: s1,1 → c5 (player 1)"
-    assert lines[2].startswith("latency: ")
-    assert lines[3:5] == ["move 2: player 2 (O) plays circle 1", "robot: s2,1 → c1 (player 2)"]
+    assert lines[2].startswith("latency: ") and lines[3].startswith("waiting: ")
+    assert lines[4:6] == ["move 2: player 2 (O) plays circle 1", "robot: s2,1 → c1 (player 2)"]
     assert "robot: s1,4 → c8 (player 1)" in lines
     assert "result: player 1 (X) wins" in lines
-    assert lines[-len(WIN_X_SORT) :] == WIN_X_SORT
+    assert _body(out)[-len(WIN_X_SORT) :] == WIN_X_SORT
+    assert all(len(line) < 80 for line in lines)  # nothing wraps on a terminal
 
 
 def test_unfinished_transcript(play):
@@ -132,7 +148,7 @@ def test_moves_file_with_comments(play, tmp_path):
     path.write_text("# a won game\n5, 1, 9  # opening\n3 7\n4\n8\n", encoding="utf-8")
     code, out, _ = play("--moves-file", str(path))
     assert code == 0
-    assert out.splitlines()[-len(WIN_X_SORT) :] == WIN_X_SORT
+    assert _body(out)[-len(WIN_X_SORT) :] == WIN_X_SORT
 
 
 def test_missing_moves_file(play, tmp_path):
@@ -183,13 +199,16 @@ def test_each_move_prints_its_latency(play):
     lines = _latencies(out)
     assert len(lines) == 7
     for line in lines:
-        # "latency: A s given time to think, B s answering at once (reactive C s); ..."
+        # "latency: A s given time to think, B s at once (reactive C s)"
         words = line.replace("(", " ").split()
-        ample, at_once, reactive = (float(words[i]) for i in (1, 7, 13))
+        ample, at_once, reactive = (float(words[i]) for i in (1, 7, 12))
         assert ample < at_once == reactive
-        assert "pawn held above c" in line or "pawn held at (" in line
+    waits = [line for line in out.splitlines() if line.startswith("waiting: ")]
+    # The next pawn waits after every move but the last (the game is won: there is none).
+    assert len(waits) == 6
+    assert all("pawn held above c" in w or "pawn held at (" in w for w in waits)
     # The first pawn waits above c5, the centre (the best point of the empty board).
-    assert lines[0].endswith("pawn held above c5")
+    assert waits[0] == "waiting: the next pawn held above c5"
 
 
 def test_no_preposition_prints_the_reactive_latency(play):
