@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import difflib
+import re
 import sys
 
 from scara_traj.errors import UsageError
@@ -44,6 +45,12 @@ def _default_text(value: object) -> str:
     return str(value)
 
 
+def plain_text(text: str) -> str:
+    """``text`` without reST markup: ``:func:`~a.b``` → ``a.b``, double backquotes dropped."""
+    text = re.sub(r":\w+:`~?([^`]+)`", r"\1", text)
+    return text.replace("``", "")
+
+
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
     """``--help`` with every default: ``(default: X)`` after each option's help, unless the
     help already tells its default (``default``), or there is none (None, off, or a flag such
@@ -71,6 +78,8 @@ class Parser(argparse.ArgumentParser):
 
     def __init__(self, *args, **kwargs) -> None:  # type: ignore[no-untyped-def]
         kwargs.setdefault("formatter_class", HelpFormatter)
+        if kwargs.get("description"):  # a module docstring's line: no reST markup in --help
+            kwargs["description"] = plain_text(kwargs["description"])
         super().__init__(*args, **kwargs)
         for name, action_class in list(self._registries["action"].items()):
             self.register("action", name, _tracked(action_class))

@@ -261,8 +261,19 @@ def config_provenance(args: argparse.Namespace) -> dict[str, str]:
 
 
 def load_work(args: argparse.Namespace) -> Workcell:
-    """The workcell of ``--robot`` and ``--cell`` (reachability checked)."""
-    return Workcell.build(load_robot(args.robot), load_cell(args.cell))
+    """The workcell of ``--robot`` and ``--cell`` (reachability checked). A ``--payload`` over
+    the robot's rated payload (within its maximum, which the limits check) gets a note on
+    stderr, unless ``--quiet``."""
+    work = Workcell.build(load_robot(args.robot), load_cell(args.cell))
+    payload = getattr(args, "payload", None)
+    rated = work.robot.payload_rated_kg
+    if isinstance(payload, float) and payload > rated and not getattr(args, "quiet", False):
+        print(
+            f"note: --payload {payload:g} kg is over {work.robot.name}'s rated {rated:g} kg "
+            f"(allowed up to its maximum {work.robot.payload_max_kg:g} kg)",
+            file=sys.stderr,
+        )
+    return work
 
 
 def _name_max(folder: Path) -> int:
@@ -529,7 +540,8 @@ def write_output(
     :func:`write_atomic`.
 
     Returns:
-        The path as given, ``stdout`` for ``-``.
+        The path as given (``-`` for stdout: every ``wrote …`` line names the output as the
+        command line did).
 
     Raises:
         OutputError: for ``-`` with a binary output (``what`` names it), and as
@@ -542,4 +554,4 @@ def write_output(
     stream = _data_stream or sys.stdout
     write(stream)
     stream.flush()
-    return "stdout"
+    return str(path)

@@ -162,7 +162,7 @@ def test_sort_json_to_stdout_keeps_the_table_on_stderr(cli):
     assert code == 0, err
     data = json.loads(out)  # nothing but the JSON on stdout
     assert data["board"] == "XOX.O.X.."
-    assert "gain" in err and "wrote stdout" in err
+    assert "gain" in err and "wrote -" in err and "wrote stdout" not in err
 
 
 # --------------------------------------------------------------------------- --moves-file
@@ -434,3 +434,11 @@ def test_an_unknown_option_says_the_closest_of_its_command(cli, tmp_path, monkey
 def test_an_unknown_option_far_from_any_says_no_more(cli) -> None:
     code, _, err = cli("info", "--zzzzzz")
     assert code == 2 and "did you mean" not in err
+
+
+def test_help_has_no_rest_markup() -> None:
+    """Descriptions come from module docstrings: their ``code`` and :func:`x` roles are not
+    printed as such."""
+    for name, parser in _subparsers().items():
+        text = parser.format_help()
+        assert "``" not in text and ":func:" not in text and ":mod:" not in text, name

@@ -313,3 +313,14 @@ def test_bad_output_or_rate_is_refused_before_the_timing(tmp_path, cli, monkeypa
     rc, _, err = cli("export", "--moves", "5 1 9", *argv)
     assert rc == 2 and err.count("\n") == 1, err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_payload_over_the_rated_one_gets_a_note(tmp_path, cli):
+    """Over the rated 2 kg (within the 5 kg maximum) the export is made, with a note."""
+    out_csv = tmp_path / "p.csv"
+    code, _, err = cli(*BASE, "--payload", "3", "-o", out_csv)
+    assert code == 0 and err == "note: --payload 3 kg is over cobra_s350's rated 2 kg " \
+        "(allowed up to its maximum 5 kg)\n"  # fmt: skip
+    for extra in (["--payload", "2"], ["--payload", "3", "-q"]):
+        code, _, err = cli(*BASE, *extra, "-o", out_csv)
+        assert code == 0 and "note:" not in err
