@@ -76,6 +76,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="the slots and sort order of every row: seed (the report's) or optimal; default: "
         "each method's own (seed for the stop-and-go baselines, optimal for the others)",
     )
+    p.add_argument(
+        "--format",
+        choices=TABLE_FORMATS,
+        default="text",
+        help="the table: aligned text, a Markdown table or CSV (to paste into a report)",
+    )
     p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON")
     add_setup_args(p)
     add_motion_args(p)
@@ -109,12 +115,27 @@ def _all_games(work, limits, caches, quiet: bool = False, scheduler: str | None 
     }
 
 
-def _print_header(work, limits, moves) -> None:
-    print(
-        f"scara-traj bench: robot {work.robot.name}, cell {work.cell.name}, speed "
-        f"{limits.speed:g}, payload {limits.payload_kg:g} kg"
+TABLE_FORMATS = ("text", "md", "csv")
+"""What ``--format`` takes: the aligned table, a Markdown table, or CSV, to paste in a report."""
+COLUMNS = ("strategy", "slots/order", "game [s]", "sort [s]", "total [s]", "/seed", "active limits")
+
+
+def _print_header(work, limits, moves, fmt: str = "text") -> None:
+    setup = (
+        f"robot {work.robot.name}, cell {work.cell.name}, speed {limits.speed:g}, payload "
+        f"{limits.payload_kg:g} kg"
     )
-    print(f"game {' '.join(map(str, moves))}; every trajectory densely validated")
+    game = f"game {' '.join(map(str, moves))}; every trajectory densely validated"
+    if fmt == "csv":
+        print(",".join(COLUMNS), flush=True)
+        return
+    if fmt == "md":
+        print(f"scara-traj bench: {setup}; {game}\n")
+        print("| " + " | ".join(COLUMNS) + " |")
+        print("|" + "|".join(["---"] + ["---"] + ["---:"] * 4 + ["---"]) + "|", flush=True)
+        return
+    print(f"scara-traj bench: {setup}")
+    print(game)
     print(
         f"{'strategy':12} {'slots/order':17} {'game [s]':>9} {'sort [s]':>9} {'total [s]':>10} "
         f"{'/seed':>6}  active limits",
@@ -122,31 +143,40 @@ def _print_header(work, limits, moves) -> None:
     )
 
 
-def _print_row(name: str, r: dict, rows: dict[str, dict]) -> None:
+def _print_row(name: str, r: dict, rows: dict[str, dict], fmt: str = "text") -> None:
     """Print one row as soon as it is timed (the fast methods' rows come first), with its
     ``ratio_to_seed`` added when ``seed`` was benchmarked (it is first in registry order)."""
     ratio = "-"
     if "seed" in rows:
         r["ratio_to_seed"] = r["total_s"] / rows["seed"]["total_s"]
         ratio = f"{r['ratio_to_seed']:.3f}"
-    print(
-        f"{name:12} {r['policy'] + '/' + r['order']:17} {r['game_s']:9.3f} "
-        f"{r['sort_s']:9.3f} {r['total_s']:10.3f} {ratio:>6}  "
-        f"{', '.join(r['active_limits']) or '-'}",
-        flush=True,
-    )
+    plan = r["policy"] + "/" + r["order"]
+    times = (f"{r['game_s']:.3f}", f"{r['sort_s']:.3f}", f"{r['total_s']:.3f}")
+    active = ", ".join(r["active_limits"]) or "-"
+    if fmt == "csv":
+        print(",".join([name, plan, *times, ratio, f'"{active}"']), flush=True)
+    elif fmt == "md":
+        print("| " + " | ".join([name, plan, *times, ratio, active]) + " |", flush=True)
+    else:
+        print(
+            f"{name:12} {plan:17} {times[0]:>9} {times[1]:>9} {times[2]:>10} {ratio:>6}  {active}",
+            flush=True,
+        )
 
 
-def _family_ratios(rows: dict[str, dict], entries) -> dict[str, float]:
+def _family_ratios(rows: dict[str, dict], entries, fmt: str = "text") -> dict[str, float]:
     """Each method's ratio to its family's baseline when that is not ``seed`` and was
-    benchmarked too, printed."""
+    benchmarked too, printed (after the table; not in CSV, which holds the table alone)."""
     family = {
         m.name: rows[m.name]["total_s"] / rows[m.baseline]["total_s"]
         for m in entries
         if not m.is_baseline and m.baseline != "seed" and m.baseline in rows
     }
+    if fmt == "md" and family:
+        print()
     for name, ratio in family.items():
-        print(f"{name} / {next(m.baseline for m in entries if m.name == name)}: {ratio:.3f}")
+        if fmt != "csv":
+            print(f"{name} / {next(m.baseline for m in entries if m.name == name)}: {ratio:.3f}")
     return family
 
 
@@ -171,7 +201,7 @@ def run(args: argparse.Namespace) -> int:
     chosen = method_list(args.methods)
     entries = [m for m in methods() if m.name in chosen]
     store = leg_store(args)
-    _print_header(work, limits, moves)
+    _print_header(work, limits, moves, args.format)
     for entry in entries:
         name, (policy, order) = entry.name, strategy(entry, args.plan)
         t0 = time.perf_counter()
@@ -198,8 +228,8 @@ def run(args: argparse.Namespace) -> int:
             "game_slots": [j.pick for j in timed.plan.game_jobs],
             "compute_s": time.perf_counter() - t0,
         }
-        _print_row(name, rows[name], rows)
-    family = _family_ratios(rows, entries)
+        _print_row(name, rows[name], rows, args.format)
+    family = _family_ratios(rows, entries, args.format)
     baseline_of = {m.name: m.baseline for m in entries}
     doc = {
         "strategies": rows,
@@ -228,5 +258,5 @@ def run(args: argparse.Namespace) -> int:
             )
     if args.json:
         write_output(args.json, lambda f: json.dump(doc, f, indent=1))
-        print(f"wrote {args.json}")
+        print(f"wrote {args.json}", file=sys.stderr if args.format == "csv" else sys.stdout)
     return 0

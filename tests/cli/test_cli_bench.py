@@ -184,3 +184,27 @@ def test_methods_and_plan_narrow_the_bench_to_one_plan(cli, tmp_path) -> None:
 def test_an_unknown_method_is_one_line_with_the_closest_name(cli) -> None:
     code, out, err = cli("bench", "--methods", "seed,topra")
     assert code == 2 and err.count("\n") == 1 and "did you mean toppra?" in err and not out
+
+
+@pytest.mark.parametrize("fmt", ["md", "csv"])
+def test_the_table_as_markdown_or_csv_holds_the_json_numbers(cli, tmp_path, fmt) -> None:
+    import csv
+    import io
+
+    doc_path = tmp_path / "b.json"
+    argv = ["bench", "--methods", "seed,seed-scurve", "--moves", "5 1 9", "--json", doc_path]
+    code, out, err = cli(*argv, "--format", fmt)
+    assert code == 0, err
+    rows = json.loads(doc_path.read_text())["strategies"]
+    if fmt == "csv":
+        table = list(csv.DictReader(io.StringIO(out)))
+    else:
+        lines = [line for line in out.splitlines() if line.startswith("|")]
+        assert lines[1].startswith("|---")
+        head = [c.strip() for c in lines[0].strip("|").split("|")]
+        table = [dict(zip(head, (c.strip() for c in r.strip("|").split("|")), strict=True))
+                 for r in lines[2:]]  # fmt: skip
+    assert [r["strategy"] for r in table] == list(rows)
+    for r in table:
+        assert float(r["total [s]"]) == pytest.approx(rows[r["strategy"]]["total_s"], abs=5e-4)
+        assert r["active limits"] == ", ".join(rows[r["strategy"]]["active_limits"])
