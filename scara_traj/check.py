@@ -47,7 +47,7 @@ from scara_traj.trajectory import DOF, Event, Samples, SegmentInfo, Trajectory
 from scara_traj.validation import RATE_HZ, LimitSet, validate_samples
 from scara_traj.validation.rules import JUMP_S, REL_TOL
 
-FORMATS: tuple[str, ...] = ("csv", "json", "ros")
+FORMATS: tuple[str, ...] = ("csv", "json", "ros", "rosbag")
 """The file formats :func:`read_trajectory_file` reads."""
 EXTERNAL_METHOD = "unknown"
 """The method named for a file without metadata (made by another tool)."""
@@ -262,6 +262,11 @@ def read_trajectory_file(path: str | os.PathLike[str]) -> SampledFile:
     """
     name = os.fspath(path)
     p = Path(name)
+    if p.is_dir():  # a rosbag (export --format rosbag) is a folder
+        from scara_traj.rosbag import read_rosbag
+
+        samples, meta = read_rosbag(name)
+        return SampledFile(name, "rosbag", samples, meta)
     with open_bounded(name) as f:
         fmt = _file_format(p, f)
         if fmt in ("json", "ros"):

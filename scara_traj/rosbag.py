@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from scara_traj.atomic import write_folder
@@ -168,3 +168,59 @@ def write_rosbag(
         raise ExportError("start_ns", f"must be an integer >= 0 (got {start_ns!r})")
     s = uniform_samples(traj, rate_hz)  # a bad rate fails before any folder is made
     return write_folder(folder, lambda path: _write(path, traj, s, names, meta or {}, start_ns))
+
+
+def read_rosbag(folder: str | os.PathLike[str]) -> tuple[Samples, dict[str, Any]]:
+    """The samples and the export metadata of a bag written by :func:`write_rosbag` (its
+    ``/joint_trajectory`` points and ``/magnet`` switches; ``qddd`` zero), for
+    ``scara-traj check``.
+
+    Raises:
+        ExportError: naming the folder, when it is not such a bag (no ``metadata.yaml``, no
+            ``/joint_trajectory``, unreadable storage, over the file budget).
+    """
+    import yaml
+
+    from scara_traj.budget import MAX_FILE_BYTES
+
+    name = os.fspath(folder)
+    path = Path(name)
+    info_file = path / "metadata.yaml"
+    if not info_file.is_file():
+        raise ExportError(name, "is a folder but not a rosbag (no metadata.yaml)")
+    if sum(f.stat().st_size for f in path.iterdir() if f.is_file()) > MAX_FILE_BYTES:
+        raise ExportError(name, f"holds more than {MAX_FILE_BYTES // 10**6} MB")
+    try:
+        info = yaml.safe_load(info_file.read_text(encoding="utf-8"))
+        custom = info["rosbag2_bagfile_information"].get("custom_data") or {}
+        meta = {
+            k.removeprefix("scara_traj."): json.loads(v)
+            for k, v in custom.items()
+            if k.startswith("scara_traj.")
+        }
+        store = get_typestore(BAG_STORE)
+        trajectory, start_ns, switches = None, 0, []
+        with Reader(path) as reader:
+            for conn, ns, raw in reader.messages():
+                if conn.topic == "/joint_trajectory" and trajectory is None:
+                    trajectory, start_ns = store.deserialize_cdr(raw, conn.msgtype), ns
+                elif conn.topic == "/magnet":
+                    switches.append((ns, bool(store.deserialize_cdr(raw, conn.msgtype).data)))
+    except ExportError:
+        raise
+    except Exception as err:  # noqa: BLE001 - rosbags, YAML, JSON: one line naming the bag
+        raise ExportError(name, f"cannot be read as a rosbag ({type(err).__name__})") from None
+    if trajectory is None or not trajectory.points:
+        raise ExportError(name, "is a rosbag without /joint_trajectory points")
+    pts = trajectory.points
+    t = np.array([p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in pts])
+    q, qd, qdd = (
+        np.array([getattr(p, key) for p in pts], dtype=float)
+        for key in ("positions", "velocities", "accelerations")
+    )
+    if q.shape != (len(pts), len(JOINT_NAMES)) or qd.shape != q.shape or qdd.shape != q.shape:
+        raise ExportError(name, "has /joint_trajectory points without 4 values of each kind")
+    magnet = np.zeros(len(t), dtype=bool)
+    for ns, on in sorted(switches):
+        magnet = np.where(t >= (ns - start_ns) * 1e-9 - 5e-10, on, magnet)
+    return Samples(t, q, qd, qdd, np.zeros_like(q), magnet), meta

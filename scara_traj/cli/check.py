@@ -46,10 +46,14 @@ def _count(text: str) -> int:
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "check",
-        help="validate a CSV or JSON trajectory file (exit 0 valid, 1 invalid, 2 unreadable)",
+        help="validate a trajectory file: CSV, JSON, ROS YAML or rosbag (exit 0 valid, 1 "
+        "invalid, 2 unreadable)",
     )
     p.add_argument(
-        "file", metavar="FILE", help="trajectory file: CSV or JSON (scara-traj's columns)"
+        "file",
+        metavar="FILE",
+        help="trajectory file: CSV or JSON (scara-traj's columns), a ROS JointTrajectory YAML "
+        "or FollowJointTrajectory goal (.yaml), or a rosbag folder",
     )
     p.add_argument(
         "--robot",

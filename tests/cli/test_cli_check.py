@@ -725,19 +725,29 @@ def test_the_check_section_is_documented() -> None:
         assert rule in section
 
 
-@pytest.mark.parametrize("fmt", ["ros", "ros-goal"])
+@pytest.mark.parametrize("fmt", ["ros", "ros-goal", "rosbag"])
 @pytest.mark.parametrize(("method", "rate"), [("seed", "100"), ("toppra", "1000")])
 def test_the_ros_exports_are_checked_like_the_csv(cli, tmp_path, fmt, method, rate) -> None:
-    """``check`` reads the ROS YAML and the FollowJointTrajectory goal of an export (their
-    metadata included) and finds them valid as it finds the CSV of the same run."""
+    """``check`` reads the ROS YAML, the FollowJointTrajectory goal and the rosbag of an
+    export (their metadata included) and finds them valid as it finds the CSV of the same run."""
     common = ["--method", method, "--moves", "5 1 9 3 7", "--rate", rate]
+    target = tmp_path / ("bag" if fmt == "rosbag" else "r.yaml")
     assert cli("export", *common, "-o", tmp_path / "r.csv").code == 0
-    assert cli("export", *common, "--format", fmt, "-o", tmp_path / "r.yaml").code == 0
+    assert cli("export", *common, "--format", fmt, "-o", target).code == 0
     code, csv_out, _ = cli("check", tmp_path / "r.csv")
     assert code == 0
-    code, out, err = cli("check", tmp_path / "r.yaml")
+    code, out, err = cli("check", target)
     assert code == 0, out + err
     assert out.splitlines()[-1] == csv_out.splitlines()[-1]  # the same verdict, samples, method
+
+
+def test_a_folder_that_is_not_a_rosbag_is_one_line(cli, tmp_path) -> None:
+    (tmp_path / "x").mkdir()
+    code, out, err = cli("check", tmp_path / "x")
+    assert code == 2 and not out and "is a folder but not a rosbag" in err
+    (tmp_path / "x" / "metadata.yaml").write_text("rosbag2_bagfile_information: {}\n")
+    code, out, err = cli("check", tmp_path / "x")
+    assert code == 2 and not out and err.count("\n") == 1 and "rosbag" in err
 
 
 def test_a_ros_file_that_is_not_a_trajectory_is_one_line(cli, tmp_path) -> None:
