@@ -267,7 +267,8 @@ def load_work(args: argparse.Namespace) -> Workcell:
     work = Workcell.build(load_robot(args.robot), load_cell(args.cell))
     payload = getattr(args, "payload", None)
     rated = work.robot.payload_rated_kg
-    if isinstance(payload, float) and payload > rated and not getattr(args, "quiet", False):
+    over = isinstance(payload, float) and rated < payload <= work.robot.payload_max_kg
+    if over and not getattr(args, "quiet", False):  # above the maximum is an error, later
         print(
             f"note: --payload {payload:g} kg is over {work.robot.name}'s rated {rated:g} kg "
             f"(allowed up to its maximum {work.robot.payload_max_kg:g} kg)",

@@ -726,7 +726,9 @@ def test_the_check_section_is_documented() -> None:
 
 
 @pytest.mark.parametrize("fmt", ["ros", "ros-goal", "rosbag"])
-@pytest.mark.parametrize(("method", "rate"), [("seed", "100"), ("toppra", "1000")])
+@pytest.mark.parametrize(
+    ("method", "rate"), [("seed", "100"), pytest.param("toppra", "1000", marks=pytest.mark.deep)]
+)
 def test_the_ros_exports_are_checked_like_the_csv(cli, tmp_path, fmt, method, rate) -> None:
     """``check`` reads the ROS YAML, the FollowJointTrajectory goal and the rosbag of an
     export (their metadata included) and finds them valid as it finds the CSV of the same run."""

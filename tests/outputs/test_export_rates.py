@@ -9,6 +9,7 @@ validator"), so a file sampled at any other times shows no value above a bound.
 from __future__ import annotations
 
 import pytest
+from tiers import SLOW_METHODS
 
 from scara_traj.cli import main
 from scara_traj.cycle import time_cycle
@@ -43,16 +44,18 @@ def timed(work):
 
 def _cases():
     """(method, game, rate): the draw at 100 Hz to 1 kHz in the quick set, both games at 100 Hz
-    and 1 kHz in `make test` (`slow`), the other rates `deep`."""
+    and 1 kHz in `make test` (`slow`; the draw only for the minimum-time methods), the rest
+    `deep`."""
     for method in method_names():
         for game in sorted(GAMES):
             for rate in RATES_HZ:
                 quick = game == "draw" and rate <= 1000.0
+                minimum_time = method in SLOW_METHODS
                 if quick:
                     marks = ()
-                elif rate in (100.0, 1000.0):
+                elif rate in (100.0, 1000.0) and not (minimum_time and game != "draw"):
                     marks = (pytest.mark.slow,)
-                else:
+                else:  # other rates, and the minimum-time methods' reference game
                     marks = (pytest.mark.deep,)
                 yield pytest.param(method, game, rate, marks=marks, id=f"{method}-{game}-{rate:g}")
 

@@ -286,7 +286,13 @@ def test_durations_never_grow_with_the_speed(timings, cycle, method) -> None:
 # --------------------------------------------------------------------------- payload
 
 
-@pytest.mark.parametrize("method", method_names())
+@pytest.mark.parametrize(
+    "method",
+    [
+        pytest.param(m, marks=pytest.mark.deep if m in SLOW_METHODS else pytest.mark.slow)
+        for m in method_names()
+    ],
+)
 def test_two_kilogram_payload_is_valid(work, timings, plans, names, method) -> None:
     limits = timings.limits(1.0, 2.0)
     assert limits.payload_kg == 2.0
@@ -389,6 +395,7 @@ def test_ruckig_beats_seed_scurve_on_empty_legs(work, timings) -> None:
     assert _slower(timings, legs, "ruckig", "seed-scurve") == []
 
 
+@pytest.mark.slow
 def test_toppra_beats_seed_on_empty_legs(work, timings) -> None:
     assert _slower(timings, _empty_legs(work), "toppra", "seed") == []
 
