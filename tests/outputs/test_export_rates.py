@@ -43,13 +43,13 @@ def timed(work):
 
 
 def _cases():
-    """(method, game, rate): the draw at 100 Hz to 1 kHz in the quick set, both games at 100 Hz
+    """(method, game, rate): the draw at 100 Hz and 1 kHz in the quick set, both games at 100 Hz
     and 1 kHz in `make test` (`slow`; the draw only for the minimum-time methods), the rest
     `deep`."""
     for method in method_names():
         for game in sorted(GAMES):
             for rate in RATES_HZ:
-                quick = game == "draw" and rate <= 1000.0
+                quick = game == "draw" and rate in (100.0, 1000.0)
                 minimum_time = method in SLOW_METHODS
                 if quick:
                     marks = ()
