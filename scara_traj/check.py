@@ -42,7 +42,7 @@ from scara_traj.cell import Workcell
 from scara_traj.config import readonly_array
 from scara_traj.errors import ExportError, LimitViolation
 from scara_traj.kinematics import forward
-from scara_traj.reading import BoundedFile, open_bounded, read_csv_with_metadata
+from scara_traj.reading import BoundedFile, open_bounded, read_csv_rows
 from scara_traj.trajectory import DOF, Event, Samples, SegmentInfo, Trajectory
 from scara_traj.validation import RATE_HZ, LimitSet, validate_samples
 from scara_traj.validation.rules import JUMP_S, REL_TOL
@@ -64,12 +64,25 @@ class SampledFile:
         format: ``csv`` or ``json``.
         samples: The samples in the file's own times [s] (``qddd`` zero: files hold no jerk).
         meta: The metadata the file carries (empty for a file without any).
+        lines: The line number (1-based) of each sample's row, for a CSV (else None).
     """
 
     source: str
     format: str
     samples: Samples
     meta: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    lines: np.ndarray | None = None
+
+    def line_at(self, time_s: float) -> int | None:
+        """The CSV line of the sample nearest ``time_s`` [s] in the file's own times (a
+        violation between two samples names the nearer one); None for other formats."""
+        if self.lines is None or len(self.lines) == 0:
+            return None
+        t = self.samples.t
+        i = int(np.clip(np.searchsorted(t, time_s), 1, len(t) - 1)) if len(t) > 1 else 0
+        if len(t) > 1 and abs(t[i - 1] - time_s) <= abs(t[i] - time_s):
+            i -= 1
+        return int(self.lines[i])
 
     def __post_init__(self) -> None:
         if self.format not in FORMATS:
@@ -274,8 +287,8 @@ def read_trajectory_file(path: str | os.PathLike[str]) -> SampledFile:
             if not text.strip():
                 raise ExportError(name, "is empty")
             return read_json(text, name) if fmt == "json" else read_ros_yaml(text, name)
-        samples, meta = read_csv_with_metadata(f)  # "is empty" for blank lines only
-    return SampledFile(name, "csv", samples, meta)
+        samples, meta, lines = read_csv_rows(f)  # "is empty" for blank lines only
+    return SampledFile(name, "csv", samples, meta, lines)
 
 
 @dataclass(frozen=True)
@@ -458,11 +471,13 @@ def check_samples(
     )
 
 
-def violation_line(v: LimitViolation) -> str:
-    """One line per violation: ``rule joint t=… s value=… bound=… unit``."""
+def violation_line(v: LimitViolation, line: int | None = None) -> str:
+    """One line per violation: ``rule joint t=… s value=… bound=… unit``, then ``(line N)``
+    when the file's line of it is known (a CSV)."""
+    where = f" (line {line})" if line is not None else ""
     return (
         f"{v.rule} {v.joint or '-'} t={v.time_s:.6f} s value={v.value:.6g} "
-        f"bound={v.bound:.6g} {v.unit}"
+        f"bound={v.bound:.6g} {v.unit}{where}"
     )
 
 

@@ -244,12 +244,14 @@ def _csv_lines(source: CsvSource) -> tuple[str, Iterator[str], BoundedFile | Non
 _MAGNET_VALUES = (0.0, 1.0)
 
 
-def _csv_rows(name: str, lines: Iterator[str]) -> tuple[np.ndarray, dict[str, Any]]:
-    """The rows (n, 14) and the metadata of a CSV's lines; at most
-    :data:`~scara_traj.budget.MAX_SAMPLES` rows, each 14 numbers, the magnet 0 or 1."""
+def _csv_rows(name: str, lines: Iterator[str]) -> tuple[np.ndarray, dict[str, Any], np.ndarray]:
+    """The rows (n, 14), the metadata and the line number of each row (1-based) of a CSV's
+    lines; at most :data:`~scara_traj.budget.MAX_SAMPLES` rows, each 14 numbers, the magnet 0
+    or 1."""
     meta: dict[str, Any] = {}
     header: list[str] | None = None
     values = array.array("d")
+    numbers = array.array("q")
     width = len(CSV_COLUMNS)
     rows = 0
     blank = True  # no line but blank ones so far
@@ -307,12 +309,14 @@ def _csv_rows(name: str, lines: Iterator[str]) -> tuple[np.ndarray, dict[str, An
                 f"{number} is sample {rows + 1:,})",
             )
         values.extend(row)
+        numbers.append(number)
         rows += 1
     if header is None:
         if blank:
             raise ExportError(name, "is empty")
         raise ExportError(name, f"is not a scara-traj CSV: no {','.join(CSV_COLUMNS)} line")
-    return np.frombuffer(values, dtype=float).reshape(rows, width), meta
+    a = np.frombuffer(values, dtype=float).reshape(rows, width)
+    return a, meta, np.frombuffer(numbers, dtype=np.int64)
 
 
 def read_csv_with_metadata(source: CsvSource) -> tuple[Samples, dict[str, Any]]:
@@ -335,16 +339,23 @@ def read_csv_with_metadata(source: CsvSource) -> tuple[Samples, dict[str, Any]]:
             magnet is not 0 or 1, a line is over :data:`MAX_LINE_CHARS`, or it holds more
             than :data:`~scara_traj.budget.MAX_SAMPLES` rows.
     """
+    samples, meta, _ = read_csv_rows(source)
+    return samples, meta
+
+
+def read_csv_rows(source: CsvSource) -> tuple[Samples, dict[str, Any], np.ndarray]:
+    """:func:`read_csv_with_metadata`, and the line number (1-based) of every sample's row in
+    the file, for messages that name a line (``scara-traj check``)."""
     name, lines, opened = _csv_lines(source)
     try:
-        a, meta = _csv_rows(name, lines)
+        a, meta, numbers = _csv_rows(name, lines)
     finally:
         if opened is not None:
             opened.close()
     samples = Samples(
         a[:, 0], a[:, 1:5], a[:, 5:9], a[:, 9:13], np.zeros((len(a), 4)), a[:, 13] > 0.5
     )
-    return samples, meta
+    return samples, meta, numbers
 
 
 def read_csv(source: CsvSource) -> Samples:

@@ -185,7 +185,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     shown = report.violations[: args.max_violations]
     for v in shown:
-        print(violation_line(v))
+        print(violation_line(v, sampled.line_at(v.time_s)))
     more = len(report.violations) - len(shown)
     if more:
         print(f"... and {more} more violation(s)")

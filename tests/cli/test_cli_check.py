@@ -775,3 +775,24 @@ def test_a_turned_custom_cell_is_found_without_cell(cli, tmp_path) -> None:
     cell.unlink()
     code, out, err = cli("check", tmp_path / "t.csv")
     assert code == 2 and "which is gone: give --cell FILE" in err and not out
+
+
+def test_a_violation_names_the_csv_line_of_its_sample(cli, tmp_path) -> None:
+    """A CSV row made too fast is named by its line in the file (header and ``#`` lines
+    counted), as well as by its time."""
+    good = tmp_path / "g.csv"
+    assert (
+        cli("export", "--method", "seed", "--moves", "5 1 9", "--rate", "100", "-o", good).code == 0
+    )
+    lines = good.read_text().splitlines()
+    k = next(i for i, line in enumerate(lines) if line[:1].isdigit()) + 120  # a data row
+    cells = lines[k].split(",")
+    cells[5] = str(float(cells[5]) + 50.0)  # qd1 far over its bound
+    lines[k] = ",".join(cells)
+    bad = tmp_path / "b.csv"
+    bad.write_text("\n".join(lines) + "\n")
+    code, out, _ = cli("check", bad)
+    assert code == 1
+    first = out.splitlines()[0]
+    assert first.startswith("velocity J1 t=") and first.endswith(f"(line {k + 1})"), first
+    assert f"t={float(cells[0]):.6f} s" in first
