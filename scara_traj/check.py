@@ -41,6 +41,7 @@ import yaml
 from scara_traj.cell import Workcell
 from scara_traj.config import readonly_array
 from scara_traj.errors import ExportError, LimitViolation
+from scara_traj.export import magnet_states
 from scara_traj.kinematics import forward
 from scara_traj.reading import BoundedFile, open_bounded, read_csv_rows
 from scara_traj.trajectory import DOF, Event, Samples, SegmentInfo, Trajectory
@@ -182,14 +183,6 @@ def _ros_time(name: str, value: Any) -> float:
     return sec + nsec * 1e-9
 
 
-def _ros_magnet(name: str, switches: list[tuple[float, bool]], t: np.ndarray) -> np.ndarray:
-    """The magnet state at times ``t`` from its switches (off at the start)."""
-    state = np.zeros(len(t), dtype=bool)
-    for time_s, on in sorted(switches):
-        state = np.where(t >= time_s - 5e-10, on, state)  # times are whole nanoseconds
-    return state
-
-
 def read_ros_yaml(text: str, name: str = "<ROS YAML>") -> SampledFile:
     """Read a ROS export: a ``trajectory_msgs/JointTrajectory`` YAML with ``magnet_events``
     (:func:`scara_traj.export.to_ros`) or a ``FollowJointTrajectory`` goal with its ``#
@@ -242,7 +235,7 @@ def read_ros_yaml(text: str, name: str = "<ROS YAML>") -> SampledFile:
         arrays["velocities"],
         arrays["accelerations"],
         np.zeros((n, DOF)),
-        _ros_magnet(name, switches, t),
+        magnet_states(t, switches),
     )
     return SampledFile(name, "ros", samples, meta)
 

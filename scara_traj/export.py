@@ -101,6 +101,16 @@ class MagnetSwitch:
     location: str
 
 
+def magnet_states(t_s: np.ndarray, switches: Sequence[tuple[float, bool]]) -> np.ndarray:
+    """The magnet's state at times ``t_s`` [s] from its switches ``(time_s, on)`` (off at the
+    start; on from a switch on, to within half a nanosecond: ROS times are whole
+    nanoseconds). The inverse of :func:`magnet_switches`, for the files ``check`` reads."""
+    state = np.zeros(len(t_s), dtype=bool)
+    for time_s, on in sorted(switches):
+        state = np.where(t_s >= time_s - 5e-10, on, state)
+    return state
+
+
 def magnet_switches(traj: Trajectory) -> list[MagnetSwitch]:
     """The events of ``traj`` where the magnet changes state, in time order (a
     ``magnet_held`` event, the pawn kept on the magnet, is no switch). The magnet is off at the

@@ -31,7 +31,7 @@ from rosbags.typesys import Stores, get_typestore
 from scara_traj.atomic import write_folder
 from scara_traj.config import JOINT_NAMES
 from scara_traj.errors import ExportError
-from scara_traj.export import magnet_switches, uniform_samples
+from scara_traj.export import magnet_states, magnet_switches, uniform_samples
 from scara_traj.trajectory import Samples, Trajectory
 
 BAG_TOPICS: Mapping[str, str] = {
@@ -220,7 +220,5 @@ def read_rosbag(folder: str | os.PathLike[str]) -> tuple[Samples, dict[str, Any]
     )
     if q.shape != (len(pts), len(JOINT_NAMES)) or qd.shape != q.shape or qdd.shape != q.shape:
         raise ExportError(name, "has /joint_trajectory points without 4 values of each kind")
-    magnet = np.zeros(len(t), dtype=bool)
-    for ns, on in sorted(switches):
-        magnet = np.where(t >= (ns - start_ns) * 1e-9 - 5e-10, on, magnet)
+    magnet = magnet_states(t, [((ns - start_ns) * 1e-9, on) for ns, on in switches])
     return Samples(t, q, qd, qdd, np.zeros_like(q), magnet), meta

@@ -164,19 +164,21 @@ def _print_row(name: str, r: dict, rows: dict[str, dict], fmt: str = "text") -> 
         )
 
 
-def _family_ratios(rows: dict[str, dict], entries, fmt: str = "text") -> dict[str, float]:
-    """Each method's ratio to its family's baseline when that is not ``seed`` and was
+def _family_ratios(
+    rows: dict[str, dict], entries, fmt: str = "text"
+) -> dict[str, tuple[str, float]]:
+    """Each method's (family baseline, ratio to it) when the baseline is not ``seed`` and was
     benchmarked too, printed (after the table; not in CSV, which holds the table alone)."""
     family = {
-        m.name: rows[m.name]["total_s"] / rows[m.baseline]["total_s"]
+        m.name: (m.baseline, rows[m.name]["total_s"] / rows[m.baseline]["total_s"])
         for m in entries
         if not m.is_baseline and m.baseline != "seed" and m.baseline in rows
     }
     if fmt == "md" and family:
         print()
-    for name, ratio in family.items():
+    for name, (baseline, ratio) in family.items():
         if fmt != "csv":
-            print(f"{name} / {next(m.baseline for m in entries if m.name == name)}: {ratio:.3f}")
+            print(f"{name} / {baseline}: {ratio:.3f}")
     return family
 
 
@@ -230,7 +232,6 @@ def run(args: argparse.Namespace) -> int:
         }
         _print_row(name, rows[name], rows, args.format)
     family = _family_ratios(rows, entries, args.format)
-    baseline_of = {m.name: m.baseline for m in entries}
     doc = {
         "strategies": rows,
         "robot": work.robot.name,
@@ -240,8 +241,8 @@ def run(args: argparse.Namespace) -> int:
         "moves": [circle_name(m) for m in moves],
         "plan": args.plan or "own",
     }
-    for name, ratio in family.items():
-        doc[f"{name}_to_{baseline_of[name]}".replace("-", "_")] = ratio
+    for name, (baseline, ratio) in family.items():
+        doc[f"{name}_to_{baseline}".replace("-", "_")] = ratio
     if args.all_games:
         doc["all_games"] = _all_games(
             work, limits, caches, getattr(args, "quiet", False), getattr(args, "scheduler", None)

@@ -14,7 +14,6 @@ import argparse
 import sys
 from pathlib import Path
 
-from scara_traj.cli.args import QUIET_HELP
 from scara_traj.cli.common import (
     add_motion_args,
     add_moves_args,
@@ -53,10 +52,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
             )
             add_setup_args(a)
             add_motion_args(a)
-    for a in actions.choices.values():  # -q after the action too (main adds it to p)
-        a.add_argument(
-            "-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help=QUIET_HELP
-        )
     p.set_defaults(run=run)
 
 

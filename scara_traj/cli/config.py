@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-from scara_traj.cli.args import QUIET_HELP
 from scara_traj.cli.common import write_output
 from scara_traj.data import BUNDLED, bundled_path
 from scara_traj.errors import UsageError
@@ -31,10 +30,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     write.add_argument(
         "-o", "--output", required=True, metavar="FILE", help="the file to write (- for stdout)"
     )
-    for a in actions.choices.values():  # -q after the action too (main adds it to p)
-        a.add_argument(
-            "-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help=QUIET_HELP
-        )
     p.set_defaults(run=run)
 
 

@@ -79,11 +79,19 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     for _, mod in _available():
         mod.add_parser(sub)  # type: ignore[attr-defined]
+    _add_quiet(sub)
+    return parser
+
+
+def _add_quiet(sub: argparse._SubParsersAction) -> None:
+    """``-q`` also after each subcommand, and after each action of a subcommand that has them
+    (``cache info``); unset unless given there, so a global ``-q`` stays."""
     for p in sub.choices.values():
-        # Also after the subcommand; unset unless given there, so a global -q stays.
         flags = ("--quiet",) if "-q" in p._option_string_actions else ("-q", "--quiet")
         p.add_argument(*flags, action="store_true", default=argparse.SUPPRESS, help=QUIET_HELP)
-    return parser
+        for action in p._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                _add_quiet(action)
 
 
 class Interrupted(KeyboardInterrupt):
