@@ -10,7 +10,6 @@ any is checked with the defaults (docs/errors.md, "Checking a trajectory file").
 from __future__ import annotations
 
 import argparse
-import hashlib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -23,7 +22,13 @@ from scara_traj.check import (
     read_trajectory_file,
     violation_line,
 )
-from scara_traj.cli.common import DEFAULT_CELL, DEFAULT_ROBOT, config_file, speed_value
+from scara_traj.cli.common import (
+    DEFAULT_CELL,
+    DEFAULT_ROBOT,
+    config_file,
+    file_sha256,
+    speed_value,
+)
 from scara_traj.config import load_cell, load_robot
 from scara_traj.data import BUNDLED
 from scara_traj.errors import ExportError
@@ -105,7 +110,7 @@ def _config(given: str | None, meta: Mapping[str, Any], key: str, default: str, 
         return given
     path, digest = meta.get(f"{key}_file"), meta.get(f"{key}_sha256")
     if isinstance(path, str) and Path(path).is_file():
-        if not isinstance(digest, str) or _sha256(Path(path)) == digest:
+        if not isinstance(digest, str) or file_sha256(Path(path)) == digest:
             return path
         raise ExportError(
             f, f"was exported with the {key} {path}, which has changed since: give --{key} FILE"
@@ -119,19 +124,12 @@ def _config(given: str | None, meta: Mapping[str, Any], key: str, default: str, 
             f, f"names {key} {name!r}, which is not a bundled config{where}: give --{key} FILE"
         )
     bundled = config_file(name)
-    if isinstance(path, str) and isinstance(digest, str) and _sha256(Path(bundled)) != digest:
+    if isinstance(path, str) and isinstance(digest, str) and file_sha256(Path(bundled)) != digest:
         # The file is gone and the bundled config of that name is not what it held.
         raise ExportError(
             f, f"was exported with the {key} {path}, which is gone: give --{key} FILE"
         )
     return bundled
-
-
-def _sha256(path: Path) -> str:
-    try:
-        return hashlib.sha256(path.read_bytes()).hexdigest()
-    except OSError:
-        return ""
 
 
 def _meta_number(sampled: SampledFile, key: str) -> float | None:

@@ -251,13 +251,20 @@ def config_provenance(args: argparse.Namespace) -> dict[str, str]:
     out: dict[str, str] = {}
     for key in ("robot", "cell"):
         path = Path(getattr(args, key)).resolve()
-        try:
-            data = path.read_bytes()
-        except OSError:  # loaded a moment ago; gone now: no provenance to give
+        digest = file_sha256(path)
+        if digest is None:  # loaded a moment ago; gone now: no provenance to give
             continue
         out[f"{key}_file"] = str(path)
-        out[f"{key}_sha256"] = hashlib.sha256(data).hexdigest()
+        out[f"{key}_sha256"] = digest
     return out
+
+
+def file_sha256(path: Path) -> str | None:
+    """SHA-256 (hex) of the file's bytes; None when it cannot be read."""
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return None
 
 
 def load_work(args: argparse.Namespace) -> Workcell:
