@@ -79,11 +79,7 @@ class SampledFile:
         violation between two samples names the nearer one); None for other formats."""
         if self.lines is None or len(self.lines) == 0:
             return None
-        t = self.samples.t
-        i = int(np.clip(np.searchsorted(t, time_s), 1, len(t) - 1)) if len(t) > 1 else 0
-        if len(t) > 1 and abs(t[i - 1] - time_s) <= abs(t[i] - time_s):
-            i -= 1
-        return int(self.lines[i])
+        return int(self.lines[int(np.argmin(np.abs(self.samples.t - time_s)))])
 
     def __post_init__(self) -> None:
         if self.format not in FORMATS:
