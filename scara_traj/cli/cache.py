@@ -1,6 +1,7 @@
 """``scara-traj cache``: the persistent leg store — where it is, what it holds, empty it, fill it.
 
-``cache info`` prints the store's folder, its entries and their size per timing method;
+``cache info`` prints the store's folder, its entries and their size per timing method, and
+the legs shipped with the package (:mod:`scara_traj.timing.shipped`);
 ``cache clear`` removes every entry (nothing else in the folder); ``cache prefill`` times into it
 every leg ``bench`` asks for (the reference game, or ``--moves``) for the methods that persist
 (``--methods``), in worker processes, so that the first ``bench`` or ``export`` is quick.
@@ -91,9 +92,11 @@ def _prefill(args: argparse.Namespace, store) -> int:  # noqa: ANN001 - a LegSto
     with StoreFill(args, store, "leg store") as bar:
         timed = fill_caches(jobs, progress=bar)
     total = sum(len(legs) for _, legs in jobs)
+    shipped = sum(c.leg_store.stats.shipped for c, _ in jobs if c.leg_store is not None)
+    also = f" ({shipped} of them shipped with the package)" if shipped else ""
     print(
         f"leg store {store.root}: {total} legs of {', '.join(m.name for m in chosen)}, "
-        f"{timed} timed now, {total - timed} there already"
+        f"{timed} timed now, {total - timed} there already{also}"
     )
     return 0
 
@@ -110,11 +113,31 @@ def run(args: argparse.Namespace) -> int:
     info = store.summary()
     if not store.root.exists():
         print(f"leg store {store.root}: empty (not created yet)")
-        return 0
-    methods = ", ".join(f"{m} {n}" for m, n in info.by_method.items()) or "none"
-    print(f"leg store {store.root}: {info.entries} entries, {_megabytes(info.size_bytes)}")
-    print(f"entries per method: {methods}")
+    else:
+        methods = ", ".join(f"{m} {n}" for m, n in info.by_method.items()) or "none"
+        print(f"leg store {store.root}: {info.entries} entries, {_megabytes(info.size_bytes)}")
+        print(f"entries per method: {methods}")
+    print(_shipped_line())
     return 0
+
+
+def _shipped_line() -> str:
+    """What the legs shipped with the package hold, and whether they are used."""
+    from scara_traj._version import __version__
+    from scara_traj.timing.shipped import ENV_VAR, archive_path, enabled, read_archive
+    from scara_traj.timing.store import FORMAT, source_fingerprint
+
+    try:
+        shipped = read_archive(archive_path())
+    except (OSError, ValueError) as err:
+        return f"shipped legs: none ({type(err).__name__})"
+    methods = ", ".join(f"{m} {n}" for m, n in shipped.manifest.get("methods", {}).items())
+    what = f"shipped legs: {len(shipped.entries)} ({methods}), read-only"
+    if not enabled():
+        return f"{what}, turned off by ${ENV_VAR}"
+    if not shipped.current(__version__, source_fingerprint(), FORMAT):
+        return f"{what}, made for another version or timing code: unused"
+    return f"{what}, used for a leg the store does not hold"
 
 
 __all__ = ["add_parser", "run"]

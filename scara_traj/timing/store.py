@@ -25,6 +25,12 @@ someone who rewrites an entry with its checksum; whatever a command returns or e
 validated densely again as a whole, :mod:`scara_traj.validation`.)
 A store that cannot be written (a read-only folder, a full disk) only costs the recomputation.
 
+A leg the folder has no entry for is looked up next in the legs shipped with the package
+(:mod:`scara_traj.timing.shipped`: every leg ``scara-traj bench`` asks for on the bundled robot
+and cell, by every method that persists), checked the same way; a first run on a new machine
+then starts at once. They are never written to: a leg they do not hold is timed and stored in
+the folder.
+
 Neither passes unsaid: every store of the process counts, in :data:`REPORT`, the entries it
 rejected (by reason) and the writes that failed, in worker processes too (their counts come
 back with their results, :mod:`scara_traj.progress`), and the CLI says so in a line at the end
@@ -61,6 +67,7 @@ from scara_traj.atomic import write_file
 from scara_traj.cell import Workcell
 from scara_traj.errors import RejectedEntryError, StoreError
 from scara_traj.planner import Leg
+from scara_traj.timing.shipped import shipped_legs
 from scara_traj.timing.store_report import (
     CORRUPT,
     FOREIGN,
@@ -158,8 +165,9 @@ SOURCES: tuple[str, ...] = (
     "config",
     "dynamics.py",
     "kinematics.py",
+    "friction.py",
     "planner.py",
-    "trajectory.py",
+    "trajectory",
     "validation",
 )
 """The package's modules a timed leg depends on (folders: every ``.py`` in them), hashed into
@@ -272,6 +280,9 @@ class LegStore:
     Attributes:
         root: The store's folder (created on the first write).
         stats: Counters of hits, misses, rejected entries and writes.
+        use_shipped: Whether a leg missing from :attr:`root` is looked up in the legs shipped
+            with the package (:mod:`scara_traj.timing.shipped`; ``$SCARA_TRAJ_SHIPPED_LEGS=0``
+            turns them off everywhere).
 
     Raises:
         StoreError: if ``root`` exists and is not a folder.
@@ -279,6 +290,7 @@ class LegStore:
 
     root: Path
     stats: StoreStats = field(default_factory=StoreStats)
+    use_shipped: bool = True
     _contexts: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -358,8 +370,7 @@ class LegStore:
         try:
             data = self.path(key).read_bytes()
         except (FileNotFoundError, NotADirectoryError):  # no entry (or no folder) there
-            self.stats.misses += 1
-            return None
+            return self._load_shipped(key, leg, method)
         except OSError:
             return self._reject(key, UNREADABLE)
         try:
@@ -369,9 +380,25 @@ class LegStore:
         self.stats.hits += 1
         return traj
 
-    def _reject(self, key: str, reason: str) -> None:
+    def _load_shipped(self, key: str, leg: Leg, method: str) -> Trajectory | None:
+        """The leg from the package's shipped legs (:mod:`scara_traj.timing.shipped`), checked
+        as an entry of this store is; None (a miss) when they do not hold it."""
+        shipped = shipped_legs() if self.use_shipped else None
+        data = None if shipped is None else shipped.entry(key)
+        if data is None:
+            self.stats.misses += 1
+            return None
+        try:
+            traj = self._trusted(data, key, leg, method)
+        except RejectedEntryError as why:
+            return self._reject(key, why.reason, shipped.path)
+        self.stats.hits += 1
+        self.stats.shipped += 1
+        return traj
+
+    def _reject(self, key: str, reason: str, where: Path | None = None) -> None:
         self.stats.rejected += 1
-        REPORT.rejected(self.root, key, reason)
+        REPORT.rejected(self.root if where is None else where, key, reason)
         return None
 
     def _trusted(self, data: bytes, key: str, leg: Leg, method: str) -> Trajectory:

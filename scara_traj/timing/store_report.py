@@ -14,7 +14,8 @@ class StoreStats:
     """What a :class:`LegStore` did since it was made.
 
     Attributes:
-        hits: Entries loaded and trusted.
+        hits: Entries loaded and trusted (from the store's folder or the shipped legs).
+        shipped: Of the hits, those from the legs shipped with the package.
         misses: Lookups that found no entry.
         rejected: Entries found but not trusted (truncated, tampered, foreign).
         writes: Entries written.
@@ -22,6 +23,7 @@ class StoreStats:
     """
 
     hits: int = 0
+    shipped: int = 0
     misses: int = 0
     rejected: int = 0
     writes: int = 0

@@ -14,7 +14,10 @@ def test_info_of_a_store_not_made_yet(cli, tmp_path) -> None:
     assert code == 0 and "empty (not created yet)" in out
 
 
-def test_prefill_fills_once_info_counts_and_clear_removes_only_entries(cli, tmp_path) -> None:
+def test_prefill_fills_once_info_counts_and_clear_removes_only_entries(
+    cli, tmp_path, monkeypatch
+) -> None:
+    monkeypatch.setenv("SCARA_TRAJ_SHIPPED_LEGS", "0")  # every leg timed here
     store = tmp_path / "store"
     fill = ["cache", "prefill", "--cache", store, "--methods", "toppra,ruckig", "--moves", "5 1"]
     code, out, err = cli(*fill)
@@ -43,7 +46,10 @@ def test_prefill_refusals_are_one_line(cli, tmp_path) -> None:
         assert code == 2 and err.count("\n") == 1 and text in err, (argv, err)
 
 
-def test_a_fill_says_once_what_it_fills_and_that_it_is_a_one_off(cli, tmp_path) -> None:
+def test_a_fill_says_once_what_it_fills_and_that_it_is_a_one_off(
+    cli, tmp_path, monkeypatch
+) -> None:
+    monkeypatch.setenv("SCARA_TRAJ_SHIPPED_LEGS", "0")  # a first run with nothing shipped
     store = tmp_path / "store"
     run = ["export", "--method", "ruckig", "--moves", "5 1", "--cache", store, "-o", "-"]
 
@@ -61,3 +67,15 @@ def test_a_fill_says_once_what_it_fills_and_that_it_is_a_one_off(cli, tmp_path) 
     assert code == 0 and notes(err) == [] and "ruckig legs" not in err
     code, _, err = cli(*run, "--speed", "0.25", "-q")
     assert code == 0 and err.startswith("wrote -") and len(err.splitlines()) == 1
+
+
+def test_prefill_counts_the_shipped_legs_and_info_names_them(cli, tmp_path) -> None:
+    store = tmp_path / "store"
+    code, out, err = cli("cache", "prefill", "--cache", store, "--methods", "ocp", "-q")
+    assert code == 0, err
+    m = re.search(r": (\d+) legs of ocp, 0 timed now, (\d+) there already \((\d+) of them", out)
+    assert m and m.group(1) == m.group(2) == m.group(3), out
+    code, out, _ = cli("cache", "info", "--cache", store)
+    assert "empty (not created yet)" in out
+    assert re.search(r"shipped legs: \d+ \(ocp \d+, ocp-jerk \d+, ruckig \d+, toppra \d+\)", out)
+    assert "used for a leg the store does not hold" in out

@@ -1,0 +1,86 @@
+"""Make the legs shipped with the package: ``scara_traj/data/legs.jsonl.xz``
+(:mod:`scara_traj.timing.shipped`).
+
+    python benchmarks/ship_legs.py [--out scara_traj/data/legs.jsonl.xz]
+
+Runs ``scara-traj cache prefill`` (every leg ``scara-traj bench`` asks for on the bundled robot
+and cell, by every method that persists) into an empty store with the shipped legs turned off,
+packs the entries with a manifest (store format, package version, timing-code fingerprint),
+then runs ``scara-traj bench`` on another empty store with the new archive and checks that it
+times no leg. Run it after any change to the timing code (``tests/infra/test_shipped_legs.py``
+fails until then).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _cli(args: list[str], env: dict[str, str]) -> str:
+    run = subprocess.run(
+        [sys.executable, "-m", "scara_traj", *args],
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return run.stdout + run.stderr
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "scara_traj" / "data" / "legs.jsonl.xz")
+    args = parser.parse_args(argv)
+
+    from scara_traj._version import __version__
+    from scara_traj.timing import LegStore
+    from scara_traj.timing.shipped import ENV_VAR, pack
+    from scara_traj.timing.store import FORMAT, source_fingerprint
+
+    with tempfile.TemporaryDirectory() as tmp:
+        store = Path(tmp) / "store"
+        env = {**os.environ, ENV_VAR: "0", "SCARA_TRAJ_CACHE": str(store)}
+        t0 = time.perf_counter()
+        print(_cli(["cache", "prefill", "-q"], env).strip())
+        print(f"prefill: {time.perf_counter() - t0:.1f} s")
+        files = LegStore(store).entry_files()
+        entries = [f.read_bytes() for f in files]
+        methods: dict[str, int] = {}
+        for e in entries:
+            m = json.loads(e.partition(b"\n")[0])["method"]
+            methods[m] = methods.get(m, 0) + 1
+        manifest = {
+            "format": FORMAT,
+            "package": __version__,
+            "code": source_fingerprint(),
+            "entries": len(entries),
+            "methods": dict(sorted(methods.items())),
+            "made_by": "benchmarks/ship_legs.py",
+        }
+        size = pack(entries, manifest, args.out)
+        print(f"wrote {args.out}: {len(entries)} legs, {size / 1e6:.2f} MB")
+        check = Path(tmp) / "check"
+        env = {**os.environ, "SCARA_TRAJ_CACHE": str(check)}
+        env.pop(ENV_VAR, None)
+        t0 = time.perf_counter()
+        _cli(["bench", "-q", "--json", str(Path(tmp) / "bench.json")], env)
+        wall = time.perf_counter() - t0
+        written = LegStore(check).entry_files()
+        print(f"bench, empty store, shipped legs: {wall:.1f} s, {len(written)} legs timed")
+        if written:
+            print("error: bench still timed legs the archive should hold", file=sys.stderr)
+            return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
