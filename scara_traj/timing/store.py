@@ -227,8 +227,39 @@ def key_material(leg: Leg, work: Workcell, limits: LimitSet, method: str) -> dic
     return {"context": context_material(work, limits, method), "leg": leg_material(leg)}
 
 
+def _place_ident(place) -> tuple:
+    x, y = float(place.x_m).hex(), float(place.y_m).hex()  # -0.0 is not 0.0 in a key
+    return (place.name, x, y, place.q_pick.tobytes(), place.q_clear.tobytes())
+
+
+_LEG_TEXTS: dict[tuple, str] = {}
+_LEG_TEXTS_KEPT = 4096
+
+
+def _leg_material_text(leg: Leg) -> str:
+    """The canonical JSON text of :func:`leg_material`, made once per distinct leg (a leg
+    is keyed for every method that persists); everything the material holds is in the
+    memo's key, bit for bit."""
+    ident = (
+        _place_ident(leg.src),
+        _place_ident(leg.dst),
+        leg.src_down,
+        leg.dst_down,
+        leg.carrying,
+        leg.waypoints.shape,
+        leg.waypoints.tobytes(),
+        leg.kinds,
+    )
+    text = _LEG_TEXTS.get(ident)
+    if text is None:
+        if len(_LEG_TEXTS) >= _LEG_TEXTS_KEPT:
+            _LEG_TEXTS.clear()
+        text = _LEG_TEXTS[ident] = _dumps(leg_material(leg))
+    return text
+
+
 def _key(context_text: str, leg: Leg) -> str:
-    text = f"{context_text}\n{_dumps(leg_material(leg))}"
+    text = f"{context_text}\n{_leg_material_text(leg)}"
     return hashlib.sha256(text.encode()).hexdigest()
 
 
