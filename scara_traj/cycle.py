@@ -191,8 +191,13 @@ def time_cycle(
     policy: str = "seed",
     order: str = "seed",
     cache: LegCache | None = None,
+    validate: bool = True,
 ) -> CycleTiming:
     """Plan and time a game and its sort; every trajectory is densely validated.
+
+    With ``validate`` False the game and the sort are not validated here (each leg was): for
+    a caller that validates ``part("both")``, which checks every sample of both and more
+    (the places of both for the pawn clearance, the junction between them).
 
     Raises:
         InvalidMoveError: for an illegal transcript.
@@ -201,6 +206,6 @@ def time_cycle(
     """
     cache = cache or LegCache(work, method, limits)
     plan = plan_cycle(work, moves, cache, policy, order)
-    game = time_plan(plan.game, work, method, limits, cache)
-    sort = time_plan(plan.sort, work, method, limits, cache) if plan.sort else None
+    game = time_plan(plan.game, work, method, limits, cache, validate)
+    sort = time_plan(plan.sort, work, method, limits, cache, validate) if plan.sort else None
     return CycleTiming(plan, game, sort)

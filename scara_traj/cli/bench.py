@@ -36,7 +36,7 @@ from scara_traj.cycle_legs import PROXY, cycle_legs
 from scara_traj.game import parse_transcript
 from scara_traj.progress import Progress
 from scara_traj.timing import LegCache, fill_cache, fill_caches, methods
-from scara_traj.validation import limit_set, validate
+from scara_traj.validation import limit_set, require_valid
 
 REFERENCE_GAME = CONFIG_DIR / "reference_game.txt"
 
@@ -214,8 +214,13 @@ def run(args: argparse.Namespace) -> int:
             with StoreFill(args, store, f"{name} legs") as bar:
                 fill_cache(cache, legs, progress=bar)
         caches[name] = cache
-        timed = time_cycle(work, moves, name, limits, policy, order, cache)
-        active = validate(timed.part("both"), work, limits).active() if timed.sort else ()
+        # the game and the sort validated here, once each: their reports give the limits
+        # active over both (the worst use of a bound over both is the worse of the two)
+        timed = time_cycle(work, moves, name, limits, policy, order, cache, validate=False)
+        report = require_valid(timed.game, work, limits)
+        if timed.sort is not None:
+            report = report.merged(require_valid(timed.sort, work, limits))
+        active = report.active() if timed.sort else ()
         rows[name] = {
             "game_s": timed.game_s,
             "sort_s": timed.sort_s,

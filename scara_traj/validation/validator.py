@@ -61,6 +61,20 @@ class ValidationReport:
         if self.violations:
             raise self.violations[0]
 
+    def merged(self, other: ValidationReport) -> ValidationReport:
+        """The report of two trajectories checked one after the other (a game and its sort):
+        the violations of both, each bound's worse ratio (its time in its own trajectory),
+        the samples of both."""
+        ratios = dict(self.ratios)
+        for key, r in other.ratios.items():
+            if key not in ratios or r.ratio > ratios[key].ratio:
+                ratios[key] = r
+        return ValidationReport(
+            self.violations + other.violations,
+            MappingProxyType(ratios),
+            self.samples + other.samples,
+        )
+
     def active(self, threshold: float = 0.98) -> tuple[str, ...]:
         """Kinds of bound used at ``threshold`` or more (``velocity``, ``torque`` ...)."""
         kinds = {k.split()[0] for k, r in self.ratios.items() if r.ratio >= threshold}
