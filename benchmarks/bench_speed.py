@@ -393,14 +393,14 @@ def targets(res: dict) -> list[str]:
     return out + [""]
 
 
-def splice(report: Path, lines: list[str]) -> None:
-    """Put ``lines`` into ``report`` as its subsection :data:`HEADING` (replacing the old
-    one, else at the end of section (d)), written atomically."""
+def splice(report: Path, lines: list[str], heading: str = HEADING) -> None:
+    """Put ``lines`` into ``report`` as its subsection ``heading`` (replacing the old one,
+    else at the end of section (d)), written atomically."""
     from scara_traj.atomic import write_file
 
     text = report.read_text(encoding="utf-8").split("\n")
-    if HEADING in text:
-        start = text.index(HEADING)
+    if heading in text:
+        start = text.index(heading)
         stop = next(
             (i for i in range(start + 1, len(text)) if text[i].startswith(("## ", "### "))),
             len(text),
