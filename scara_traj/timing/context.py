@@ -2,10 +2,11 @@
 
 A :class:`TimingContext` belongs to one robot and is passed explicitly to every timing
 function (see :mod:`scara_traj.timing.registry`); nothing is cached at module level, so two
-caches never share state behind their callers' backs. It holds the Pinocchio models
-(:class:`~scara_traj.dynamics.Dynamics`) toppra's torque constraint needs, one per payload, and
-what a timing method builds once per limit set (:meth:`TimingContext.reuse`: toppra's
-constraint objects); it may hold the persistent store of its cache, from which
+caches never share state behind their callers' backs. It holds what a timing method builds
+once per limit set (:meth:`TimingContext.reuse`: toppra's constraint objects), the Pinocchio
+models (:class:`~scara_traj.dynamics.Dynamics`, one per payload) for a method that asks for
+them (:meth:`TimingContext.dynamics`; toppra's torque constraint uses the closed form, equal to
+Pinocchio's RNEA, and builds none); it may hold the persistent store of its cache, from which
 :func:`~scara_traj.timing.legs.timed_by` serves the legs a method needs from another
 (``ocp``'s warm start, a ``toppra`` leg).
 """

@@ -15,10 +15,11 @@ rounded only above the clearance height, as the cell's vertical rule requires (d
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from scara_traj.config import Geometry
-from scara_traj.kinematics import forward_xy
 from scara_traj.planner import Leg
 from scara_traj.trajectory.paths import LegPath, PathPiece
 
@@ -29,20 +30,45 @@ TRANSIT_LENGTH = 1.0
 def _drift_sigma(
     geometry: Geometry, a: np.ndarray, d: np.ndarray, drift_m: float, at_start: bool
 ) -> float:
-    """Largest σ of a smoothstep transit whose tool drift from its end is ≤ drift_m."""
-    end = a if at_start else a + d
-    x0, y0 = forward_xy(geometry, end[0], end[1])
+    """Largest σ of a smoothstep transit whose tool drift from its end is ≤ drift_m.
+
+    A bisection on scalars (``math``, not numpy: 80 forward kinematics per leg)."""
+    l1, l2 = geometry.l1_m, geometry.l2_m
+    a1, a2, d1, d2 = float(a[0]), float(a[1]), float(d[0]), float(d[1])
+    e1, e2 = (a1, a2) if at_start else (a1 + d1, a2 + d2)
+    x0 = l1 * math.cos(e1) + l2 * math.cos(e1 + e2)
+    y0 = l1 * math.sin(e1) + l2 * math.sin(e1 + e2)
     lo, hi = 0.0, 0.5
     for _ in range(40):
         mid = 0.5 * (lo + hi)
         hh = mid * mid * (3 - 2 * mid)
-        q = a + d * (hh if at_start else 1.0 - hh)
-        x, y = forward_xy(geometry, q[0], q[1])
-        if np.hypot(x - x0, y - y0) <= drift_m:
+        f = hh if at_start else 1.0 - hh
+        q1, q2 = a1 + d1 * f, a2 + d2 * f
+        x = l1 * math.cos(q1) + l2 * math.cos(q1 + q2)
+        y = l1 * math.sin(q1) + l2 * math.sin(q1 + q2)
+        if math.hypot(x - x0, y - y0) <= drift_m:
             lo = mid
         else:
             hi = mid
     return lo
+
+
+def drift_sigmas(
+    leg: Leg, geometry: Geometry | None, drift_m: float
+) -> tuple[float | None, float | None]:
+    """The σ at which a blended transit of ``leg`` crosses clearance height after its rise and
+    before its descent (None where it does not: no rise, no descent, no blend): what
+    :func:`leg_path` computes for a ``drift_m`` > 0, the same for every lift — give it to
+    :func:`leg_path` as ``sigmas`` when building one leg's path for several lifts."""
+    kinds = leg.kinds
+    if "transit" not in kinds or geometry is None or drift_m <= 0:
+        return None, None
+    wp = np.array(leg.waypoints, dtype=float)
+    i = kinds.index("transit")
+    d = wp[i + 1] - wp[i]
+    start = _drift_sigma(geometry, wp[i], d, drift_m, True) if i > 0 else None
+    end = _drift_sigma(geometry, wp[i], d, drift_m, False) if i + 2 < len(wp) else None
+    return start, end
 
 
 def leg_path(
@@ -51,6 +77,7 @@ def leg_path(
     j3_min: float = 0.0,
     geometry: Geometry | None = None,
     drift_m: float = 0.0,
+    sigmas: tuple[float | None, float | None] | None = None,
 ) -> LegPath:
     """The blended path of ``leg`` with a transit lift of ``lift_m`` [m].
 
@@ -66,6 +93,8 @@ def leg_path(
         geometry: Link lengths, for the drift of a blended start and end.
         drift_m: Allowed x/y drift below clearance height [m]; 0 keeps the transit at or
             above clearance height.
+        sigmas: :func:`drift_sigmas` of ``leg``, ``geometry`` and ``drift_m`` if already
+            computed (default: computed here).
     """
     wp = np.array(leg.waypoints, dtype=float)
     kinds = leg.kinds
@@ -76,14 +105,10 @@ def leg_path(
         lift = float(max(min(lift_m, j3_clear - j3_min), 1e-4))
         c = 4.0 * lift
         if geometry is not None and drift_m > 0:
-            d = wp[i + 1] - wp[i]
-            lows = []
-            if i > 0:  # a rise precedes: start the transit below clearance
-                sg = _drift_sigma(geometry, wp[i], d, drift_m, True)
-                lows.append(c * sg * (1 - sg))
-            if i + 2 < len(wp):
-                sg = _drift_sigma(geometry, wp[i], d, drift_m, False)
-                lows.append(c * sg * (1 - sg))
+            if sigmas is None:
+                sigmas = drift_sigmas(leg, geometry, drift_m)
+            # A rise precedes: start the transit below clearance (a descent follows: end it).
+            lows = [c * sg * (1 - sg) for sg in sigmas if sg is not None]
             if lows:
                 room = [
                     abs(wp[k + 1, 2] - wp[k, 2]) for k, kd in enumerate(kinds) if kd != "transit"

@@ -269,10 +269,10 @@ def test_each_cache_owns_its_context(work, limits, carrying_leg):
     b = LegCache(work, "toppra", limits, store=False)
     assert a.context is not b.context and a.context.robot is work.robot
     a.leg(carrying_leg)
-    models = dict(a.context._dynamics)
-    assert set(models) == {limits.payload_kg}
-    assert b.context._dynamics == {}
-    # Reused, not rebuilt: another leg of the same cache gets the same model.
+    built = dict(a.context._built)  # toppra's constraints for these limits, while carrying
+    assert len(built) == 1
+    assert b.context._built == {}
+    # Reused, not rebuilt: another leg of the same cache gets the same constraints.
     a.leg(
         make_leg(
             station_of(work, "s1,2"),
@@ -282,7 +282,8 @@ def test_each_cache_owns_its_context(work, limits, carrying_leg):
             carrying=True,
         )
     )
-    assert a.context._dynamics[limits.payload_kg] is models[limits.payload_kg]
+    assert a.context._built.keys() == built.keys()
+    assert all(a.context._built[k][1] is v[1] for k, v in built.items())
 
 
 def test_context_serves_one_robot(work, robot600):
@@ -297,6 +298,6 @@ def test_context_serves_one_robot(work, robot600):
 def test_time_leg_fills_a_given_context(work, limits, carrying_leg):
     ctx = TimingContext(work.robot)
     traj = time_leg(carrying_leg, work, "toppra", limits, ctx)
-    assert ctx.payloads_kg == (limits.payload_kg,)
+    assert len(ctx._built) == 1  # toppra's constraints, built in the given context
     again = time_leg(carrying_leg, work, "toppra", limits)
     assert traj.duration_s == pytest.approx(again.duration_s, abs=1e-12)
