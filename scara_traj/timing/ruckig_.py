@@ -57,9 +57,11 @@ from scara_traj.timing.context import TimingContext
 from scara_traj.timing.ruckig_chain import (
     ARM_SCALE_STEPS,
     Chain,
-    chained,
+    check_pieces,
+    choose_via_speeds,
     j3_acceleration_bounds,
     overlapped,
+    piece_segment,
 )
 from scara_traj.trajectory import PolySegment, Samples, Segment, Trajectory
 from scara_traj.validation import LimitSet
@@ -99,32 +101,72 @@ class Candidate:
         return self.trajectory.duration_s
 
 
-_Timed = tuple[Chain, list[PolySegment], list[str], tuple[float, float]]
 _Bounds = tuple[float, tuple[float, float] | None, tuple[float, float]]
 """A chain's bounds: arm scale, J3 acceleration range (None: full), line acceleration scales."""
 
 
+class _Timed:
+    """One chain's timing of the leg: its via speeds chosen (every piece has a profile), its
+    pieces converted to joint-space segments when first asked for (the search rounds of the
+    strategies look at the transit alone)."""
+
+    def __init__(self, chain: Chain, leg: Leg, v_max: float) -> None:
+        self.chain, self.leg = chain, leg
+        self.vias = choose_via_speeds(chain, v_max)
+        check_pieces(chain, leg, *self.vias)
+        self.kinds = list(leg.kinds)
+        self._segments: dict[str, PolySegment] = {}
+
+    def segment(self, kind: str) -> PolySegment:
+        if kind not in self._segments:
+            self._segments[kind] = piece_segment(self.chain, self.leg, kind, *self.vias)
+        return self._segments[kind]
+
+    def segments(self) -> list[PolySegment]:
+        return [self.segment(kind) for kind in self.kinds]
+
+
 class _Runs:
-    """Chained timings of one leg by their bounds, each computed once (strategies share)."""
+    """Chained timings of one leg by their bounds, each computed once (strategies share), and
+    what the strategies ask of each (the transit's samples and slow-downs), also once."""
 
     def __init__(self, leg: Leg, work: Workcell, limits: LimitSet) -> None:
         self.leg, self.work, self.limits = leg, work, limits
         self._done: dict[_Bounds, _Timed] = {}
+        self._j3_pieces: dict = {}  # the J3-only pieces, shared by every chain of the leg
+        self._samples: dict[int, Samples] = {}
+        self._factors: dict[tuple[int, str], float | tuple[float, float]] = {}
 
     def timed(self, bounds: _Bounds) -> _Timed:
         if bounds not in self._done:
-            chain = Chain(self.leg, self.limits, *bounds)
+            chain = Chain(self.leg, self.limits, *bounds, j3_pieces=self._j3_pieces)
             v_max = float(self.limits.joints.velocity[2])
-            self._done[bounds] = (chain, *chained(chain, self.leg, v_max))
+            self._done[bounds] = _Timed(chain, self.leg, v_max)
         return self._done[bounds]
 
     def transit_samples(self, timed: _Timed) -> Samples:
-        k = self.leg.kinds.index("transit")
-        return segment_samples(timed[1][k], self.leg.carrying)
+        # Keyed by identity: every _Timed stays alive in self._done.
+        if id(timed) not in self._samples:
+            self._samples[id(timed)] = segment_samples(timed.segment("transit"), self.leg.carrying)
+        return self._samples[id(timed)]
 
     def factor(self, samples: Samples) -> float:
         """Uniform slow-down ``samples`` need (1 when inside every limit)."""
         return slow_down_factor(self.work, self.limits, samples, True)
+
+    def transit_factor(self, timed: _Timed) -> float:
+        """Uniform slow-down the transit of ``timed`` needs (computed once)."""
+        key = (id(timed), "all")
+        if key not in self._factors:
+            self._factors[key] = self.factor(self.transit_samples(timed))
+        return self._factors[key]  # type: ignore[return-value]
+
+    def phase_factors(self, timed: _Timed) -> tuple[float, float]:
+        """:func:`_phase_factors` of ``timed`` (computed once)."""
+        key = (id(timed), "phases")
+        if key not in self._factors:
+            self._factors[key] = _phase_factors(self, timed)
+        return self._factors[key]  # type: ignore[return-value]
 
 
 def _lowered(runs: _Runs, j3_acc: tuple[float, float] | None) -> _Timed:
@@ -135,7 +177,7 @@ def _lowered(runs: _Runs, j3_acc: tuple[float, float] | None) -> _Timed:
     timed = runs.timed((scale, j3_acc, (1.0, 1.0)))
     if "transit" in runs.leg.kinds:
         for _ in range(ARM_SCALE_STEPS):
-            lam = runs.factor(runs.transit_samples(timed))
+            lam = runs.transit_factor(timed)
             if lam >= 1.0:
                 break
             scale *= lam
@@ -148,7 +190,7 @@ def _phase_factors(runs: _Runs, timed: _Timed) -> tuple[float, float]:
     (1 when inside every limit): the samples where J1, J2 accelerate along their line, and
     those where they brake."""
     samples = runs.transit_samples(timed)
-    along = samples.qdd @ timed[0].line
+    along = samples.qdd @ timed.chain.line
     factors = []
     for mask in (along > 0.0, along < 0.0):
         if not np.any(mask):
@@ -176,7 +218,7 @@ def _split(runs: _Runs, j3_acc: tuple[float, float] | None) -> _Timed:
     if "transit" not in runs.leg.kinds:
         return timed
     for _ in range(ARM_SCALE_STEPS):
-        f_acc, f_brake = _phase_factors(runs, timed)
+        f_acc, f_brake = runs.phase_factors(timed)
         if f_acc >= 1.0 and f_brake >= 1.0:
             break
         u_acc = (u_acc[0] * f_acc**2, u_acc[1] * f_brake**2)
@@ -243,9 +285,8 @@ def _builds(leg: Leg, work: Workcell, limits: LimitSet) -> tuple[list[_Build], l
         if id(timed) in seen:
             continue
         seen.add(id(timed))
-        chain, segments, kinds, vias = timed
-        builds.append((name, list(segments), kinds))
-        blended = overlapped(chain, leg, work, *vias)
+        builds.append((name, list(timed.segments()), list(timed.kinds)))
+        blended = overlapped(timed.chain, leg, work, *timed.vias)
         if blended is not None:
             builds.append((f"{name}-blended", *blended))
     return builds, errors

@@ -14,7 +14,6 @@ import ruckig
 from scara_traj.cell import Workcell
 from scara_traj.dynamics import closed_form_torques
 from scara_traj.errors import InfeasibleError
-from scara_traj.kinematics import forward_xy
 from scara_traj.planner import Leg
 from scara_traj.timing.common import (
     poly_from_ruckig,
@@ -51,7 +50,11 @@ class Chain:
         arm_scale: float = 1.0,
         j3_acc: tuple[float, float] | None = None,
         u_acc: tuple[float, float] = (1.0, 1.0),
+        j3_pieces: dict[tuple, _Solved | None] | None = None,
     ) -> None:
+        """``j3_pieces``: where the J3-only pieces (rise, descent) are remembered, shared by
+        the chains of one leg and limit set (they depend on J3's bounds alone, which are part
+        of the key); default: this chain's own."""
         self.leg = leg
         self.lim = limits.joints
         self.arm_scale = arm_scale
@@ -64,7 +67,10 @@ class Chain:
         self.kinds = leg.kinds
         self.wp = leg.waypoints
         self._cache: dict[tuple, _Solved | None] = {}
+        self._j3_pieces = {} if j3_pieces is None else j3_pieces
         self._otg = {n: ruckig.Ruckig(n) for n in (1, 2)}
+        self._inputs = {n: ruckig.InputParameter(n) for n in (1, 2)}
+        self._bounds_of: dict[tuple, tuple] = {}
         if "transit" in self.kinds:
             i = self.kinds.index("transit")
             delta = self.wp[i + 1] - self.wp[i]
@@ -105,16 +111,25 @@ class Chain:
     def _solve(self, key: tuple, dofs: tuple, p0, v0, p1, v1) -> _Solved | None:
         if key in self._cache:
             return self._cache[key]
+        if dofs == (2,):  # J3 alone: the same for every chain with J3's bounds
+            shared = (key, self.j3_acc)
+            if shared in self._j3_pieces:
+                solved = self._j3_pieces[shared]
+                self._cache[key] = solved
+                return solved
         n = len(dofs)
-        inp = ruckig.InputParameter(n)
+        bounds = self._bounds_of.get(dofs)
+        if bounds is None:
+            bounds = self._bounds_of[dofs] = self._bounds(dofs)
+        # One input per size, every field set anew (the profiles do not depend on history).
+        inp = self._inputs[n]
         inp.current_position = list(p0)
         inp.current_velocity = list(v0)
         inp.current_acceleration = [0.0] * n
         inp.target_position = list(p1)
         inp.target_velocity = list(v1)
         inp.target_acceleration = [0.0] * n
-        inp.max_velocity, inp.max_acceleration, a_min, inp.max_jerk = self._bounds(dofs)
-        inp.min_acceleration = a_min
+        inp.max_velocity, inp.max_acceleration, inp.min_acceleration, inp.max_jerk = bounds
         traj = ruckig.Trajectory(n)
         try:
             result = self._otg[n].calculate(inp, traj)
@@ -124,6 +139,8 @@ class Chain:
         if result in (ruckig.Result.Working, ruckig.Result.Finished) and self._ok(traj, dofs, key):
             solved = _Solved(traj.duration, traj, dofs)
         self._cache[key] = solved
+        if dofs == (2,):
+            self._j3_pieces[(key, self.j3_acc)] = solved
         return solved
 
     def _ok(self, traj: ruckig.Trajectory, dofs: tuple, key: tuple) -> bool:
@@ -149,14 +166,22 @@ class Chain:
         return j3.max <= a3 + _TOL  # transit: never below clearance height
 
     def piece(self, kind: str, v_up: float, v_dn: float) -> _Solved | None:
+        if kind == "rise":
+            key: tuple = ("rise", v_up)
+        elif kind == "descend":
+            key = ("descend", v_dn)
+        else:
+            key = ("transit", v_up, v_dn)
+        if key in self._cache:  # the via-speed search asks for most pieces many times
+            return self._cache[key]
         i = self.kinds.index(kind)
         a, b = self.wp[i], self.wp[i + 1]
         if kind == "rise":
-            return self._solve(("rise", v_up), (2,), [a[2]], [0.0], [b[2]], [-v_up])
+            return self._solve(key, (2,), [a[2]], [0.0], [b[2]], [-v_up])
         if kind == "descend":
-            return self._solve(("descend", v_dn), (2,), [a[2]], [v_dn], [b[2]], [0.0])
+            return self._solve(key, (2,), [a[2]], [v_dn], [b[2]], [0.0])
         return self._solve(
-            ("transit", v_up, v_dn),
+            key,
             ("u", 2),
             [0.0, a[2]],
             [0.0, -v_up],
@@ -213,27 +238,47 @@ def choose_via_speeds(chain: Chain, v_max: float) -> tuple[float, float]:
     return (v_up if has_up else 0.0), (v_dn if has_dn else 0.0)
 
 
+def check_pieces(chain: Chain, leg: Leg, v_up: float, v_dn: float) -> None:
+    """Raise :class:`InfeasibleError` when a piece of the chain at these via speeds has no
+    profile (what :func:`chained` raises before converting anything)."""
+    for kind in leg.kinds:
+        if chain.piece(kind, v_up, v_dn) is None:
+            raise InfeasibleError(f"ruckig: no profile for the {kind} of {leg.label}")
+
+
+def piece_segment(chain: Chain, leg: Leg, kind: str, v_up: float, v_dn: float) -> PolySegment:
+    """The ``kind`` piece of the chain at these via speeds as a joint-space segment.
+
+    Raises:
+        InfeasibleError: when the piece has no profile.
+    """
+    solved = chain.piece(kind, v_up, v_dn)
+    if solved is None:
+        raise InfeasibleError(f"ruckig: no profile for the {kind} of {leg.label}")
+    offset = np.array(leg.waypoints[leg.kinds.index(kind)], dtype=float)
+    basis = np.zeros((4, len(solved.dofs)))
+    for k, d in enumerate(solved.dofs):
+        if d == "u":
+            basis[:, k] = chain.line
+        else:
+            basis[d, k] = 1.0
+            offset[d] = 0.0
+    return poly_from_ruckig(solved.traj, offset, basis)
+
+
 def chained(
     chain: Chain, leg: Leg, v_max: float
 ) -> tuple[list[PolySegment], list[str], tuple[float, float]]:
+    """The leg's pieces at the via speeds that minimise the chained duration, their kinds and
+    the via speeds (v_up, v_dn).
+
+    Raises:
+        InfeasibleError: when a piece has no profile at those speeds.
+    """
     v_up, v_dn = choose_via_speeds(chain, v_max)
-    segments: list[PolySegment] = []
-    kinds: list[str] = []
-    for i, kind in enumerate(leg.kinds):
-        solved = chain.piece(kind, v_up, v_dn)
-        if solved is None:
-            raise InfeasibleError(f"ruckig: no profile for the {kind} of {leg.label}")
-        offset = np.array(leg.waypoints[i], dtype=float)
-        basis = np.zeros((4, len(solved.dofs)))
-        for k, d in enumerate(solved.dofs):
-            if d == "u":
-                basis[:, k] = chain.line
-            else:
-                basis[d, k] = 1.0
-                offset[d] = 0.0
-        segments.append(poly_from_ruckig(solved.traj, offset, basis))
-        kinds.append(kind)
-    return segments, kinds, (v_up, v_dn)
+    check_pieces(chain, leg, v_up, v_dn)
+    segments = [piece_segment(chain, leg, kind, v_up, v_dn) for kind in leg.kinds]
+    return segments, list(leg.kinds), (v_up, v_dn)
 
 
 def _concat(segments: list[PolySegment]) -> PolySegment:
@@ -262,15 +307,24 @@ def _merge(a: PolySegment, b: PolySegment, from_b: np.ndarray) -> PolySegment:
 
 
 def _drift_fraction(chain: Chain, work: Workcell, i: int, at_start: bool, drift_m: float) -> float:
-    """Largest fraction u of the J1-J2 line whose tool drift from its end stays ≤ drift_m."""
-    a = chain.wp[i]
-    end = a if at_start else a + chain.line
-    p0 = np.array(forward_xy(work.robot.geometry, end[0], end[1]))
+    """Largest fraction u of the J1-J2 line whose tool drift from its end stays ≤ drift_m.
+
+    A bisection on scalars (``math``, not numpy: it runs for every blended candidate)."""
+    geo = work.robot.geometry
+    l1, l2 = geo.l1_m, geo.l2_m
+    a1, a2 = float(chain.wp[i][0]), float(chain.wp[i][1])
+    d1, d2 = float(chain.line[0]), float(chain.line[1])
+    e1, e2 = (a1, a2) if at_start else (a1 + d1, a2 + d2)
+    x0 = l1 * math.cos(e1) + l2 * math.cos(e1 + e2)
+    y0 = l1 * math.sin(e1) + l2 * math.sin(e1 + e2)
     lo, hi = 0.0, 0.5
     for _ in range(24):
         mid = 0.5 * (lo + hi)
-        q = a + chain.line * (mid if at_start else 1.0 - mid)
-        if np.hypot(*(np.array(forward_xy(work.robot.geometry, q[0], q[1])) - p0)) <= drift_m:
+        f = mid if at_start else 1.0 - mid
+        q1, q2 = a1 + d1 * f, a2 + d2 * f
+        x = l1 * math.cos(q1) + l2 * math.cos(q1 + q2)
+        y = l1 * math.sin(q1) + l2 * math.sin(q1 + q2)
+        if math.hypot(x - x0, y - y0) <= drift_m:
             lo = mid
         else:
             hi = mid
@@ -317,17 +371,18 @@ def overlapped(
     if u is None:
         return None
     j3_bounds = (float(chain.lim.velocity[2]), chain.j3_acc[1], float(chain.lim.jerk[2]))
+    # How far along the line J1, J2 may be when the quill crosses clearance height.
+    u_start = _drift_fraction(chain, work, i, True, drift) if rise else 0.0
+    u_end = 1.0 - _drift_fraction(chain, work, i, False, drift) if desc else 1.0
     for _ in range(3):
         t_u = u.duration
         d1 = 0.0
         if rise:
-            t1 = u.get_first_time_at_position(0, _drift_fraction(chain, work, i, True, drift))
+            t1 = u.get_first_time_at_position(0, u_start)
             d1 = min(t1 if t1 is not None else 0.0, t_r)
         d2 = 0.0
         if desc:
-            t2 = u.get_first_time_at_position(
-                0, 1.0 - _drift_fraction(chain, work, i, False, drift)
-            )
+            t2 = u.get_first_time_at_position(0, u_end)
             d2 = min(t_u - t2 if t2 is not None else 0.0, t_d)
         j3 = _ruckig_1dof(
             j3c0, -v_up, j3c1, v_dn, j3_bounds, max(t_u - d1 - d2, 0.0), chain.j3_acc[0]
