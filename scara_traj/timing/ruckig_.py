@@ -286,7 +286,7 @@ def _builds(leg: Leg, work: Workcell, limits: LimitSet) -> tuple[list[_Build], l
             continue
         seen.add(id(timed))
         builds.append((name, list(timed.segments()), list(timed.kinds)))
-        blended = overlapped(timed.chain, leg, work, *timed.vias)
+        blended = overlapped(timed.chain, leg, work, *timed.vias, converted=timed.segment)
         if blended is not None:
             builds.append((f"{name}-blended", *blended))
     return builds, errors

@@ -6,6 +6,7 @@ the torque and retention bounds leave, the overlap of the rise and the transit.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -351,11 +352,19 @@ def _ruckig_1dof(
 
 
 def overlapped(
-    chain: Chain, leg: Leg, work: Workcell, v_up: float, v_dn: float
+    chain: Chain,
+    leg: Leg,
+    work: Workcell,
+    v_up: float,
+    v_dn: float,
+    converted: Callable[[str], PolySegment] | None = None,
 ) -> tuple[list[PolySegment], list[str]] | None:
     """The leg with J1, J2 starting before the rise ends and stopping after the descent
     begins, as far as the tool's x/y drift below clearance height stays inside its bound
-    (docs/models.md: vertical below clearance, drift ≤ vertical_drift_m). None if not applicable."""
+    (docs/models.md: vertical below clearance, drift ≤ vertical_drift_m). None if not applicable.
+
+    ``converted``: the chain's pieces at these via speeds as segments (:func:`piece_segment`
+    by kind), when the caller has them: their J3 is the rise's and the descent's here."""
     kinds = leg.kinds
     if "transit" not in kinds:
         return None
@@ -404,7 +413,10 @@ def overlapped(
     e3[2, 0] = 1.0
     off3 = q0.copy()
     off3[2] = 0.0
-    j3_parts = [poly_from_ruckig(t.traj, off3, e3) for t in (rise, desc) if t is not None]
+    if converted is not None:  # only J3 is taken from these (the merge below)
+        j3_parts = [converted(k) for k, t in (("rise", rise), ("descend", desc)) if t is not None]
+    else:
+        j3_parts = [poly_from_ruckig(t.traj, off3, e3) for t in (rise, desc) if t is not None]
     j3_mid = poly_from_ruckig(j3, off3, e3)
     j3_seq = ([j3_parts[0]] if rise else []) + [j3_mid] + ([j3_parts[-1]] if desc else [])
     j3_seg = _concat(j3_seq)

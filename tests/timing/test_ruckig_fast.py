@@ -87,3 +87,13 @@ def test_memoised_slow_downs_equal_fresh_ones(work, limits):
     fresh = runs.factor(rk.segment_samples(timed.segment("transit"), True))
     assert runs.transit_factor(timed) == fresh == runs.transit_factor(timed)
     assert runs.phase_factors(timed) == rk._phase_factors(runs, timed)
+
+
+def test_blended_from_converted_pieces_equals_its_own(work, limits):
+    leg = _leg(work, "s2,1", "c9")
+    timed = rk._Timed(rc.Chain(leg, limits), leg, float(limits.joints.velocity[2]))
+    own = rc.overlapped(timed.chain, leg, work, *timed.vias)
+    reused = rc.overlapped(timed.chain, leg, work, *timed.vias, converted=timed.segment)
+    assert own is not None and reused is not None and own[1] == reused[1] == ["blended"]
+    np.testing.assert_array_equal(own[0][0].breaks, reused[0][0].breaks)
+    np.testing.assert_array_equal(own[0][0].coeffs, reused[0][0].coeffs)
