@@ -217,6 +217,10 @@ def _split(runs: _Runs, j3_acc: tuple[float, float] | None) -> _Timed:
     timed = runs.timed((1.0, j3_acc, u_acc))
     if "transit" not in runs.leg.kinds:
         return timed
+    # ``grouped`` starts from this chain and asks for its whole transit's slow-down: where
+    # that is 1, so is each phase's (a part of the samples needs no more than all of them).
+    if runs.transit_factor(timed) >= 1.0:
+        return timed
     for _ in range(ARM_SCALE_STEPS):
         f_acc, f_brake = runs.phase_factors(timed)
         if f_acc >= 1.0 and f_brake >= 1.0:

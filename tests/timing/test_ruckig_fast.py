@@ -97,3 +97,20 @@ def test_blended_from_converted_pieces_equals_its_own(work, limits):
     assert own is not None and reused is not None and own[1] == reused[1] == ["blended"]
     np.testing.assert_array_equal(own[0][0].breaks, reused[0][0].breaks)
     np.testing.assert_array_equal(own[0][0].coeffs, reused[0][0].coeffs)
+
+
+@pytest.mark.parametrize("speed", [1.0, 0.5])
+def test_no_phase_needs_a_slow_down_when_the_transit_needs_none(work, speed):
+    # What lets ``_split`` stop at the whole transit's slow-down (which ``grouped`` needs).
+    limits = limit_set(work, speed)
+    seen = set()
+    for src, dst in [("s1,1", "c5"), ("s1,5", "c3"), ("s2,2", "c7"), ("s2,5", "c1")]:
+        runs = rk._Runs(_leg(work, src, dst), work, limits)
+        timed = runs.timed((1.0, None, (1.0, 1.0)))
+        whole = runs.transit_factor(timed)
+        phases = rk._phase_factors(runs, timed)
+        assert min(phases) >= whole
+        seen.add(whole >= 1.0)
+        if whole >= 1.0:
+            assert phases == (1.0, 1.0)
+    assert seen == {True, False}  # both cases on these legs
