@@ -116,6 +116,24 @@ def test_active_bounds_of_seed_plan(work, lim, seed_plan_traj):
     assert report.ratios["velocity J1"].ratio == pytest.approx(1.0, abs=1e-6)
 
 
+def test_merged_reports_are_those_of_the_joined_trajectory(work, lim, seed_plan_traj):
+    """Two halves validated apart and merged: the worst use of each bound, the violations and
+    the samples of both, as one validation of the whole (bench's active limits)."""
+    k = len(seed_plan_traj.segments) // 2
+    first = seed_plan_traj.segment_slice(0, k)
+    second = seed_plan_traj.segment_slice(k, len(seed_plan_traj.segments))
+    a, b = validate(first, work, lim), validate(second, work, lim)
+    both = validate(seed_plan_traj, work, lim)
+    merged = a.merged(b)
+    assert merged.samples == a.samples + b.samples and merged.ok
+    assert set(merged.ratios) == set(both.ratios)
+    for key, r in both.ratios.items():
+        assert merged.ratios[key].ratio == pytest.approx(r.ratio, rel=1e-9, abs=1e-12), key
+    assert merged.active() == both.active()
+    slower = validate(seed_plan_traj, work, scaled_limits(lim, "velocity", 0, 0.5))
+    assert rules(a.merged(slower)) == rules(slower) == {"velocity"}
+
+
 def test_validation_at_lower_speed_against_full_speed_limits(work, seed_plan_traj):
     # A trajectory timed at full speed breaks the limits of speed 0.5.
     slow = limit_set(work, 0.5)
