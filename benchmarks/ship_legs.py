@@ -3,12 +3,12 @@
 
     python benchmarks/ship_legs.py [--out scara_traj/data/legs.jsonl.xz]
 
-Runs ``scara-traj cache prefill`` (every leg ``scara-traj bench`` asks for on the bundled robot
-and cell, by every method that persists) into an empty store with the shipped legs turned off,
-packs the entries with a manifest (store format, package version, timing-code fingerprint),
-then runs ``scara-traj bench`` on another empty store with the new archive and checks that it
-times no leg. Run it after any change to the timing code (``tests/infra/test_shipped_legs.py``
-fails until then).
+Runs ``scara-traj bench`` (every leg it asks for on the bundled robot and cell, by every
+method, the stop-and-go stand-in's planning legs included) into an empty store with the shipped
+legs turned off, packs the entries with a manifest (store format, package version, timing-code
+fingerprint), then runs ``scara-traj bench`` on another empty store with the new archive and
+checks that it times no leg. Run it after any change to the timing code
+(``tests/infra/test_shipped_legs.py`` fails until then).
 """
 
 from __future__ import annotations
@@ -50,8 +50,8 @@ def main(argv: list[str] | None = None) -> int:
         store = Path(tmp) / "store"
         env = {**os.environ, ENV_VAR: "0", "SCARA_TRAJ_CACHE": str(store)}
         t0 = time.perf_counter()
-        print(_cli(["cache", "prefill", "-q"], env).strip())
-        print(f"prefill: {time.perf_counter() - t0:.1f} s")
+        _cli(["bench", "-q", "--json", str(Path(tmp) / "fill.json")], env)
+        print(f"bench from nothing: {time.perf_counter() - t0:.1f} s")
         files = LegStore(store).entry_files()
         entries = [f.read_bytes() for f in files]
         methods: dict[str, int] = {}

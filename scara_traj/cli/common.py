@@ -105,9 +105,9 @@ def add_cache_args(p: argparse.ArgumentParser) -> None:
         "--cache",
         default=None,
         metavar="DIR",
-        help="folder of the persistent leg store of the methods that persist (toppra, ruckig, "
-        "ocp, ocp-jerk; default: $SCARA_TRAJ_CACHE, else the user's cache folder, "
-        "~/.cache/scara-traj; see scara-traj cache)",
+        help="folder of the persistent leg store (every built-in method keeps its legs there; "
+        "default: $SCARA_TRAJ_CACHE, else the user's cache folder, ~/.cache/scara-traj; see "
+        "scara-traj cache)",
     )
     group.add_argument(
         "--no-cache",

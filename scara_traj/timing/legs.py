@@ -108,7 +108,7 @@ def resolve_store(store: StoreChoice) -> LegStore | None:
 class LegCache:
     """Leg timings of one (workcell, method, limits), reused across cycles.
 
-    A method flagged ``persist`` in the registry (every one but the stop-and-go baselines)
+    A method flagged ``persist`` in the registry (every built-in one)
     also keeps its legs in a persistent :class:`~scara_traj.timing.store.LegStore`: a leg is
     looked up there before it is timed (trusted only after its checks and dense validation)
     and stored once timed, so that it is solved once per machine. :meth:`prefill` times many

@@ -59,9 +59,12 @@ class TimingMethod:
             (``seed`` for trapezoids, ``seed-scurve`` for S-curves); a baseline names itself.
         description: One line for the CLI help and the docs.
         persist: Whether a :class:`~scara_traj.timing.LegCache` keeps its legs in the
-            persistent leg store (:mod:`scara_traj.timing.store`) — for methods too slow to
-            recompute on every run (a trajectory is stored when the store knows its
-            segments, :meth:`~scara_traj.trajectory.Trajectory.to_dict`).
+            persistent leg store (:mod:`scara_traj.timing.store`): a leg is then timed and
+            validated once per machine, and read back (its integrity checked, about half a
+            millisecond) on every later run. Every built-in method persists — even a
+            stop-and-go leg costs a few milliseconds of dense validation (a trajectory is
+            stored when the store knows its segments,
+            :meth:`~scara_traj.trajectory.Trajectory.to_dict`).
     """
 
     name: str
@@ -116,6 +119,7 @@ BUILT_IN: tuple[TimingMethod, ...] = (
         False,
         "seed",
         "the report's stop-and-go V+ program: every piece rest to rest, trapezoidal velocity",
+        persist=True,
     ),
     TimingMethod(
         "seed-scurve",
@@ -123,6 +127,7 @@ BUILT_IN: tuple[TimingMethod, ...] = (
         True,
         "seed-scurve",
         "the same stop-and-go with jerk-limited S-curves at the robot's jerk limits",
+        persist=True,
     ),
     TimingMethod(
         "toppra",

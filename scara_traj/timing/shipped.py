@@ -1,9 +1,9 @@
 """The legs shipped with the package: a read-only leg store for the bundled robot and cell.
 
 A first run on a new machine would otherwise time every leg of ``scara-traj bench`` by every
-method that persists (about 900 legs, half a minute of ipopt and toppra on two cores). The
-package carries them, made by ``benchmarks/ship_legs.py`` (``cache prefill`` into an empty
-store, packed): ``scara_traj/data/legs.jsonl.xz``, xz-compressed JSON lines.
+method (about 1,200 legs, tens of seconds of ipopt and toppra on two cores). The package
+carries them, made by ``benchmarks/ship_legs.py`` (a ``bench`` into an empty store, its
+entries packed): ``scara_traj/data/legs.jsonl.xz``, xz-compressed JSON lines.
 
 * Its first line is a manifest: the store's format, the package version and the
   :func:`~scara_traj.timing.store.source_fingerprint` it was made with, and its entry count.

@@ -37,13 +37,22 @@ def test_prefill_fills_once_info_counts_and_clear_removes_only_entries(
 
 
 def test_prefill_refusals_are_one_line(cli, tmp_path) -> None:
-    for argv, text in (
-        (["--methods", "seed"], "persists"),
-        (["--no-cache"], "nothing to fill"),
-        (["--methods", "ocpp"], "did you mean ocp?"),
-    ):
-        code, out, err = cli("cache", "prefill", *argv)
-        assert code == 2 and err.count("\n") == 1 and text in err, (argv, err)
+    from scara_traj.timing import TimingMethod, register, time_leg, unregister
+
+    def volatile_leg(leg, work, limits, context):
+        return time_leg(leg, work, "seed", limits, context)
+
+    register(TimingMethod("toy-volatile", volatile_leg, False, "seed", "test-only"))
+    try:
+        for argv, text in (
+            (["--methods", "toy-volatile"], "persists"),
+            (["--no-cache"], "nothing to fill"),
+            (["--methods", "ocpp"], "did you mean ocp?"),
+        ):
+            code, out, err = cli("cache", "prefill", *argv)
+            assert code == 2 and err.count("\n") == 1 and text in err, (argv, err)
+    finally:
+        unregister("toy-volatile")
 
 
 def test_a_fill_says_once_what_it_fills_and_that_it_is_a_one_off(

@@ -48,7 +48,7 @@ def test_the_archive_is_made_by_this_version_and_timing_code(archive) -> None:
     assert m["package"] == __version__, REGENERATE
     assert m["code"] == source_fingerprint(), REGENERATE
     assert m["entries"] == len(archive.entries) == sum(m["methods"].values())
-    assert set(m["methods"]) == {"toppra", "ruckig", "ocp", "ocp-jerk"}
+    assert set(m["methods"]) == {"seed", "seed-scurve", "toppra", "ruckig", "ocp", "ocp-jerk"}
 
 
 def test_every_entry_is_whole_and_keyed_by_its_header(archive) -> None:

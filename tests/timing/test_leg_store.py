@@ -138,10 +138,15 @@ def test_the_key_changes_with_the_timing_code(work, limits, legs, monkeypatch):
 
 
 def test_methods_that_do_not_persist_never_touch_the_store(work, limits, legs, tmp_path):
-    cache = LegCache(work, "seed-scurve", limits, store=tmp_path)
-    assert cache.leg_store is None
-    cache.leg(legs[0])
-    assert not any(tmp_path.iterdir())
+    volatile = "toy-volatile"
+    register(TimingMethod(volatile, _stored_time_leg, True, "seed-scurve", "test-only"))
+    try:
+        cache = LegCache(work, volatile, limits, store=tmp_path)
+        assert cache.leg_store is None
+        cache.leg(legs[0])
+        assert not any(tmp_path.iterdir())
+    finally:
+        unregister(volatile)
 
 
 # --------------------------------------------------------------------------- never trusted blindly

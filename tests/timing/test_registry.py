@@ -88,8 +88,8 @@ def test_built_in_methods_and_their_families():
         "ocp-jerk": "seed-scurve",
     }
     assert [m.name for m in methods() if m.is_baseline] == ["seed", "seed-scurve"]
-    # Only the minimum-time methods (about 0.2 s of ipopt a leg) keep their legs on disk.
-    assert [m.name for m in methods() if m.persist] == ["toppra", "ruckig", "ocp", "ocp-jerk"]
+    # Every built-in method keeps its legs on disk: a store hit costs less than validating.
+    assert all(m.persist for m in methods())
     for m in methods():
         # A family's baseline is itself a baseline, of the same jerk class.
         base = get_method(m.baseline)
