@@ -296,6 +296,11 @@ def _split(*xs: Any) -> tuple[Any, list[list[Any]]]:
                 raise ValueError(f"CasADi joint vectors must have 4 elements (got {shape})")
             cols.append([x[i] for i in range(4)])
         return casadi, cols
+    return np, [[a[..., i] for i in range(4)] for a in _joint_arrays(*xs)]
+
+
+def _joint_arrays(*xs: Any) -> list[np.ndarray]:
+    """The numpy arguments as float arrays of one shape (..., 4)."""
     arrays = [np.asarray(x, dtype=float) for x in xs]
     shape = arrays[0].shape
     for a in arrays:
@@ -303,7 +308,7 @@ def _split(*xs: Any) -> tuple[Any, list[list[Any]]]:
             raise ValueError(
                 f"joint arrays must all have shape (..., 4) (got {[x.shape for x in arrays]})"
             )
-    return np, [list(np.moveaxis(a, -1, 0)) for a in arrays]
+    return arrays
 
 
 def _coefficients(robot: Robot, payload_kg: float) -> dict[str, float]:
@@ -373,7 +378,9 @@ def closed_form_mass_matrix(robot: Robot, q: Any, payload_kg: float = 0.0) -> An
     )
 
 
-def closed_form_torques(robot: Robot, q: Any, qd: Any, qdd: Any, payload_kg: float = 0.0) -> Any:
+def closed_form_torques(
+    robot: Robot, q: Any, qd: Any, qdd: Any, payload_kg: float | np.ndarray = 0.0
+) -> Any:
     """Inverse dynamics tau = M(q) q̈ + C(q, q̇) q̇ + g(q) in closed form, gravity included.
 
     With ``b = l1 (m2 r2 + m_t l2)``, ``h = b sin J2``::
@@ -392,7 +399,9 @@ def closed_form_torques(robot: Robot, q: Any, qd: Any, qdd: Any, payload_kg: flo
             (SX/MX/DM) vector of length 4.
         qd: Velocities, same kind and shape, in [rad/s, rad/s, m/s, rad/s].
         qdd: Accelerations, same kind and shape, in [rad/s², rad/s², m/s², rad/s²].
-        payload_kg: Payload at the tool tip in [kg].
+        payload_kg: Payload at the tool tip in [kg]; for numpy inputs also one payload per
+            state, shape (...) (the torques of each state those of its own payload, equal
+            to the last bit to a call per payload).
 
     Returns:
         Generalised forces in [N·m, N·m, N, N·m]: numpy array of shape (..., 4), or a 4×1
@@ -401,6 +410,8 @@ def closed_form_torques(robot: Robot, q: Any, qd: Any, qdd: Any, payload_kg: flo
     Raises:
         ConfigError: for a negative payload. ValueError: for badly shaped inputs.
     """
+    if not _is_casadi(q, qd, qdd):
+        return _numpy_torques(robot, *_joint_arrays(q, qd, qdd), payload_kg)
     m, (qq, v, a) = _split(q, qd, qdd)
     k = _coefficients(robot, payload_kg)
     c2, s2 = m.cos(qq[1]), m.sin(qq[1])
@@ -410,10 +421,42 @@ def closed_form_torques(robot: Robot, q: Any, qd: Any, qdd: Any, payload_kg: flo
     tau2 = m12 * a[0] + m22 * a[1] + m44 * a[3] + h * v[0] * v[0]
     tau3 = m33 * (a[2] - k["g"])
     tau4 = m44 * (a[0] + a[1] + a[3])
-    if m is np:
-        tau = np.stack(np.broadcast_arrays(tau1, tau2, tau3, tau4), axis=-1)
-        if robot.friction.any:
-            tau = tau + friction_torques(robot.friction, np.stack(v, -1), np.stack(a, -1))
-        return tau
     f = smooth_friction(robot.friction, v, m) if robot.friction.any else [0.0] * 4
     return m.vertcat(tau1 + f[0], tau2 + f[1], tau3 + f[2], tau4 + f[3])
+
+
+def _payload_coefficients(robot: Robot, payload_kg: float | np.ndarray, shape: tuple) -> dict:
+    """:func:`_coefficients` of one payload, or of one payload per state (arrays of
+    ``shape`` for the entries that depend on it)."""
+    if np.ndim(payload_kg) == 0:
+        return _coefficients(robot, payload_kg)
+    pay = np.asarray(payload_kg, dtype=float)
+    if pay.shape != shape:
+        raise ValueError(f"payload_kg must be one number or shape {shape} (got {pay.shape})")
+    values, index = np.unique(pay, return_inverse=True)
+    per = [_coefficients(robot, float(p)) for p in values]
+    if len(per) == 1:
+        return per[0]
+    return {key: np.array([c[key] for c in per])[index] for key in per[0]}
+
+
+def _numpy_torques(
+    robot: Robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, payload_kg: float | np.ndarray
+) -> np.ndarray:
+    """:func:`closed_form_torques` of numpy arrays of one shape (..., 4)."""
+    k = _payload_coefficients(robot, payload_kg, q.shape[:-1])
+    q1 = q[..., 1]
+    v0, v1 = qd[..., 0], qd[..., 1]
+    a0, a1, a2, a3 = qdd[..., 0], qdd[..., 1], qdd[..., 2], qdd[..., 3]
+    c2, s2 = np.cos(q1), np.sin(q1)
+    m11, m12, m22, m33, m44 = _mass_entries(k, c2)
+    h = k["b"] * s2
+    tau = np.empty(q.shape)
+    tau[..., 0] = m11 * a0 + m12 * a1 + m44 * a3 - h * (2.0 * v0 * v1 + v1 * v1)
+    tau[..., 1] = m12 * a0 + m22 * a1 + m44 * a3 + h * v0 * v0
+    tau[..., 2] = m33 * (a2 - k["g"])
+    tau[..., 3] = m44 * (a0 + a1 + a3)
+    friction = robot.friction
+    if friction.viscous.any() or friction.coulomb.any():  # friction.any, coefficients >= 0
+        tau = tau + friction_torques(friction, qd, qdd)
+    return tau

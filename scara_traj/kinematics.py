@@ -34,6 +34,13 @@ def _math(*xs: Any) -> Any:
     return np
 
 
+def _columns(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """J1 and J2 of joint arrays of shape (..., 4) (``np.moveaxis(a, -1, 0)[:2]``)."""
+    if a.ndim < 1:
+        raise ValueError(f"joint arrays must have shape (..., 4) (got {a.shape})")
+    return a[..., 0], a[..., 1]
+
+
 def forward(geometry: Geometry, q: Any) -> np.ndarray:
     """Tool pose from joint values (report eq. 6).
 
@@ -45,11 +52,15 @@ def forward(geometry: Geometry, q: Any) -> np.ndarray:
         Poses (x, y, z, theta), shape (..., 4), in [m, m, m, rad].
     """
     q = np.asarray(q, dtype=float)
-    j1, j2, j3, j4 = np.moveaxis(q, -1, 0)
+    j1, j2, j3, j4 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     l1, l2 = geometry.l1_m, geometry.l2_m
-    x = l1 * np.cos(j1) + l2 * np.cos(j1 + j2)
-    y = l1 * np.sin(j1) + l2 * np.sin(j1 + j2)
-    return np.stack([x, y, geometry.h2_m - j3, j1 + j2 + j4], axis=-1)
+    j12 = j1 + j2
+    out = np.empty(q.shape[:-1] + (4,))
+    out[..., 0] = l1 * np.cos(j1) + l2 * np.cos(j12)
+    out[..., 1] = l1 * np.sin(j1) + l2 * np.sin(j12)
+    out[..., 2] = geometry.h2_m - j3
+    out[..., 3] = j12 + j4
+    return out
 
 
 def forward_xy(geometry: Geometry, j1: Any, j2: Any) -> tuple[Any, Any]:
@@ -71,7 +82,7 @@ def tool_xy_acceleration(geometry: Geometry, q: Any, qd: Any, qdd: Any) -> tuple
             or indexable CasADi vectors of length 4.
     """
     if isinstance(q, np.ndarray) or isinstance(q, list | tuple):
-        q, qd, qdd = (np.moveaxis(np.asarray(a, dtype=float), -1, 0) for a in (q, qd, qdd))
+        q, qd, qdd = (_columns(np.asarray(a, dtype=float)) for a in (q, qd, qdd))
     m = _math(q[0], q[1])
     l1, l2 = geometry.l1_m, geometry.l2_m
     a12 = q[0] + q[1]

@@ -17,6 +17,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
+from itertools import pairwise
 from typing import Any
 
 import numpy as np
@@ -30,6 +32,7 @@ from scara_traj.trajectory.segments import (
     Samples,
     Segment,
     local_sample_times,
+    poly_states,
 )
 
 MAGNET_ON_KINDS = frozenset({"magnet_on", "magnet_held"})
@@ -255,23 +258,58 @@ class Trajectory:
         """Whether the magnet is on at times ``t`` [s] (on from a ``magnet_on`` or
         ``magnet_held`` event on, off from a ``magnet_off`` event on)."""
         t = np.asarray(t, dtype=float)
+        events = self.events
+        if len(events) > 2:
+            times = np.array([ev.time_s for ev in events])
+            if bool(np.all(times[1:] >= times[:-1])):  # in time order: the last event reached
+                on = np.array([ev.kind in MAGNET_ON_KINDS for ev in events] + [False])
+                idx = np.searchsorted(times, t, side="right") - 1
+                return on[np.where(np.isnan(t), -1, idx)]  # NaN: no event reached
         state = np.zeros(t.shape, dtype=bool)
-        for ev in self.events:
+        for ev in events:
             state = np.where(t >= ev.time_s, ev.kind in MAGNET_ON_KINDS, state)
         return state
 
     def sample(self, t: Sequence[float] | np.ndarray) -> Samples:
         """Joint states at times ``t`` in [s] (clipped to [0, duration])."""
-        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration_s)
-        n = len(t)
-        out = [np.zeros((n, DOF)) for _ in range(4)]
-        k = np.clip(np.searchsorted(self.starts, t, side="right") - 1, 0, len(self.segments) - 1)
-        for i in np.unique(k):
-            mask = k == i
-            vals = self.segments[i].sample(t[mask] - self.starts[i])
-            for arr, val in zip(out, vals, strict=True):
-                arr[mask] = val
-        return Samples(t, out[0], out[1], out[2], out[3], self.magnet_on(t))
+        t = np.asarray(t, dtype=float)
+        if t.ndim != 1:
+            t = np.atleast_1d(t)
+        t = np.minimum(np.maximum(t, 0.0), self.duration_s)
+        if len(self.segments) == 1:
+            q, qd, qdd, qddd = self.segments[0].sample(t - self.starts[0])
+            return Samples(t, q, qd, qdd, qddd, self.magnet_on(t))
+        k = np.searchsorted(self.starts, t, side="right") - 1
+        k = np.minimum(np.maximum(k, 0), len(self.segments) - 1)
+        if len(t) > 1 and not bool(np.all(k[1:] >= k[:-1])):
+            # Out of time order: sampled in order, then put back (each time's state is the
+            # same either way).
+            order = np.argsort(t, kind="stable")
+            back = np.empty_like(order)
+            back[order] = np.arange(len(order))
+            s = self.sample(t.take(order))
+            return Samples(
+                *(getattr(s, f).take(back, axis=0) for f in Samples.__dataclass_fields__)
+            )
+        # Each segment's times are a slice of them.
+        edges = np.searchsorted(k, np.arange(len(self.segments) + 1), side="left").tolist()
+        parts = [(i, slice(lo, hi)) for i, (lo, hi) in enumerate(pairwise(edges)) if hi > lo]
+        local = t - self.starts.take(k)
+        if self._poly is not None:
+            q, qd, qdd, qddd = self._poly.sample(k, local, parts)
+        else:
+            q, qd, qdd, qddd = (np.empty((len(t), DOF)) for _ in range(4))
+            for i, part in parts:
+                q[part], qd[part], qdd[part], qddd[part] = self.segments[i].sample(local[part])
+        return Samples(t, q, qd, qdd, qddd, self.magnet_on(t))
+
+    @cached_property
+    def _poly(self) -> _PolyTable | None:
+        """The pieces of all segments in one table when every segment is a
+        :class:`PolySegment` (sampled in one pass), else None."""
+        if not all(isinstance(seg, PolySegment) for seg in self.segments):
+            return None
+        return _PolyTable.of(self.segments)  # type: ignore[arg-type]
 
     def sample_uniform(self, rate_hz: float) -> Samples:
         """Samples on a uniform grid at ``rate_hz`` including both ends.
@@ -293,19 +331,24 @@ class Trajectory:
         """
         knots = sum(2 * len(seg.knot_times()) + 2 for seg in self.segments)
         sample_count(self.duration_s, rate_hz, knots)  # BudgetError before allocating
-        parts: list[Samples] = []
-        for i, seg in enumerate(self.segments):
-            d = seg.duration_s
-            local = local_sample_times(seg, rate_hz)
-            q, qd, qdd, qddd = seg.sample(local)
-            t = local + self.starts[i]
-            # Events fall on segment boundaries: a segment's magnet state is that of its
-            # inside, also at its end sample (a descent ends as the magnet switches on).
-            on = bool(self.magnet_on(np.array(self.starts[i] + 0.5 * d)))
-            parts.append(Samples(t, q, qd, qdd, qddd, np.full(len(t), on)))
-        return Samples(
-            *(np.concatenate([getattr(p, f) for p in parts]) for f in Samples.__dataclass_fields__)
-        )
+        # Events fall on segment boundaries: a segment's magnet state is that of its inside,
+        # also at its end sample (a descent ends as the magnet switches on).
+        mids = self.starts[:-1] + 0.5 * np.array([seg.duration_s for seg in self.segments])
+        on = self.magnet_on(mids)
+        locals_ = [local_sample_times(seg, rate_hz) for seg in self.segments]
+        sizes = [len(x) for x in locals_]
+        edges = np.cumsum([0, *sizes]).tolist()
+        t = np.concatenate([local + self.starts[i] for i, local in enumerate(locals_)])
+        if self._poly is not None:
+            k = np.repeat(np.arange(len(self.segments)), sizes)
+            parts = [(i, slice(lo, hi)) for i, (lo, hi) in enumerate(pairwise(edges))]
+            q, qd, qdd, qddd = self._poly.sample(k, np.concatenate(locals_), parts)
+        else:
+            q, qd, qdd, qddd = (np.empty((len(t), DOF)) for _ in range(4))
+            for i, (seg, local) in enumerate(zip(self.segments, locals_, strict=True)):
+                part = slice(edges[i], edges[i + 1])
+                q[part], qd[part], qdd[part], qddd[part] = seg.sample(local)
+        return Samples(t, q, qd, qdd, qddd, np.repeat(on, sizes))
 
     def place_xy(self, name: str) -> tuple[float, float] | None:
         """Robot-frame (x, y) [m] of a place this trajectory visits, or None."""
@@ -332,6 +375,54 @@ class Trajectory:
             self.jerk_limited,
             self.places,
         )
+
+
+@dataclass(frozen=True)
+class _PolyTable:
+    """The pieces of a trajectory's :class:`PolySegment` s laid end to end, for sampling
+    them all in one pass with the arithmetic of :meth:`PolySegment.sample` (equal results).
+
+    Attributes:
+        segments: The segments.
+        planes: Their :attr:`PolySegment.planes`, concatenated, each (M, 4).
+        first: Index of each segment's first piece in ``planes``, shape (segments,).
+        last: Index of each segment's last piece, shape (segments,).
+        starts: Local start time of every piece [s], shape (M,).
+        durations: Each segment's duration [s], shape (segments,).
+    """
+
+    segments: tuple[PolySegment, ...]
+    planes: tuple[np.ndarray, ...]
+    first: np.ndarray
+    last: np.ndarray
+    starts: np.ndarray
+    durations: np.ndarray
+
+    @staticmethod
+    def of(segments: Sequence[PolySegment]) -> _PolyTable:
+        counts = np.array([len(seg.breaks) - 1 for seg in segments])
+        first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        planes = tuple(np.concatenate([seg.planes[i] for seg in segments]) for i in range(5))
+        return _PolyTable(
+            tuple(segments),
+            planes,
+            first,
+            first + counts - 1,
+            np.concatenate([seg.breaks[:-1] for seg in segments]),
+            np.array([seg.duration_s for seg in segments]),
+        )
+
+    def sample(
+        self, k: np.ndarray, local: np.ndarray, parts: Sequence[tuple[int, slice]]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd, qddd) at local times ``local`` [s] of segments ``k`` (each point's
+        segment), ``parts`` the points of each segment that has any."""
+        local = np.minimum(np.maximum(local, 0.0), self.durations[k])
+        count = np.empty(len(local), dtype=np.intp)
+        for i, part in parts:
+            count[part] = np.searchsorted(self.segments[i].breaks, local[part], side="right")
+        piece = np.minimum(np.maximum(count - 1 + self.first[k], self.first[k]), self.last[k])
+        return poly_states(self.planes, piece, local - self.starts[piece])
 
 
 def concatenate(parts: Sequence[Trajectory]) -> Trajectory:

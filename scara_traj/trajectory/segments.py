@@ -12,6 +12,7 @@ uniformly by a time-scaling factor.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Protocol
 
 import numpy as np
@@ -98,15 +99,18 @@ class PolySegment:
         return PolySegment(np.array([0.0, duration_s]), c)
 
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration_s)
-        k = np.clip(np.searchsorted(self.breaks, t, side="right") - 1, 0, len(self.breaks) - 2)
-        tau = (t - self.breaks[k])[:, None]
-        c = self.coeffs[k]
-        p, v, a, j = c[..., 0], c[..., 1], c[..., 2], c[..., 3]
-        q = p + tau * (v + tau * (a / 2 + tau * j / 6))
-        qd = v + tau * (a + tau * j / 2)
-        qdd = a + tau * j
-        return q, qd, qdd, j.copy()
+        t = _clip_times(t, self.duration_s)
+        k = np.searchsorted(self.breaks, t, side="right") - 1
+        k = np.minimum(np.maximum(k, 0), len(self.breaks) - 2)
+        return poly_states(self.planes, k, t - self.breaks[k])
+
+    @cached_property
+    def planes(self) -> tuple[np.ndarray, ...]:
+        """The coefficients as contiguous (m, 4) arrays, one per piece and joint: p, v, a,
+        a/2, j (what :func:`poly_states` takes)."""
+        c = self.coeffs
+        p, v, a, j = (np.ascontiguousarray(c[..., i]) for i in range(4))
+        return p, v, a, a / 2, j
 
     def knot_times(self) -> np.ndarray:
         """Interior piece boundaries in [s] (where acceleration or jerk may jump)."""
@@ -171,8 +175,9 @@ class PathSegment:
         return self.times[1:-1]
 
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration_s)
-        k = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2)
+        t = _clip_times(t, self.duration_s)
+        k = np.searchsorted(self.times, t, side="right") - 1
+        k = np.minimum(np.maximum(k, 0), len(self.times) - 2)
         tau = t - self.times[k]
         u = self.sdd[k]
         sd = self.sd[k] + u * tau
@@ -196,14 +201,55 @@ class PathSegment:
         )
 
 
+def poly_states(
+    planes: tuple[np.ndarray, ...], k: np.ndarray, tau: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(q, qd, qdd, qddd) of cubic pieces: piece ``k[i]`` of ``planes`` (p, v, a, a/2, j,
+    each (m, 4)) at ``tau[i]`` [s] from its start, each shape (n, 4).
+
+    ``q = p + τ (v + τ (a/2 + τ j / 6))``, ``q̇ = v + τ (a + τ j / 2)``, ``q̈ = a + τ j``.
+    """
+    p, v, a, a2, j = (plane.take(k, axis=0) for plane in planes)  # take: no fancy-index cost
+    tau = tau[:, None]
+    tj = tau * j
+    q = p + tau * (v + tau * (a2 + tj / 6))
+    qd = v + tau * (a + tj / 2)
+    qdd = a + tj
+    return q, qd, qdd, j
+
+
+def _clip_times(t: np.ndarray, duration_s: float) -> np.ndarray:
+    """``t`` as a 1-D float array clipped to [0, ``duration_s``] (np.clip, without its
+    per-call overhead)."""
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1:
+        t = np.atleast_1d(t)
+    return np.minimum(np.maximum(t, 0.0), duration_s)
+
+
 def local_sample_times(seg: Segment, rate_hz: float) -> np.ndarray:
     """Sample times of one segment: uniform at ``rate_hz`` or finer, both ends, and both
     sides of every interior knot (a peak at an acceleration jump is not missed)."""
     d = seg.duration_s
     knots = seg.knot_times()
     n = sample_count(d, rate_hz, 2 * len(knots))  # BudgetError before allocating
-    left = np.clip(knots - 1e-12, 0.0, d)
-    return np.unique(np.concatenate([np.linspace(0.0, d, n), knots, left]))
+    if not len(knots) and d / (n - 1) >= np.finfo(float).tiny:
+        return _grid(d, n)  # a normal step: already increasing, np.unique would keep it all
+    left = np.minimum(np.maximum(knots - 1e-12, 0.0), d)
+    return np.unique(np.concatenate([_grid(d, n), knots, left]))
+
+
+def _grid(d: float, n: int) -> np.ndarray:
+    """``np.linspace(0.0, d, n)`` for n >= 2 (its arithmetic, without its overhead)."""
+    y = np.arange(n, dtype=float)
+    step = d / (n - 1)
+    if step == 0:  # linspace's handling of denormal steps
+        y /= n - 1
+        y *= d
+    else:
+        y *= step
+    y[-1] = d
+    return y
 
 
 __all__ = [
@@ -214,4 +260,5 @@ __all__ = [
     "Samples",
     "Segment",
     "local_sample_times",
+    "poly_states",
 ]

@@ -8,7 +8,13 @@ import numpy as np
 from scara_traj.cell import Workcell
 from scara_traj.trajectory import Samples, Trajectory
 from scara_traj.validation.limits import LimitSet
-from scara_traj.validation.quantities import bound_use
+from scara_traj.validation.quantities import (
+    Quantities,
+    bound_use,
+    retention_at,
+    torques_at,
+    use_of,
+)
 from scara_traj.validation.rules import JUMP_S
 
 REFINE_FROM = 0.95
@@ -22,6 +28,9 @@ PEAK_STAGES = 2
 three points: exact for a quadratic, off by about f''' h^3 (1e-8 of the bound for a use whose
 third derivative is 1e6 per s^3), well inside the validator's 1e-6."""
 
+_FRAC = np.linspace(0.0, 1.0, PEAK_POINTS)
+"""Where each stage's points lie in its bracket."""
+
 
 def peak_times(traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet) -> np.ndarray:
     """Times [s] of the continuous maxima of every limited quantity between dense samples.
@@ -34,7 +43,8 @@ def peak_times(traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet) -
     parabolic step) for the time where it is largest. A peak inside a step that is higher than
     both its ends makes one of the two ends a local maximum of the samples, so it is found;
     adding these times to the samples makes every rule see the maximum itself (docs/timing.md,
-    "The validator").
+    "The validator"). Each searched quantity alone is evaluated along its search (a torque row
+    computes torques, a velocity row reads velocities), with the values :func:`bound_use` gives.
 
     Args:
         traj: The trajectory (its segments give the values between samples).
@@ -45,15 +55,119 @@ def peak_times(traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet) -
     Returns:
         The peak times, shape (m,), strictly inside sample steps of at least ``JUMP_S``.
     """
-    t = s.t
-    if len(t) < 3:
-        return np.zeros(0)
     use = bound_use(s, work, limits, traj.jerk_limited)
-    steps = np.diff(t) >= JUMP_S
-    edge = np.full((1, use.shape[1]), -np.inf)
-    prev = np.concatenate([edge, use[:-1]])
-    nxt = np.concatenate([use[1:], edge])
-    peak = (use >= REFINE_FROM) & (use > prev) & (use >= nxt)
+    return _search(traj, s, work, limits, use)[0]
+
+
+def with_peaks(traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet) -> Samples:
+    """``s`` with the samples of :func:`peak_times` added, in time order."""
+    return peaks_added(traj, s, Quantities.of(s, work, limits), work, limits)[0]
+
+
+def peaks_added(
+    traj: Trajectory, s: Samples, quantities: Quantities, work: Workcell, limits: LimitSet
+) -> tuple[Samples, Quantities]:
+    """:func:`with_peaks` of samples whose :class:`Quantities` are known, with the quantities
+    of the result (the samples of the peaks are those the search evaluated)."""
+    use = use_of(s, quantities, limits, traj.jerk_limited)
+    extra, more = _search(traj, s, work, limits, use)
+    if more is None:
+        return s, quantities
+    order = np.argsort(np.concatenate([s.t, extra]), kind="stable")
+    merged = Samples(
+        *(
+            np.concatenate([getattr(s, f), getattr(more, f)]).take(order, axis=0)
+            for f in Samples.__dataclass_fields__
+        )
+    )
+    return merged, quantities.merged(Quantities.of(more, work, limits), order)
+
+
+class _RowUse:
+    """The use of one quantity per row of a peak search (one :func:`bound_use` column a row)
+    at any times, each kind of quantity evaluated on its own rows only (the values
+    :func:`bound_use` gives, operation for operation)."""
+
+    def __init__(self, traj: Trajectory, work: Workcell, limits: LimitSet, cols: np.ndarray):
+        self.traj, self.work, self.limits = traj, work, limits
+        lim = limits.joints
+        blocks = 5 if traj.jerk_limited else 4
+        kinds = np.where(cols == 4 * blocks, blocks, cols // 4)  # column block; retention last
+        names = ["position", "velocity", "acceleration"]
+        names += ["jerk", "torque"] if traj.jerk_limited else ["torque"]
+        names.append("retention")
+        mid = 0.5 * (lim.position_max + lim.position_min)
+        half = np.maximum(0.5 * (lim.position_max - lim.position_min), 1e-300)
+        scale = {
+            "velocity": lim.velocity,
+            "acceleration": lim.acceleration,
+            "jerk": lim.jerk,
+            "torque": lim.effort,
+        }
+        # Per kind present: its rows, their joints, and per row (offset, divisor) [(g, 1)].
+        self.groups: list[tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+        for b, name in enumerate(names):
+            rows = np.flatnonzero(kinds == b)
+            if rows.size:
+                joints = cols[rows] % 4
+                if name == "position":
+                    off, div = mid[joints][:, None], half[joints][:, None]
+                elif name == "retention":
+                    off, div = np.zeros((0, 1)), np.full((1, 1), limits.retention_accel_m_s2)
+                else:
+                    off, div = np.zeros((0, 1)), scale[name][joints][:, None]
+                self.groups.append((name, rows, joints, off, div))
+
+    def __call__(self, x: np.ndarray, at: np.ndarray | None) -> tuple[np.ndarray, Samples]:
+        """Use of each row's quantity along times ``x`` (U, P), row r along ``x[at[r]]``
+        (``at`` None: along ``x[r]``); and the samples at ``x.ravel()``."""
+        n_x, n_pts = x.shape
+        smp = self.traj.sample(x.ravel())
+        out = np.empty((n_x if at is None else len(at), n_pts))
+        states = {"position": smp.q, "velocity": smp.qd, "acceleration": smp.qdd}
+        states["jerk"] = smp.qddd
+        for name, rows, joints, off, div in self.groups:
+            src = rows if at is None else at.take(rows)
+            if name in states:
+                vals = states[name].reshape(n_x, n_pts, 4)[src, :, joints]
+                out[rows] = (np.abs(vals - off) if name == "position" else np.abs(vals)) / div
+                continue
+            # Torque and retention: once per distinct time sequence their rows follow.
+            if at is None:
+                used, which = rows, np.arange(len(rows))
+            else:
+                used, which = np.unique(src, return_inverse=True)
+            if len(used) == n_x:  # every sequence (used is 0 … n_x − 1): all the samples
+                q, qd, qdd, magnet = smp.q, smp.qd, smp.qdd, smp.magnet
+            else:
+                idx = (used[:, None] * n_pts + np.arange(n_pts)).ravel()
+                q, qd, qdd = (a.take(idx, axis=0) for a in (smp.q, smp.qd, smp.qdd))
+                magnet = smp.magnet.take(idx)
+            if name == "torque":
+                tau = torques_at(self.work, q, qd, qdd, magnet, self.limits.payload_kg)
+                vals = tau.reshape(-1, n_pts, 4)[which, :, joints]
+                out[rows] = np.abs(vals) / div
+            else:
+                acc = retention_at(self.work, q, qd, qdd, magnet).reshape(-1, n_pts)
+                out[rows] = acc.take(which, axis=0) / div
+        return out, smp
+
+
+def _search(
+    traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet, use: np.ndarray
+) -> tuple[np.ndarray, Samples | None]:
+    """:func:`peak_times` from the use of every bound at the samples (:func:`bound_use`), and
+    the samples at those times (None when there are none)."""
+    t = s.t
+    none = np.zeros(0), None
+    if len(t) < 3:
+        return none
+    steps = (t[1:] - t[:-1]) >= JUMP_S
+    # Local maxima at REFINE_FROM or more: above the sample before, not below the one after
+    # (the first and last samples have no neighbour on that side).
+    peak = use >= REFINE_FROM
+    peak[1:] &= use[1:] > use[:-1]
+    peak[:-1] &= use[:-1] >= use[1:]
     rows, cols = np.nonzero(peak)
     lo_a, lo_c = rows - 1, cols  # the step before the sample
     keep = lo_a >= 0
@@ -63,19 +177,23 @@ def peak_times(traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet) -
     ok = steps[a_idx]
     a_idx, c_idx = a_idx[ok], c_idx[ok]
     if a_idx.size == 0:
-        return np.zeros(0)
-    a, b = t[a_idx].astype(float), t[a_idx + 1].astype(float)
+        return none
+    # A step searched twice for one quantity (beside two of its peaks) is searched once.
+    n_col = use.shape[1]
+    pair = np.unique(a_idx * n_col + c_idx)
+    a_idx, c_idx = pair // n_col, pair % n_col
     rows = np.arange(len(a_idx))
-    frac = np.linspace(0.0, 1.0, PEAK_POINTS)
+    value = _RowUse(traj, work, limits, c_idx)
+    # The first stage's points depend on the step alone: sampled once per step.
+    steps_used, at = np.unique(a_idx, return_inverse=True)
+    a, b = t.take(steps_used), t.take(steps_used + 1)
 
-    def value(x: np.ndarray) -> np.ndarray:
-        """Use of each row's quantity at times ``x`` (one row per peak)."""
-        flat = bound_use(traj.sample(x.ravel()), work, limits, traj.jerk_limited)
-        return flat[np.arange(x.size), np.repeat(c_idx, x.size // len(c_idx))].reshape(x.shape)
-
-    for _ in range(PEAK_STAGES):
-        xs = a[:, None] + (b - a)[:, None] * frac[None, :]
-        fs = value(xs)
+    for stage in range(PEAK_STAGES):
+        xs = a[:, None] + (b - a)[:, None] * _FRAC[None, :]
+        along = at if stage == 0 and len(steps_used) < len(rows) else None
+        fs, at_xs = value(xs, along)
+        if along is not None:
+            xs = xs.take(along, axis=0)
         i = np.argmax(fs, axis=1)
         a = xs[rows, np.maximum(i - 1, 0)]
         b = xs[rows, np.minimum(i + 1, PEAK_POINTS - 1)]
@@ -91,25 +209,24 @@ def peak_times(traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet) -
         vertex = x0 + (d1 * d1 * g2 - d2 * d2 * g1) / den
     inside = np.isfinite(vertex) & (vertex > x0) & (vertex < x2)
     x_par = np.where(inside, vertex, best_x)
-    f_par = value(x_par[:, None])[:, 0]
-    best = np.where(f_par > best_f, x_par, best_x)
+    f_vals, at_par = value(x_par[:, None], None)
+    f_par = f_vals[:, 0]
+    take_par = f_par > best_f
+    best = np.where(take_par, x_par, best_x)
     lo, hi = t[a_idx], t[a_idx + 1]
-    return np.unique(best[(best > lo) & (best < hi)])
+    found = (best > lo) & (best < hi)
+    times, first = np.unique(best[found], return_index=True)
+    if times.size == 0:
+        return none
+    # The samples at those times, from the evaluations that found them.
+    n_last = len(at_xs.t)  # the last stage's samples: row r's along[r]
+    last_rows = rows if along is None else along
+    flat = np.where(take_par, n_last + rows, last_rows * PEAK_POINTS + i)[found][first]
+    pick = [
+        np.concatenate([getattr(at_xs, f), getattr(at_par, f)]).take(flat, axis=0)
+        for f in Samples.__dataclass_fields__
+    ]
+    return times, Samples(*pick)
 
 
-def with_peaks(traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet) -> Samples:
-    """``s`` with the samples of :func:`peak_times` added, in time order."""
-    extra = peak_times(traj, s, work, limits)
-    if extra.size == 0:
-        return s
-    more = traj.sample(extra)
-    order = np.argsort(np.concatenate([s.t, extra]), kind="stable")
-    return Samples(
-        *(
-            np.concatenate([getattr(s, f), getattr(more, f)])[order]
-            for f in Samples.__dataclass_fields__
-        )
-    )
-
-
-__all__ = ["PEAK_POINTS", "PEAK_STAGES", "REFINE_FROM", "peak_times", "with_peaks"]
+__all__ = ["PEAK_POINTS", "PEAK_STAGES", "REFINE_FROM", "peak_times", "peaks_added", "with_peaks"]

@@ -50,13 +50,73 @@ class Ratio:
 
 def joint_torques(samples: Samples, work: Workcell, payload_kg: float) -> np.ndarray:
     """Joint torques/forces at samples, payload added while the magnet is on, (n, 4)."""
-    tau = closed_form_torques(work.robot, samples.q, samples.qd, samples.qdd, 0.0)
-    if np.any(samples.magnet) and payload_kg > 0:
-        m = samples.magnet
-        tau[m] = closed_form_torques(
-            work.robot, samples.q[m], samples.qd[m], samples.qdd[m], payload_kg
+    return torques_at(work, samples.q, samples.qd, samples.qdd, samples.magnet, payload_kg)
+
+
+def torques_at(
+    work: Workcell,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    magnet: np.ndarray,
+    payload_kg: float,
+) -> np.ndarray:
+    """:func:`joint_torques` of joint states (n, 4) and magnet states (n,)."""
+    payload: float | np.ndarray = 0.0
+    if payload_kg > 0 and magnet.any():
+        # One closed form, each state with its own payload (the same torques as one call per
+        # payload).
+        payload = payload_kg if magnet.all() else np.where(magnet, payload_kg, 0.0)
+    return closed_form_torques(work.robot, q, qd, qdd, payload)
+
+
+def retention_accelerations(samples: Samples, work: Workcell) -> np.ndarray:
+    """The horizontal tool acceleration |(ẍ, ÿ)| [m/s²] at the samples where the magnet is
+    on, 0 where it is off, shape (n,)."""
+    return retention_at(work, samples.q, samples.qd, samples.qdd, samples.magnet)
+
+
+def retention_at(
+    work: Workcell, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, magnet: np.ndarray
+) -> np.ndarray:
+    """:func:`retention_accelerations` of joint states (n, 4) and magnet states (n,)."""
+    geo = work.robot.geometry
+    if magnet.all():
+        return np.hypot(*tool_xy_acceleration(geo, q, qd, qdd))
+    out = np.zeros(len(magnet))
+    on = np.flatnonzero(magnet)
+    if on.size:
+        ax, ay = tool_xy_acceleration(geo, *(x.take(on, axis=0) for x in (q, qd, qdd)))
+        out[on] = np.hypot(ax, ay)
+    return out
+
+
+@dataclass(frozen=True)
+class Quantities:
+    """The limited quantities at samples that are not joint states.
+
+    Attributes:
+        torque: :func:`joint_torques`, shape (n, 4).
+        retention: :func:`retention_accelerations`, shape (n,).
+    """
+
+    torque: np.ndarray
+    retention: np.ndarray
+
+    @staticmethod
+    def of(samples: Samples, work: Workcell, limits: LimitSet) -> Quantities:
+        """The quantities of ``samples`` under ``limits`` (its payload)."""
+        return Quantities(
+            joint_torques(samples, work, limits.payload_kg),
+            retention_accelerations(samples, work),
         )
-    return tau
+
+    def merged(self, other: Quantities, order: np.ndarray) -> Quantities:
+        """Both sets of samples' quantities, rows ``order`` of this then ``other``."""
+        return Quantities(
+            np.concatenate([self.torque, other.torque]).take(order, axis=0),
+            np.concatenate([self.retention, other.retention]).take(order),
+        )
 
 
 def dynamic_ratios(
@@ -66,29 +126,35 @@ def dynamic_ratios(
 
     Keys are ``velocity J1`` … ``torque J4`` and ``retention``.
     """
+    return ratios_of(samples, Quantities.of(samples, work, limits), limits, jerk)
+
+
+def ratios_of(
+    samples: Samples, quantities: Quantities, limits: LimitSet, jerk: bool
+) -> dict[str, Ratio]:
+    """:func:`dynamic_ratios` of samples whose :class:`Quantities` are known."""
     out: dict[str, Ratio] = {}
     checks = [("velocity", samples.qd, limits.joints.velocity)]
     checks.append(("acceleration", samples.qdd, limits.joints.acceleration))
     if jerk:
         checks.append(("jerk", samples.qddd, limits.joints.jerk))
-    checks.append(("torque", joint_torques(samples, work, limits.payload_kg), limits.joints.effort))
+    checks.append(("torque", quantities.torque, limits.joints.effort))
+    t = samples.t
     for rule, values, bound in checks:
         r = np.abs(values) / bound
+        worst = np.argmax(r, axis=0)  # per joint: its first worst sample
         for j, name in enumerate(JOINT_NAMES):
-            i = int(np.argmax(r[:, j]))
+            i = worst[j]
             out[f"{rule} {name}"] = Ratio(
-                float(r[i, j]), float(samples.t[i]), float(values[i, j]), float(bound[j])
+                float(r[i, j]), float(t[i]), float(values[i, j]), float(bound[j])
             )
-    if np.any(samples.magnet):
-        m = samples.magnet
-        ax, ay = tool_xy_acceleration(
-            work.robot.geometry, samples.q[m], samples.qd[m], samples.qdd[m]
-        )
-        a = np.hypot(ax, ay)
+    on = np.flatnonzero(samples.magnet)
+    if on.size:
+        a = quantities.retention.take(on)
         i = int(np.argmax(a))
         out["retention"] = Ratio(
             float(a[i] / limits.retention_accel_m_s2),
-            float(samples.t[m][i]),
+            float(t[on[i]]),
             float(a[i]),
             limits.retention_accel_m_s2,
         )
@@ -104,19 +170,38 @@ def bound_use(s: Samples, work: Workcell, limits: LimitSet, jerk: bool) -> np.nd
     velocity, acceleration, jerk (``jerk`` only), torque; then retention (the horizontal tool
     acceleration while the magnet is on, over the magnet's bound; 0 while it is off).
     """
+    return use_of(s, Quantities.of(s, work, limits), limits, jerk)
+
+
+def use_of(s: Samples, quantities: Quantities, limits: LimitSet, jerk: bool) -> np.ndarray:
+    """:func:`bound_use` of samples whose :class:`Quantities` are known."""
     lim = limits.joints
+    n = len(s.t)
+    blocks = 5 if jerk else 4
+    out = np.empty((n, 4 * blocks + 1))
     mid = 0.5 * (lim.position_max + lim.position_min)
     half = np.maximum(0.5 * (lim.position_max - lim.position_min), 1e-300)
-    cols = [np.abs(s.q - mid) / half, np.abs(s.qd) / lim.velocity, np.abs(s.qdd) / lim.acceleration]
+    out[:, 0:4] = np.abs(s.q - mid) / half
+    out[:, 4:8] = np.abs(s.qd) / lim.velocity
+    out[:, 8:12] = np.abs(s.qdd) / lim.acceleration
     if jerk:
-        cols.append(np.abs(s.qddd) / lim.jerk)
-    cols.append(np.abs(joint_torques(s, work, limits.payload_kg)) / lim.effort)
-    ret = np.zeros((len(s.t), 1))
-    if np.any(s.magnet):
-        m = s.magnet
-        ax, ay = tool_xy_acceleration(work.robot.geometry, s.q[m], s.qd[m], s.qdd[m])
-        ret[m, 0] = np.hypot(ax, ay) / limits.retention_accel_m_s2
-    return np.hstack(cols + [ret])
+        out[:, 12:16] = np.abs(s.qddd) / lim.jerk
+    out[:, 4 * blocks - 4 : 4 * blocks] = np.abs(quantities.torque) / lim.effort
+    out[:, -1] = quantities.retention / limits.retention_accel_m_s2
+    return out
 
 
-__all__ = ["UNITS", "Ratio", "bound_use", "dynamic_ratios", "joint_torques", "unit"]
+__all__ = [
+    "UNITS",
+    "Quantities",
+    "Ratio",
+    "bound_use",
+    "dynamic_ratios",
+    "joint_torques",
+    "ratios_of",
+    "retention_accelerations",
+    "retention_at",
+    "torques_at",
+    "unit",
+    "use_of",
+]

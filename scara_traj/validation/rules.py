@@ -49,20 +49,31 @@ def _unit(order: int, joint: int) -> str:
 def _worst(
     rule: str, order: int, err: np.ndarray, tol: np.ndarray, t: np.ndarray
 ) -> list[LimitViolation]:
-    """The worst sample of every joint where ``err`` exceeds ``tol`` (both (n, 4))."""
+    """The worst sample of every joint where ``err`` exceeds ``tol`` (both (n, 4), or ``tol``
+    one row (4,) for every sample)."""
     out: list[LimitViolation] = []
     if err.size == 0:
         return out
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(tol > 0, err / tol, np.inf)
-    for j, name in enumerate(JOINT_NAMES):
-        i = int(np.argmax(ratio[:, j]))
-        if ratio[i, j] > 1.0:
-            out.append(
-                LimitViolation(
-                    rule, name, float(t[i]), float(err[i, j]), float(tol[i, j]), _unit(order, j)
-                )
+    rows = ratio.argmax(axis=0)  # per joint: its first worst sample
+    joints = np.arange(4)
+    broken = ratio[rows, joints] > 1.0
+    if not broken.any():
+        return out
+    tol = np.broadcast_to(tol, err.shape)
+    for j in np.flatnonzero(broken):
+        i = rows[j]
+        out.append(
+            LimitViolation(
+                rule,
+                JOINT_NAMES[j],
+                float(t[i]),
+                float(err[i, j]),
+                float(tol[i, j]),
+                _unit(order, int(j)),
             )
+        )
     return out
 
 
@@ -95,33 +106,33 @@ def pair_violations(samples: Samples, joints: JointLimits, jerk: bool) -> list[L
     t = samples.t
     if len(t) < 2:
         return []
-    h = np.diff(t)[:, None]
+    h = t[1:] - t[:-1]
     v_max, a_max, j_max = joints.velocity, joints.acceleration, joints.jerk
     states = (samples.q, samples.qd, samples.qdd, samples.qddd)
-    deltas = [np.diff(x, axis=0) for x in states[:3]]
-    jump = (h < JUMP_S)[:, 0]
+    deltas = [x[1:] - x[:-1] for x in states[:3]]
+    jump = h < JUMP_S
+    at_jump, at_step = np.flatnonzero(jump), np.flatnonzero(~jump)
     slack = 1.0 + REL_TOL
     out: list[LimitViolation] = []
 
     # Continuity: one instant seen from both sides.
     cont_bounds: list[np.ndarray] = [v_max, a_max] + ([j_max] if jerk else [])
-    tj = t[1:][jump]
+    tj = t[1:].take(at_jump)
     for order, rate in enumerate(cont_bounds):
-        err = np.abs(deltas[order][jump])
-        tol = np.broadcast_to(rate * JUMP_S * slack + ROUND_TOL, err.shape)
-        out += _worst("continuity", order, err, tol, tj)
+        err = np.abs(deltas[order].take(at_jump, axis=0))
+        out += _worst("continuity", order, err, rate * JUMP_S * slack + ROUND_TOL, tj)
 
     # Consistency: each derivative integrates to the change of the one below it.
-    step = ~jump
-    hs = h[step]
-    tc = t[1:][step]
+    hs = h.take(at_step)[:, None]
+    tc = t[1:].take(at_step)
     bounds = [a_max * hs * hs / 4.0]  # position vs velocity
     bounds.append(j_max * hs * hs / 4.0 if jerk else 2.0 * a_max * hs)  # velocity vs accel.
     if jerk:
         bounds.append(2.0 * j_max * hs)  # acceleration vs jerk
     for order, bound in enumerate(bounds):
-        d = deltas[order][step]
-        mean_rate = 0.5 * (states[order + 1][:-1][step] + states[order + 1][1:][step])
+        d = deltas[order].take(at_step, axis=0)
+        rate = states[order + 1]
+        mean_rate = 0.5 * (rate[:-1].take(at_step, axis=0) + rate[1:].take(at_step, axis=0))
         err = np.abs(d - mean_rate * hs)
         out += _worst("consistency", order, err, bound * slack + ROUND_TOL, tc)
     return out

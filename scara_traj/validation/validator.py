@@ -25,8 +25,8 @@ from scara_traj.errors import LimitViolation
 from scara_traj.kinematics import forward
 from scara_traj.trajectory import MAGNET_ON_KINDS, Samples, Trajectory
 from scara_traj.validation.limits import LimitSet
-from scara_traj.validation.peaks import with_peaks
-from scara_traj.validation.quantities import Ratio, dynamic_ratios, unit
+from scara_traj.validation.peaks import peaks_added
+from scara_traj.validation.quantities import Quantities, Ratio, ratios_of, unit
 from scara_traj.validation.rules import REL_TOL, other_places, pair_violations, pawn_body_violation
 
 EVENT_POS_TOL_M = 1e-4
@@ -102,49 +102,59 @@ def validate(
         A report; ``report.ok`` tells whether the trajectory is valid.
     """
     dense = traj.dense_samples(max(rate_hz, RATE_HZ))
-    return validate_samples(traj, with_peaks(traj, dense, work, limits), work, limits)
+    # The torques and retention accelerations of the dense samples serve the peak search and
+    # the ratios alike; those of the peaks come from the search's own samples.
+    s, quantities = peaks_added(traj, dense, Quantities.of(dense, work, limits), work, limits)
+    return _check(traj, s, quantities, work, limits)
 
 
 def _position_violations(s: Samples, limits: LimitSet) -> list[LimitViolation]:
     """The worst sample of every joint outside its range by more than REL_TOL of its span."""
+    lo, hi = limits.joints.position_min, limits.joints.position_max
+    below = lo - s.q
+    above = s.q - hi
+    worst = np.maximum(below, above)
+    rows = np.argmax(worst, axis=0)  # per joint: its first worst sample
+    joints = np.arange(4)
+    out = worst[rows, joints] > REL_TOL * (hi - lo)
     violations: list[LimitViolation] = []
-    span = limits.joints.position_max - limits.joints.position_min
-    for j, name in enumerate(JOINT_NAMES):
-        below = limits.joints.position_min[j] - s.q[:, j]
-        above = s.q[:, j] - limits.joints.position_max[j]
-        worst = np.maximum(below, above)
-        i = int(np.argmax(worst))
-        if worst[i] > REL_TOL * span[j]:
-            bound = (
-                limits.joints.position_min[j]
-                if below[i] > above[i]
-                else limits.joints.position_max[j]
+    for j in np.flatnonzero(out):
+        i = rows[j]
+        bound = lo[j] if below[i, j] > above[i, j] else hi[j]
+        violations.append(
+            LimitViolation(
+                "position",
+                JOINT_NAMES[j],
+                float(s.t[i]),
+                float(s.q[i, j]),
+                float(bound),
+                unit("position", int(j)),
             )
-            violations.append(
-                LimitViolation(
-                    "position",
-                    name,
-                    float(s.t[i]),
-                    float(s.q[i, j]),
-                    float(bound),
-                    unit("position", j),
-                )
-            )
-
+        )
     return violations
 
 
 def _event_violations(traj: Trajectory, s: Samples, work: Workcell) -> list[LimitViolation]:
     """Magnet events: at rest, on the location, at pick height (clearance height for a pawn
     held above it), through the dwell."""
+    if not traj.events:
+        return []
     cell = work.cell
-    geo = work.robot.geometry
-    violations: list[LimitViolation] = []
+    # Every event's times (its switch, its dwell's end, the samples through its dwell) in one
+    # sampling of the trajectory.
+    times = []
     for ev in traj.events:
-        xr, yr = _place_xy(traj, work, ev.location)
         inside = (s.t >= ev.time_s - 1e-12) & (s.t <= ev.time_s + ev.dwell_s + 1e-12)
-        at = traj.sample(np.concatenate([[ev.time_s, ev.time_s + ev.dwell_s], s.t[inside]]))
-        p = forward(geo, at.q)
+        times.append(np.concatenate([[ev.time_s, ev.time_s + ev.dwell_s], s.t[inside]]))
+    at_all = traj.sample(np.concatenate(times))
+    p_all = forward(work.robot.geometry, at_all.q)
+    violations: list[LimitViolation] = []
+    start = 0
+    for ev, ts in zip(traj.events, times, strict=True):
+        part = slice(start, start + len(ts))
+        start += len(ts)
+        xr, yr = _place_xy(traj, work, ev.location)
+        p = p_all[part]
         off = np.hypot(p[:, 0] - xr, p[:, 1] - yr)
         z = cell.clear_z_m if ev.kind == "magnet_held" else cell.pick_z_m
         dz = np.abs(p[:, 2] - z)
@@ -155,7 +165,7 @@ def _event_violations(traj: Trajectory, s: Samples, work: Workcell) -> list[Limi
                     "magnet-position", None, ev.time_s, float(np.max(err)), EVENT_POS_TOL_M, "m"
                 )
             )
-        speed = float(np.max(np.abs(at.qd)))
+        speed = float(np.max(np.abs(at_all.qd[part])))
         if speed > REST_TOL:
             violations.append(
                 LimitViolation("magnet-rest", None, ev.time_s, speed, REST_TOL, "(joint speed)")
@@ -183,13 +193,20 @@ def validate_samples(
     Returns:
         A report; ``report.ok`` tells whether the samples are valid.
     """
+    return _check(traj, s, Quantities.of(s, work, limits), work, limits)
+
+
+def _check(
+    traj: Trajectory, s: Samples, quantities: Quantities, work: Workcell, limits: LimitSet
+) -> ValidationReport:
+    """:func:`validate_samples` of samples whose :class:`Quantities` are known."""
     cell = work.cell
     geo = work.robot.geometry
     violations: list[LimitViolation] = []
 
     violations += _position_violations(s, limits)
 
-    ratios = dynamic_ratios(s, work, limits, traj.jerk_limited)
+    ratios = ratios_of(s, quantities, limits, traj.jerk_limited)
     for key, r in ratios.items():
         if r.ratio > 1 + REL_TOL:
             rule, _, joint = key.partition(" ")
@@ -226,9 +243,10 @@ def validate_samples(
     for on in ons:
         off_ev = next((e for e in offs if e.time_s > on.time_s), None)
         t_end = off_ev.time_s if off_ev else traj.duration_s
-        m = (s.t >= on.time_s) & (s.t <= t_end)
+        m = np.flatnonzero((s.t >= on.time_s) & (s.t <= t_end))
         ends = [on.location] + ([off_ev.location] if off_ev else [])
-        hit = pawn_body_violation(cell, s.t[m], pose[m, :3], other_places(candidates, ends))
+        tool = pose.take(m, axis=0)[:, :3]
+        hit = pawn_body_violation(cell, s.t.take(m), tool, other_places(candidates, ends))
         if hit is not None:
             violations.append(hit)
 
