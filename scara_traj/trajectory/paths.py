@@ -51,6 +51,17 @@ class LegPath:
         table = self._table
         if table is None:
             return self._derivatives_by_piece(s, orders)
+        return tuple(np.ascontiguousarray(x.T) for x in _table_derivatives(table, s, orders))
+
+    def derivatives_by_joint(
+        self, s: np.ndarray, orders: tuple[int, ...] = (0, 1, 2, 3)
+    ) -> tuple[np.ndarray, ...]:
+        """:meth:`derivatives`, each transposed: shape (4, n), one row per joint (the
+        layout numpy computes fastest in; the same values)."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        table = self._table
+        if table is None:
+            return tuple(x.T for x in self._derivatives_by_piece(s, orders))
         return _table_derivatives(table, s, orders)
 
     @cached_property
@@ -89,14 +100,14 @@ _EASE = {"none": 0, "out": 1, "in": 2}
 
 @dataclass(frozen=True)
 class _PieceTable:
-    """A path's pieces as arrays, one row per piece (:func:`_table_derivatives`).
+    """A path's pieces as arrays, one column per piece (:func:`_table_derivatives`).
 
     Attributes:
         s0, s1: Parameter interval of each piece, shape (k,).
-        a: Start joint vectors, shape (k, 4).
-        d: End minus start, shape (k, 4).
+        a: Start joint vectors, shape (4, k).
+        d: End minus start, shape (4, k).
         length: s1 − s0, shape (k,).
-        powers: length**order for order 0..3, shape (k, 4) (Python's float power, as
+        powers: length**order for order 0..3, shape (4, k) (Python's float power, as
             :func:`_piece` takes it).
         lift4: 4 × lift of each piece (0 for a line), shape (k,).
         form: 0, 1, 2 for a line eased none, out, in; 3 for a transit, shape (k,).
@@ -117,10 +128,10 @@ class _PieceTable:
         return _PieceTable(
             np.array([p.s0 for p in pieces], dtype=float),
             np.array([p.s1 for p in pieces], dtype=float),
-            np.array([p.a for p in pieces], dtype=float),
-            np.array([p.b - p.a for p in pieces], dtype=float),
+            np.ascontiguousarray(np.array([p.a for p in pieces], dtype=float).T),
+            np.ascontiguousarray(np.array([p.b - p.a for p in pieces], dtype=float).T),
             np.array(lengths, dtype=float),
-            np.array([[L**o for o in range(4)] for L in lengths], dtype=float),
+            np.array([[L**o for L in lengths] for o in range(4)], dtype=float),
             np.array([4.0 * p.lift if p.kind != "line" else 0.0 for p in pieces]),
             np.array([3 if p.kind != "line" else _EASE.get(p.ease, 2) for p in pieces]),
         )
@@ -129,62 +140,73 @@ class _PieceTable:
 def _table_derivatives(
     tab: _PieceTable, s: np.ndarray, orders: tuple[int, ...]
 ) -> tuple[np.ndarray, ...]:
-    """:meth:`LegPath.derivatives` for pieces without gaps, all pieces in one vectorised pass.
+    """:meth:`LegPath.derivatives_by_joint` for pieces laid end to end, all pieces in one
+    vectorised pass, each result (4, n).
 
     The same formulas as :func:`_piece`, operation for operation (the results are equal to
     the last bit): each point takes the piece it lies in (the first piece also before its
     start, the last one up to 1e-12 past its end; zeros beyond).
     """
-    n = len(s)
     k = np.searchsorted(tab.s0[1:], s, side="right")
-    L = tab.length[k]
-    sig = np.minimum(np.maximum((s - tab.s0[k]) / L, 0.0), 1.0)
-    form = tab.form[k]
-    d = tab.d.take(k, axis=0)
-    zero = np.zeros(n)
-    # u(σ) and its derivatives, per form: line none/out/in, transit (h).
-    eased_out, eased_in = form == 1, form == 2
-    if eased_out.any() or eased_in.any():
-        line_u = (
-            np.select([eased_out, eased_in], [sig * (2 - sig), sig * sig], sig),
-            np.select([eased_out, eased_in], [2 - 2 * sig, 2 * sig], np.ones(n)),
-            np.select([eased_out, eased_in], [np.full(n, -2.0), np.full(n, 2.0)], zero),
-            zero,
-        )
-    else:
-        line_u = (sig, np.ones(n), zero, zero)
+    sig = np.minimum(np.maximum((s - tab.s0.take(k)) / tab.length.take(k), 0.0), 1.0)
+    form = tab.form.take(k)
+    d = tab.d.take(k, axis=1)
     transit = form == 3
     any_transit = bool(transit.any())
-    if any_transit:
-        c = tab.lift4[k]
-        h = (
-            sig * sig * (3 - 2 * sig),
-            6 * sig * (1 - sig),
-            6 - 12 * sig,
-            np.full(n, -12.0),
-        )
-        lift_term = (c * sig * (1 - sig), -c * (1 - 2 * sig), 2 * c, 0 * sig)
+    eased_out, eased_in = form == 1, form == 2
+    eased = bool(eased_out.any() or eased_in.any())
+    c = tab.lift4.take(k) if any_transit else None
     beyond = s > tab.s1[-1] + 1e-12
     any_beyond = bool(beyond.any())
     outs = []
     for order in orders:
-        u = np.where(transit, h[order], line_u[order]) if any_transit else line_u[order]
-        v = u[:, None] * d
+        u = _line_u(order, sig, eased_out, eased_in) if eased else _PLAIN[order](sig)
         if any_transit:
-            col = v[:, 2]
-            if order == 0:
-                col = np.where(transit, col - lift_term[0], col)
-            else:
-                col = np.where(transit, col + lift_term[order], col)
-            v[:, 2] = col
+            u = np.where(transit, _TRANSIT_H[order](sig), u)
+        v = d * u
+        if any_transit:
+            col = v[2]
+            lift = _LIFT[order](c, sig)
+            v[2] = np.where(transit, col - lift if order == 0 else col + lift, col)
         if order == 0:
-            out = tab.a.take(k, axis=0) + v
+            out = tab.a.take(k, axis=1) + v
         else:
-            out = v / tab.powers[:, order].take(k)[:, None]
+            out = v / tab.powers[order].take(k)
         if any_beyond:  # past the last piece: zeros
-            out[beyond] = 0.0
+            out[:, beyond] = 0.0
         outs.append(out)
     return tuple(outs)
+
+
+def _line_u(order: int, sig: np.ndarray, out: np.ndarray, into: np.ndarray) -> np.ndarray:
+    """u(σ) of :func:`_line`, derivative ``order``, per point: eased ``out``, ``into``, else
+    plain."""
+    if order == 0:
+        return np.select([out, into], [sig * (2 - sig), sig * sig], sig)
+    if order == 1:
+        return np.select([out, into], [2 - 2 * sig, 2 * sig], np.ones_like(sig))
+    if order == 2:
+        full = np.full_like
+        return np.select([out, into], [full(sig, -2.0), full(sig, 2.0)], np.zeros_like(sig))
+    return np.zeros_like(sig)
+
+
+_PLAIN = (lambda sig: sig, np.ones_like, np.zeros_like, np.zeros_like)
+"""u(σ) of a plain line and its derivatives (:func:`_line`)."""
+_TRANSIT_H = (
+    lambda sig: sig * sig * (3 - 2 * sig),
+    lambda sig: 6 * sig * (1 - sig),
+    lambda sig: 6 - 12 * sig,
+    lambda sig: np.full_like(sig, -12.0),
+)
+"""h(σ) of a transit and its derivatives (:func:`_piece`)."""
+_LIFT = (
+    lambda c, sig: c * sig * (1 - sig),
+    lambda c, sig: -c * (1 - 2 * sig),
+    lambda c, sig: 2 * c,
+    lambda c, sig: 0 * sig,
+)
+"""The J3 lift term of a transit and its derivatives (subtracted at order 0, else added)."""
 
 
 def _piece(p: PathPiece, sig: np.ndarray, order: int, d: np.ndarray, L: float) -> np.ndarray:

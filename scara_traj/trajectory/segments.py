@@ -182,6 +182,13 @@ class PathSegment:
         u = self.sdd[k]
         sd = self.sd[k] + u * tau
         s = np.minimum(self.grid[k] + self.sd[k] * tau + 0.5 * u * tau * tau, self.grid[k + 1])
+        by_joint = getattr(self.path, "derivatives_by_joint", None)
+        if by_joint is not None:  # one pass over the path's pieces, one row per joint
+            q, p1, p2, p3 = by_joint(s)
+            qd = p1 * sd
+            qdd = p2 * (sd * sd) + p1 * u
+            qddd = p3 * (sd**3) + 3.0 * p2 * (sd * u)
+            return tuple(np.ascontiguousarray(x.T) for x in (q, qd, qdd, qddd))  # type: ignore[return-value]
         derivatives = getattr(self.path, "derivatives", None)
         if derivatives is not None:  # one pass over the path's pieces for all four
             q, p1, p2, p3 = derivatives(s)

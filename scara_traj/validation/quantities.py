@@ -133,21 +133,26 @@ def ratios_of(
     samples: Samples, quantities: Quantities, limits: LimitSet, jerk: bool
 ) -> dict[str, Ratio]:
     """:func:`dynamic_ratios` of samples whose :class:`Quantities` are known."""
-    out: dict[str, Ratio] = {}
-    checks = [("velocity", samples.qd, limits.joints.velocity)]
-    checks.append(("acceleration", samples.qdd, limits.joints.acceleration))
-    if jerk:
-        checks.append(("jerk", samples.qddd, limits.joints.jerk))
-    checks.append(("torque", quantities.torque, limits.joints.effort))
+    lim = limits.joints
+    rules = ["velocity", "acceleration"] + (["jerk"] if jerk else []) + ["torque"]
+    states = [samples.qd, samples.qdd] + ([samples.qddd] if jerk else [])
+    values = np.concatenate([*states, quantities.torque], axis=1)  # column 4 rule + joint
+    bound = np.concatenate([lim.velocity, lim.acceleration] + ([lim.jerk] if jerk else []))
+    bound = np.concatenate([bound, lim.effort])
+    r = np.abs(values) / bound
+    rows = r.argmax(axis=0)  # per column: its first worst sample
+    cols = np.arange(len(bound))
     t = samples.t
-    for rule, values, bound in checks:
-        r = np.abs(values) / bound
-        worst = np.argmax(r, axis=0)  # per joint: its first worst sample
-        for j, name in enumerate(JOINT_NAMES):
-            i = worst[j]
-            out[f"{rule} {name}"] = Ratio(
-                float(r[i, j]), float(t[i]), float(values[i, j]), float(bound[j])
-            )
+    worst = zip(
+        r[rows, cols].tolist(),
+        t.take(rows).tolist(),
+        values[rows, cols].tolist(),
+        bound.tolist(),
+        strict=True,
+    )
+    out: dict[str, Ratio] = {}
+    for c, (ratio, time_s, value, bound_c) in enumerate(worst):
+        out[f"{rules[c // 4]} {JOINT_NAMES[c % 4]}"] = Ratio(ratio, time_s, value, bound_c)
     on = np.flatnonzero(samples.magnet)
     if on.size:
         a = quantities.retention.take(on)

@@ -46,32 +46,31 @@ def _unit(order: int, joint: int) -> str:
     return _UNITS[order][1 if joint == 2 else 0]
 
 
-def _worst(
-    rule: str, order: int, err: np.ndarray, tol: np.ndarray, t: np.ndarray
-) -> list[LimitViolation]:
-    """The worst sample of every joint where ``err`` exceeds ``tol`` (both (n, 4), or ``tol``
-    one row (4,) for every sample)."""
+def _worst(rule: str, err: np.ndarray, tol: np.ndarray, t: np.ndarray) -> list[LimitViolation]:
+    """The worst sample of every column where ``err`` exceeds ``tol`` (both (n, 4 k), or
+    ``tol`` one row for every sample; column 4 o + j: derivative order o of joint j)."""
     out: list[LimitViolation] = []
     if err.size == 0:
         return out
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(tol > 0, err / tol, np.inf)
-    rows = ratio.argmax(axis=0)  # per joint: its first worst sample
-    joints = np.arange(4)
-    broken = ratio[rows, joints] > 1.0
+    rows = ratio.argmax(axis=0)  # per column: its first worst sample
+    cols = np.arange(err.shape[1])
+    broken = ratio[rows, cols] > 1.0
     if not broken.any():
         return out
     tol = np.broadcast_to(tol, err.shape)
-    for j in np.flatnonzero(broken):
-        i = rows[j]
+    for c in np.flatnonzero(broken).tolist():
+        i = rows[c]
+        order, j = divmod(c, 4)
         out.append(
             LimitViolation(
                 rule,
                 JOINT_NAMES[j],
                 float(t[i]),
-                float(err[i, j]),
-                float(tol[i, j]),
-                _unit(order, int(j)),
+                float(err[i, c]),
+                float(tol[i, c]),
+                _unit(order, j),
             )
         )
     return out
@@ -108,8 +107,10 @@ def pair_violations(samples: Samples, joints: JointLimits, jerk: bool) -> list[L
         return []
     h = t[1:] - t[:-1]
     v_max, a_max, j_max = joints.velocity, joints.acceleration, joints.jerk
-    states = (samples.q, samples.qd, samples.qdd, samples.qddd)
-    deltas = [x[1:] - x[:-1] for x in states[:3]]
+    k = 3 if jerk else 2  # derivative orders checked against the next
+    # Columns 4 o + j: derivative o of joint j, o = 0 … k (positions, velocities …).
+    x = np.concatenate((samples.q, samples.qd, samples.qdd, samples.qddd)[: k + 1], axis=1)
+    deltas = x[1:, : 4 * k] - x[:-1, : 4 * k]
     jump = h < JUMP_S
     at_jump, at_step = np.flatnonzero(jump), np.flatnonzero(~jump)
     slack = 1.0 + REL_TOL
@@ -117,24 +118,22 @@ def pair_violations(samples: Samples, joints: JointLimits, jerk: bool) -> list[L
 
     # Continuity: one instant seen from both sides.
     cont_bounds: list[np.ndarray] = [v_max, a_max] + ([j_max] if jerk else [])
-    tj = t[1:].take(at_jump)
-    for order, rate in enumerate(cont_bounds):
-        err = np.abs(deltas[order].take(at_jump, axis=0))
-        out += _worst("continuity", order, err, rate * JUMP_S * slack + ROUND_TOL, tj)
+    tol = np.concatenate([rate * JUMP_S * slack + ROUND_TOL for rate in cont_bounds])
+    err = np.abs(deltas.take(at_jump, axis=0))
+    out += _worst("continuity", err, tol, t[1:].take(at_jump))
 
     # Consistency: each derivative integrates to the change of the one below it.
     hs = h.take(at_step)[:, None]
-    tc = t[1:].take(at_step)
-    bounds = [a_max * hs * hs / 4.0]  # position vs velocity
-    bounds.append(j_max * hs * hs / 4.0 if jerk else 2.0 * a_max * hs)  # velocity vs accel.
-    if jerk:
-        bounds.append(2.0 * j_max * hs)  # acceleration vs jerk
-    for order, bound in enumerate(bounds):
-        d = deltas[order].take(at_step, axis=0)
-        rate = states[order + 1]
-        mean_rate = 0.5 * (rate[:-1].take(at_step, axis=0) + rate[1:].take(at_step, axis=0))
-        err = np.abs(d - mean_rate * hs)
-        out += _worst("consistency", order, err, bound * slack + ROUND_TOL, tc)
+    if jerk:  # position vs velocity, velocity vs acceleration; acceleration vs jerk
+        quad = np.concatenate([a_max, j_max])
+        bound = np.concatenate([quad * hs * hs / 4.0, 2.0 * j_max * hs], axis=1)
+    else:  # position vs velocity; velocity vs acceleration
+        bound = np.concatenate([a_max * hs * hs / 4.0, 2.0 * a_max * hs], axis=1)
+    d = deltas.take(at_step, axis=0)
+    rate = x[:, 4:]
+    mean_rate = 0.5 * (rate[:-1].take(at_step, axis=0) + rate[1:].take(at_step, axis=0))
+    err = np.abs(d - mean_rate * hs)
+    out += _worst("consistency", err, bound * slack + ROUND_TOL, t[1:].take(at_step))
     return out
 
 
