@@ -4,6 +4,7 @@ Times the 90 carrying legs of the bundled cell (every (slot, circle) job, pick a
 place at rest) with each method, then validates every timed leg ``--repeat`` times and prints
 the median time of one :func:`~scara_traj.validation.validate` call [ms] per method: over
 the legs, the median of each leg's best (minimum) of its repeats; the worst leg beside it.
+Wall-clock time, and the process's CPU time beside it (steadier on a shared machine).
 Timing the legs is not measured.
 
     python benchmarks/bench_validate.py [--methods seed,toppra,ruckig] [--repeat 5]
@@ -50,20 +51,23 @@ def run(methods: list[str], repeat: int, speed: float) -> dict:
     for method in methods:
         context = TimingContext(work.robot)
         trajs = [time_leg(leg, work, method, limits, context) for leg in legs]
-        best_ms, samples, ok = [], [], 0
+        best_ms, cpu_ms, samples, ok = [], [], [], 0
         for traj in trajs:
-            runs = []
+            runs, cpu = [], []
             for _ in range(repeat):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 report = validate(traj, work, limits)
+                cpu.append(time.process_time() - c0)
                 runs.append(time.perf_counter() - t0)
             best_ms.append(1e3 * min(runs))
+            cpu_ms.append(1e3 * min(cpu))
             samples.append(report.samples)
             ok += report.ok
         out["methods"][method] = {
             "median_ms": statistics.median(best_ms),
             "max_ms": max(best_ms),
             "total_ms": sum(best_ms),
+            "median_cpu_ms": statistics.median(cpu_ms),
             "median_samples": statistics.median(samples),
             "valid": ok,
         }
@@ -75,13 +79,14 @@ def table(result: dict) -> str:
     lines = [
         f"validate() on {result['legs']} carrying legs, best of {result['repeat']} a leg "
         f"(speed {result['speed']:g})",
-        f"{'method':<8} {'median ms':>10} {'worst ms':>9} {'sum ms':>8} {'samples':>8} "
-        f"{'valid':>6}",
+        f"{'method':<8} {'median ms':>10} {'worst ms':>9} {'sum ms':>8} {'cpu ms':>7} "
+        f"{'samples':>8} {'valid':>6}",
     ]
     for name, m in result["methods"].items():
         lines.append(
             f"{name:<8} {m['median_ms']:>10.3f} {m['max_ms']:>9.3f} {m['total_ms']:>8.1f} "
-            f"{m['median_samples']:>8.0f} {m['valid']:>3}/{result['legs']}"
+            f"{m['median_cpu_ms']:>7.3f} {m['median_samples']:>8.0f} "
+            f"{m['valid']:>3}/{result['legs']}"
         )
     return "\n".join(lines)
 

@@ -89,8 +89,9 @@ def tool_xy_acceleration(geometry: Geometry, q: Any, qd: Any, qdd: Any) -> tuple
     w1, w12 = qd[0], qd[0] + qd[1]
     al1, al12 = qdd[0], qdd[0] + qdd[1]
     c1, s1, c12, s12 = m.cos(q[0]), m.sin(q[0]), m.cos(a12), m.sin(a12)
-    ax = -l1 * (s1 * al1 + c1 * w1**2) - l2 * (s12 * al12 + c12 * w12**2)
-    ay = l1 * (c1 * al1 - s1 * w1**2) + l2 * (c12 * al12 - s12 * w12**2)
+    w1_sq, w12_sq = w1**2, w12**2
+    ax = -l1 * (s1 * al1 + c1 * w1_sq) - l2 * (s12 * al12 + c12 * w12_sq)
+    ay = l1 * (c1 * al1 - s1 * w1_sq) + l2 * (c12 * al12 - s12 * w12_sq)
     return ax, ay
 
 
