@@ -68,13 +68,11 @@ def peaks_added(
     traj: Trajectory, s: Samples, quantities: Quantities, work: Workcell, limits: LimitSet
 ) -> tuple[Samples, Quantities]:
     """:func:`with_peaks` of samples whose :class:`Quantities` are known, with the quantities
-    of the result (the samples of the peaks, and their quantities, are those the search
-    evaluated)."""
+    of the result (the samples of the peaks are those the search evaluated)."""
     use = use_of(s, quantities, limits, traj.jerk_limited)
-    extra, found = _search(traj, s, work, limits, use)
-    if found is None:
+    extra, more = _search(traj, s, work, limits, use)
+    if more is None:
         return s, quantities
-    more, more_q = found
     order = np.argsort(np.concatenate([s.t, extra]), kind="stable")
     merged = Samples(
         *(
@@ -82,7 +80,7 @@ def peaks_added(
             for f in Samples.__dataclass_fields__
         )
     )
-    return merged, quantities.merged(more_q, order)
+    return merged, quantities.merged(Quantities.of(more, work, limits), order)
 
 
 class _RowUse:
@@ -93,89 +91,73 @@ class _RowUse:
     def __init__(self, traj: Trajectory, work: Workcell, limits: LimitSet, cols: np.ndarray):
         self.traj, self.work, self.limits = traj, work, limits
         lim = limits.joints
-        jerk = traj.jerk_limited
-        blocks = 5 if jerk else 4
+        blocks = 5 if traj.jerk_limited else 4
         kinds = np.where(cols == 4 * blocks, blocks, cols // 4)  # column block; retention last
-        joints = cols % 4
-        # Rows of a joint state (position, velocity, acceleration, jerk): the state's column
-        # among q, q̇, q̈, q⃛ side by side, and use = |value − offset| / scale (the offset is
-        # the range's middle for a position, 0 otherwise: x − 0.0 is x).
-        state = np.flatnonzero(kinds < blocks - 1)
-        self.state_rows = state
-        self.state_cols = cols.take(state)
+        names = ["position", "velocity", "acceleration"]
+        names += ["jerk", "torque"] if traj.jerk_limited else ["torque"]
+        names.append("retention")
         mid = 0.5 * (lim.position_max + lim.position_min)
         half = np.maximum(0.5 * (lim.position_max - lim.position_min), 1e-300)
-        offset = np.concatenate([mid, np.zeros(12)])
-        scale = np.concatenate([half, lim.velocity, lim.acceleration, lim.jerk])
-        self.state_off = offset.take(self.state_cols)[:, None]
-        self.state_div = scale.take(self.state_cols)[:, None]
-        self.torque_rows = np.flatnonzero(kinds == blocks - 1)
-        self.torque_joints = joints.take(self.torque_rows)
-        self.torque_div = lim.effort.take(self.torque_joints)[:, None]
-        self.retention_rows = np.flatnonzero(kinds == blocks)
+        scale = {
+            "velocity": lim.velocity,
+            "acceleration": lim.acceleration,
+            "jerk": lim.jerk,
+            "torque": lim.effort,
+        }
+        # Per kind present: its rows, their joints, and per row (offset, divisor) [(g, 1)].
+        self.groups: list[tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+        for b, name in enumerate(names):
+            rows = np.flatnonzero(kinds == b)
+            if rows.size:
+                joints = cols[rows] % 4
+                if name == "position":
+                    off, div = mid[joints][:, None], half[joints][:, None]
+                elif name == "retention":
+                    off, div = np.zeros((0, 1)), np.full((1, 1), limits.retention_accel_m_s2)
+                else:
+                    off, div = np.zeros((0, 1)), scale[name][joints][:, None]
+                self.groups.append((name, rows, joints, off, div))
 
     def __call__(self, x: np.ndarray, at: np.ndarray | None) -> tuple[np.ndarray, Samples]:
         """Use of each row's quantity along times ``x`` (U, P), row r along ``x[at[r]]``
         (``at`` None: along ``x[r]``); and the samples at ``x.ravel()``."""
+        n_x, n_pts = x.shape
         smp = self.traj.sample(x.ravel())
-        return self.values(smp, x.shape, at), smp
-
-    def values(
-        self,
-        smp: Samples,
-        shape: tuple[int, int],
-        at: np.ndarray | None,
-        known: Quantities | None = None,
-    ) -> np.ndarray:
-        """:meth:`__call__` of the samples ``smp`` of times of ``shape`` (U, P); ``known``:
-        their quantities, if computed."""
-        n_x, n_pts = shape
         out = np.empty((n_x if at is None else len(at), n_pts))
-        rows = self.state_rows
-        if rows.size:
+        states = {"position": smp.q, "velocity": smp.qd, "acceleration": smp.qdd}
+        states["jerk"] = smp.qddd
+        for name, rows, joints, off, div in self.groups:
             src = rows if at is None else at.take(rows)
-            states = [smp.q, smp.qd, smp.qdd] + ([smp.qddd] if self.traj.jerk_limited else [])
-            all_states = np.concatenate(states, axis=1).reshape(n_x, n_pts, -1)
-            vals = all_states[src, :, self.state_cols]
-            out[rows] = np.abs(vals - self.state_off) / self.state_div
-        for rows in (self.torque_rows, self.retention_rows):
-            if not rows.size:
+            if name in states:
+                vals = states[name].reshape(n_x, n_pts, 4)[src, :, joints]
+                out[rows] = (np.abs(vals - off) if name == "position" else np.abs(vals)) / div
                 continue
             # Torque and retention: once per distinct time sequence their rows follow.
             if at is None:
                 used, which = rows, np.arange(len(rows))
             else:
-                used, which = np.unique(at.take(rows), return_inverse=True)
-            if known is not None or len(used) == n_x:  # all the samples (used: 0 … n_x − 1)
+                used, which = np.unique(src, return_inverse=True)
+            if len(used) == n_x:  # every sequence (used is 0 … n_x − 1): all the samples
                 q, qd, qdd, magnet = smp.q, smp.qd, smp.qdd, smp.magnet
-                idx = None
             else:
                 idx = (used[:, None] * n_pts + np.arange(n_pts)).ravel()
                 q, qd, qdd = (a.take(idx, axis=0) for a in (smp.q, smp.qd, smp.qdd))
                 magnet = smp.magnet.take(idx)
-            if known is not None:
-                which = used.take(which)  # rows of all the samples
-            if rows is self.torque_rows:
-                if known is not None:
-                    tau = known.torque[: n_x * n_pts]
-                else:
-                    tau = torques_at(self.work, q, qd, qdd, magnet, self.limits.payload_kg)
-                vals = tau.reshape(-1, n_pts, 4)[which, :, self.torque_joints]
-                out[rows] = np.abs(vals) / self.torque_div
+            if name == "torque":
+                tau = torques_at(self.work, q, qd, qdd, magnet, self.limits.payload_kg)
+                vals = tau.reshape(-1, n_pts, 4)[which, :, joints]
+                out[rows] = np.abs(vals) / div
             else:
-                if known is not None:
-                    acc = known.retention[: n_x * n_pts].reshape(-1, n_pts)
-                else:
-                    acc = retention_at(self.work, q, qd, qdd, magnet).reshape(-1, n_pts)
-                out[rows] = acc.take(which, axis=0) / self.limits.retention_accel_m_s2
-        return out
+                acc = retention_at(self.work, q, qd, qdd, magnet).reshape(-1, n_pts)
+                out[rows] = acc.take(which, axis=0) / div
+        return out, smp
 
 
 def _search(
     traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet, use: np.ndarray
-) -> tuple[np.ndarray, tuple[Samples, Quantities] | None]:
+) -> tuple[np.ndarray, Samples | None]:
     """:func:`peak_times` from the use of every bound at the samples (:func:`bound_use`), and
-    the samples at those times with their quantities (None when there are none)."""
+    the samples at those times (None when there are none)."""
     t = s.t
     none = np.zeros(0), None
     if len(t) < 3:
@@ -187,16 +169,18 @@ def _search(
     peak[1:] &= use[1:] > use[:-1]
     peak[:-1] &= use[:-1] >= use[1:]
     rows, cols = np.nonzero(peak)
-    before = rows >= 1  # the step before the sample
-    after = rows < len(t) - 1  # the step after it
-    a_idx = np.concatenate([rows[before] - 1, rows[after]])
-    c_idx = np.concatenate([cols[before], cols[after]])
-    ok = steps.take(a_idx)
-    if not ok.any():
+    lo_a, lo_c = rows - 1, cols  # the step before the sample
+    keep = lo_a >= 0
+    lo_a, lo_c = lo_a[keep], lo_c[keep]
+    a_idx = np.concatenate([lo_a, rows[rows < len(t) - 1]])
+    c_idx = np.concatenate([lo_c, cols[rows < len(t) - 1]])
+    ok = steps[a_idx]
+    a_idx, c_idx = a_idx[ok], c_idx[ok]
+    if a_idx.size == 0:
         return none
     # A step searched twice for one quantity (beside two of its peaks) is searched once.
     n_col = use.shape[1]
-    pair = np.unique((a_idx * n_col + c_idx)[ok])
+    pair = np.unique(a_idx * n_col + c_idx)
     a_idx, c_idx = pair // n_col, pair % n_col
     rows = np.arange(len(a_idx))
     value = _RowUse(traj, work, limits, c_idx)
@@ -225,29 +209,24 @@ def _search(
         vertex = x0 + (d1 * d1 * g2 - d2 * d2 * g1) / den
     inside = np.isfinite(vertex) & (vertex > x0) & (vertex < x2)
     x_par = np.where(inside, vertex, best_x)
-    # The candidates: each row's vertex, then its best point (from the last stage's samples),
-    # with every quantity (the peaks found among them are added to the samples).
-    last_rows = rows if along is None else along
-    at_best = last_rows * PEAK_POINTS + i
-    at_par = traj.sample(x_par)
-    cand = Samples(
-        *(
-            np.concatenate([getattr(at_par, f), getattr(at_xs, f).take(at_best, axis=0)])
-            for f in Samples.__dataclass_fields__
-        )
-    )
-    cand_q = Quantities.of(cand, work, limits)
-    f_par = value.values(at_par, (len(rows), 1), None, cand_q)[:, 0]
+    f_vals, at_par = value(x_par[:, None], None)
+    f_par = f_vals[:, 0]
     take_par = f_par > best_f
     best = np.where(take_par, x_par, best_x)
-    lo, hi = t.take(a_idx), t.take(a_idx + 1)
+    lo, hi = t[a_idx], t[a_idx + 1]
     found = (best > lo) & (best < hi)
     times, first = np.unique(best[found], return_index=True)
     if times.size == 0:
         return none
-    pick = np.where(take_par, rows, len(rows) + rows)[found].take(first)
-    more = Samples(*(getattr(cand, f).take(pick, axis=0) for f in Samples.__dataclass_fields__))
-    return times, (more, Quantities(cand_q.torque.take(pick, axis=0), cand_q.retention.take(pick)))
+    # The samples at those times, from the evaluations that found them.
+    n_last = len(at_xs.t)  # the last stage's samples: row r's along[r]
+    last_rows = rows if along is None else along
+    flat = np.where(take_par, n_last + rows, last_rows * PEAK_POINTS + i)[found][first]
+    pick = [
+        np.concatenate([getattr(at_xs, f), getattr(at_par, f)]).take(flat, axis=0)
+        for f in Samples.__dataclass_fields__
+    ]
+    return times, Samples(*pick)
 
 
 __all__ = ["PEAK_POINTS", "PEAK_STAGES", "REFINE_FROM", "peak_times", "peaks_added", "with_peaks"]

@@ -137,45 +137,40 @@ def _position_violations(s: Samples, limits: LimitSet) -> list[LimitViolation]:
 def _event_violations(traj: Trajectory, s: Samples, work: Workcell) -> list[LimitViolation]:
     """Magnet events: at rest, on the location, at pick height (clearance height for a pawn
     held above it), through the dwell."""
-    events = traj.events
-    if not events:
+    if not traj.events:
         return []
     cell = work.cell
-    # Every event's times (its switch, its dwell's end, the samples through its dwell), all
-    # sampled at once.
-    switch = np.array([ev.time_s for ev in events])
-    end = np.array([ev.time_s + ev.dwell_s for ev in events])
-    t = s.t
-    if len(t) > 1 and bool(np.all(t[1:] >= t[:-1])):  # in time order: each dwell a slice
-        lo = np.searchsorted(t, switch - 1e-12, side="left").tolist()
-        hi = np.searchsorted(t, end + 1e-12, side="right").tolist()
-        inside = [t[i:j] for i, j in zip(lo, hi, strict=True)]
-    else:
-        inside = [t[(t >= a - 1e-12) & (t <= b + 1e-12)] for a, b in zip(switch, end, strict=True)]
-    times = [
-        np.concatenate([[ev.time_s, ev.time_s + ev.dwell_s], ts])
-        for ev, ts in zip(events, inside, strict=True)
-    ]
-    sizes = [len(ts) for ts in times]
-    at = traj.sample(np.concatenate(times))
-    p = forward(work.robot.geometry, at.q)
-    xy = np.array([_place_xy(traj, work, ev.location) for ev in events])
-    z = np.array([cell.clear_z_m if ev.kind == "magnet_held" else cell.pick_z_m for ev in events])
-    off = np.hypot(p[:, 0] - np.repeat(xy[:, 0], sizes), p[:, 1] - np.repeat(xy[:, 1], sizes))
-    err = np.maximum(off, np.abs(p[:, 2] - np.repeat(z, sizes)))
-    starts = np.cumsum([0, *sizes[:-1]])
-    worst_err = np.maximum.reduceat(err, starts).tolist()
-    speeds = np.maximum.reduceat(np.abs(at.qd).max(axis=1), starts).tolist()
+    # Every event's times (its switch, its dwell's end, the samples through its dwell) in one
+    # sampling of the trajectory.
+    times = []
+    for ev in traj.events:
+        inside = (s.t >= ev.time_s - 1e-12) & (s.t <= ev.time_s + ev.dwell_s + 1e-12)
+        times.append(np.concatenate([[ev.time_s, ev.time_s + ev.dwell_s], s.t[inside]]))
+    at_all = traj.sample(np.concatenate(times))
+    p_all = forward(work.robot.geometry, at_all.q)
     violations: list[LimitViolation] = []
-    for ev, e, speed in zip(events, worst_err, speeds, strict=True):
-        if e > EVENT_POS_TOL_M:
+    start = 0
+    for ev, ts in zip(traj.events, times, strict=True):
+        part = slice(start, start + len(ts))
+        start += len(ts)
+        xr, yr = _place_xy(traj, work, ev.location)
+        p = p_all[part]
+        off = np.hypot(p[:, 0] - xr, p[:, 1] - yr)
+        z = cell.clear_z_m if ev.kind == "magnet_held" else cell.pick_z_m
+        dz = np.abs(p[:, 2] - z)
+        err = np.maximum(off, dz)
+        if np.max(err) > EVENT_POS_TOL_M:
             violations.append(
-                LimitViolation("magnet-position", None, ev.time_s, e, EVENT_POS_TOL_M, "m")
+                LimitViolation(
+                    "magnet-position", None, ev.time_s, float(np.max(err)), EVENT_POS_TOL_M, "m"
+                )
             )
+        speed = float(np.max(np.abs(at_all.qd[part])))
         if speed > REST_TOL:
             violations.append(
                 LimitViolation("magnet-rest", None, ev.time_s, speed, REST_TOL, "(joint speed)")
             )
+
     return violations
 
 
