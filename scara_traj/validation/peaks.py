@@ -10,7 +10,6 @@ from scara_traj.trajectory import Samples, Trajectory
 from scara_traj.validation.limits import LimitSet
 from scara_traj.validation.quantities import (
     Quantities,
-    bound_use,
     retention_at,
     torques_at,
     use_of,
@@ -37,14 +36,15 @@ def peak_times(traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet) -
 
     Sampling finds the largest value at the samples, not between them: a quantity at its bound
     (a minimum-time motion) can peak a little above it between two samples 1 ms apart. For
-    every quantity (:func:`bound_use`) and every sample that is a local maximum of its use at
-    :data:`REFINE_FROM` or more, the two sample steps beside it are searched on the
+    every quantity (:func:`~.bound_use`) and every sample that is a local maximum of its use
+    at :data:`REFINE_FROM` or more, the two sample steps beside it are searched on the
     trajectory's own formulas (:data:`PEAK_STAGES` stages of :data:`PEAK_POINTS` points, then a
     parabolic step) for the time where it is largest. A peak inside a step that is higher than
     both its ends makes one of the two ends a local maximum of the samples, so it is found;
     adding these times to the samples makes every rule see the maximum itself (docs/timing.md,
     "The validator"). Each searched quantity alone is evaluated along its search (a torque row
-    computes torques, a velocity row reads velocities), with the values :func:`bound_use` gives.
+    computes torques, a velocity row reads velocities), with the values :func:`~.bound_use`
+    gives.
 
     Args:
         traj: The trajectory (its segments give the values between samples).
@@ -55,7 +55,7 @@ def peak_times(traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet) -
     Returns:
         The peak times, shape (m,), strictly inside sample steps of at least ``JUMP_S``.
     """
-    use = bound_use(s, work, limits, traj.jerk_limited)
+    use = use_of(s, Quantities.of(s, work, limits), limits, traj.jerk_limited)
     return _search(traj, s, work, limits, use)[0]
 
 
@@ -84,9 +84,9 @@ def peaks_added(
 
 
 class _RowUse:
-    """The use of one quantity per row of a peak search (one :func:`bound_use` column a row)
-    at any times, each kind of quantity evaluated on its own rows only (the values
-    :func:`bound_use` gives, operation for operation)."""
+    """The use of one quantity per row of a peak search (one :func:`~.bound_use` column a
+    row) at any times, each kind of quantity evaluated on its own rows only (the values
+    :func:`~.bound_use` gives, operation for operation)."""
 
     def __init__(self, traj: Trajectory, work: Workcell, limits: LimitSet, cols: np.ndarray):
         self.traj, self.work, self.limits = traj, work, limits
@@ -156,8 +156,8 @@ class _RowUse:
 def _search(
     traj: Trajectory, s: Samples, work: Workcell, limits: LimitSet, use: np.ndarray
 ) -> tuple[np.ndarray, Samples | None]:
-    """:func:`peak_times` from the use of every bound at the samples (:func:`bound_use`), and
-    the samples at those times (None when there are none)."""
+    """:func:`peak_times` from the use of every bound at the samples (:func:`use_of`: one
+    row per quantity), and the samples at those times (None when there are none)."""
     t = s.t
     none = np.zeros(0), None
     if len(t) < 3:
@@ -166,9 +166,9 @@ def _search(
     # Local maxima at REFINE_FROM or more: above the sample before, not below the one after
     # (the first and last samples have no neighbour on that side).
     peak = use >= REFINE_FROM
-    peak[1:] &= use[1:] > use[:-1]
-    peak[:-1] &= use[:-1] >= use[1:]
-    rows, cols = np.nonzero(peak)
+    peak[:, 1:] &= use[:, 1:] > use[:, :-1]
+    peak[:, :-1] &= use[:, :-1] >= use[:, 1:]
+    cols, rows = np.nonzero(peak)
     lo_a, lo_c = rows - 1, cols  # the step before the sample
     keep = lo_a >= 0
     lo_a, lo_c = lo_a[keep], lo_c[keep]
@@ -179,7 +179,7 @@ def _search(
     if a_idx.size == 0:
         return none
     # A step searched twice for one quantity (beside two of its peaks) is searched once.
-    n_col = use.shape[1]
+    n_col = use.shape[0]
     pair = np.unique(a_idx * n_col + c_idx)
     a_idx, c_idx = pair // n_col, pair % n_col
     rows = np.arange(len(a_idx))

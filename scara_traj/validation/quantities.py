@@ -136,17 +136,18 @@ def ratios_of(
     lim = limits.joints
     rules = ["velocity", "acceleration"] + (["jerk"] if jerk else []) + ["torque"]
     states = [samples.qd, samples.qdd] + ([samples.qddd] if jerk else [])
-    values = np.concatenate([*states, quantities.torque], axis=1)  # column 4 rule + joint
+    # Row 4 rule + joint: that joint's values of that rule, at every sample.
+    values = np.concatenate([x.T for x in (*states, quantities.torque)])
     bound = np.concatenate([lim.velocity, lim.acceleration] + ([lim.jerk] if jerk else []))
     bound = np.concatenate([bound, lim.effort])
-    r = np.abs(values) / bound
-    rows = r.argmax(axis=0)  # per column: its first worst sample
-    cols = np.arange(len(bound))
+    r = np.abs(values) / bound[:, None]
+    at = r.argmax(axis=1)  # per row: its first worst sample
+    rows = np.arange(len(bound))
     t = samples.t
     worst = zip(
-        r[rows, cols].tolist(),
-        t.take(rows).tolist(),
-        values[rows, cols].tolist(),
+        r[rows, at].tolist(),
+        t.take(at).tolist(),
+        values[rows, at].tolist(),
         bound.tolist(),
         strict=True,
     )
@@ -175,25 +176,31 @@ def bound_use(s: Samples, work: Workcell, limits: LimitSet, jerk: bool) -> np.nd
     velocity, acceleration, jerk (``jerk`` only), torque; then retention (the horizontal tool
     acceleration while the magnet is on, over the magnet's bound; 0 while it is off).
     """
-    return use_of(s, Quantities.of(s, work, limits), limits, jerk)
+    return np.ascontiguousarray(use_of(s, Quantities.of(s, work, limits), limits, jerk).T)
 
 
 def use_of(s: Samples, quantities: Quantities, limits: LimitSet, jerk: bool) -> np.ndarray:
-    """:func:`bound_use` of samples whose :class:`Quantities` are known."""
+    """:func:`bound_use` of samples whose :class:`Quantities` are known, transposed: shape
+    (17 or 21, n), one row per quantity (numpy's fast layout; the same values)."""
     lim = limits.joints
     n = len(s.t)
     blocks = 5 if jerk else 4
-    out = np.empty((n, 4 * blocks + 1))
+    out = np.empty((4 * blocks + 1, n))
     mid = 0.5 * (lim.position_max + lim.position_min)
     half = np.maximum(0.5 * (lim.position_max - lim.position_min), 1e-300)
-    out[:, 0:4] = np.abs(s.q - mid) / half
-    out[:, 4:8] = np.abs(s.qd) / lim.velocity
-    out[:, 8:12] = np.abs(s.qdd) / lim.acceleration
+    out[0:4] = np.abs(by_joint(s.q) - mid[:, None]) / half[:, None]
+    out[4:8] = np.abs(by_joint(s.qd)) / lim.velocity[:, None]
+    out[8:12] = np.abs(by_joint(s.qdd)) / lim.acceleration[:, None]
     if jerk:
-        out[:, 12:16] = np.abs(s.qddd) / lim.jerk
-    out[:, 4 * blocks - 4 : 4 * blocks] = np.abs(quantities.torque) / lim.effort
-    out[:, -1] = quantities.retention / limits.retention_accel_m_s2
+        out[12:16] = np.abs(by_joint(s.qddd)) / lim.jerk[:, None]
+    out[4 * blocks - 4 : 4 * blocks] = np.abs(by_joint(quantities.torque)) / lim.effort[:, None]
+    out[-1] = quantities.retention / limits.retention_accel_m_s2
     return out
+
+
+def by_joint(x: np.ndarray) -> np.ndarray:
+    """Per-sample joint values (n, 4) as one row per joint, (4, n) contiguous."""
+    return np.ascontiguousarray(x.T)
 
 
 __all__ = [
@@ -201,6 +208,7 @@ __all__ = [
     "Quantities",
     "Ratio",
     "bound_use",
+    "by_joint",
     "dynamic_ratios",
     "joint_torques",
     "ratios_of",

@@ -46,34 +46,41 @@ def _unit(order: int, joint: int) -> str:
     return _UNITS[order][1 if joint == 2 else 0]
 
 
-def _worst(rule: str, err: np.ndarray, tol: np.ndarray, t: np.ndarray) -> list[LimitViolation]:
-    """The worst sample of every column where ``err`` exceeds ``tol`` (both (n, 4 k), or
-    ``tol`` one row for every sample; column 4 o + j: derivative order o of joint j)."""
+def _worst(
+    rule: str, ratio: np.ndarray, err: np.ndarray, tol: np.ndarray, t: np.ndarray
+) -> list[LimitViolation]:
+    """The worst sample of every row where ``err`` exceeds ``tol``, from their ratio (each
+    (4 k, n), ``tol`` maybe one column for every sample; row 4 o + j: derivative order o of
+    joint j)."""
     out: list[LimitViolation] = []
-    if err.size == 0:
+    if ratio.size == 0:
         return out
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(tol > 0, err / tol, np.inf)
-    rows = ratio.argmax(axis=0)  # per column: its first worst sample
-    cols = np.arange(err.shape[1])
-    broken = ratio[rows, cols] > 1.0
+    at = ratio.argmax(axis=1)  # per row: its first worst sample
+    rows = np.arange(ratio.shape[0])
+    broken = ratio[rows, at] > 1.0
     if not broken.any():
         return out
     tol = np.broadcast_to(tol, err.shape)
     for c in np.flatnonzero(broken).tolist():
-        i = rows[c]
+        i = at[c]
         order, j = divmod(c, 4)
         out.append(
             LimitViolation(
                 rule,
                 JOINT_NAMES[j],
                 float(t[i]),
-                float(err[i, c]),
-                float(tol[i, c]),
+                float(err[c, i]),
+                float(tol[c, i]),
                 _unit(order, j),
             )
         )
     return out
+
+
+def _ratio(err: np.ndarray, tol: np.ndarray) -> np.ndarray:
+    """err / tol, infinite where tol is not positive."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(tol > 0, err / tol, np.inf)
 
 
 def pair_violations(samples: Samples, joints: JointLimits, jerk: bool) -> list[LimitViolation]:
@@ -108,32 +115,37 @@ def pair_violations(samples: Samples, joints: JointLimits, jerk: bool) -> list[L
     h = t[1:] - t[:-1]
     v_max, a_max, j_max = joints.velocity, joints.acceleration, joints.jerk
     k = 3 if jerk else 2  # derivative orders checked against the next
-    # Columns 4 o + j: derivative o of joint j, o = 0 … k (positions, velocities …).
-    x = np.concatenate((samples.q, samples.qd, samples.qdd, samples.qddd)[: k + 1], axis=1)
-    deltas = x[1:, : 4 * k] - x[:-1, : 4 * k]
+    # Row 4 o + j: derivative o of joint j at every sample, o = 0 … k (positions …).
+    states = (samples.q, samples.qd, samples.qdd, samples.qddd)[: k + 1]
+    x = np.concatenate([s.T for s in states])
+    deltas = x[: 4 * k, 1:] - x[: 4 * k, :-1]
     jump = h < JUMP_S
-    at_jump, at_step = np.flatnonzero(jump), np.flatnonzero(~jump)
+    at_jump = np.flatnonzero(jump)
     slack = 1.0 + REL_TOL
     out: list[LimitViolation] = []
 
     # Continuity: one instant seen from both sides.
     cont_bounds: list[np.ndarray] = [v_max, a_max] + ([j_max] if jerk else [])
-    tol = np.concatenate([rate * JUMP_S * slack + ROUND_TOL for rate in cont_bounds])
-    err = np.abs(deltas.take(at_jump, axis=0))
-    out += _worst("continuity", err, tol, t[1:].take(at_jump))
+    tol = np.concatenate([rate * JUMP_S * slack + ROUND_TOL for rate in cont_bounds])[:, None]
+    err = np.abs(deltas[:, at_jump])
+    out += _worst("continuity", _ratio(err, tol), err, tol, t[1:].take(at_jump))
 
-    # Consistency: each derivative integrates to the change of the one below it.
-    hs = h.take(at_step)[:, None]
+    # Consistency: each derivative integrates to the change of the one below it, over every
+    # other pair (computed over all pairs, the instants seen from both sides left out).
+    if len(at_jump) == len(h):
+        return out
     if jerk:  # position vs velocity, velocity vs acceleration; acceleration vs jerk
-        quad = np.concatenate([a_max, j_max])
-        bound = np.concatenate([quad * hs * hs / 4.0, 2.0 * j_max * hs], axis=1)
+        quad = np.concatenate([a_max, j_max])[:, None]
+        bound = np.concatenate([quad * h * h / 4.0, (2.0 * j_max)[:, None] * h])
     else:  # position vs velocity; velocity vs acceleration
-        bound = np.concatenate([a_max * hs * hs / 4.0, 2.0 * a_max * hs], axis=1)
-    d = deltas.take(at_step, axis=0)
-    rate = x[:, 4:]
-    mean_rate = 0.5 * (rate[:-1].take(at_step, axis=0) + rate[1:].take(at_step, axis=0))
-    err = np.abs(d - mean_rate * hs)
-    out += _worst("consistency", err, bound * slack + ROUND_TOL, t[1:].take(at_step))
+        bound = np.concatenate([a_max[:, None] * h * h / 4.0, (2.0 * a_max)[:, None] * h])
+    rate = x[4:]
+    mean_rate = 0.5 * (rate[:, :-1] + rate[:, 1:])
+    err = np.abs(deltas - mean_rate * h)
+    tol = bound * slack + ROUND_TOL
+    ratio = _ratio(err, tol)
+    ratio[:, at_jump] = -np.inf
+    out += _worst("consistency", ratio, err, tol, t[1:])
     return out
 
 

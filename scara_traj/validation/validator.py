@@ -26,7 +26,7 @@ from scara_traj.kinematics import forward
 from scara_traj.trajectory import MAGNET_ON_KINDS, Samples, Trajectory
 from scara_traj.validation.limits import LimitSet
 from scara_traj.validation.peaks import peaks_added
-from scara_traj.validation.quantities import Quantities, Ratio, ratios_of, unit
+from scara_traj.validation.quantities import Quantities, Ratio, by_joint, ratios_of, unit
 from scara_traj.validation.rules import REL_TOL, other_places, pair_violations, pawn_body_violation
 
 EVENT_POS_TOL_M = 1e-4
@@ -111,16 +111,17 @@ def validate(
 def _position_violations(s: Samples, limits: LimitSet) -> list[LimitViolation]:
     """The worst sample of every joint outside its range by more than REL_TOL of its span."""
     lo, hi = limits.joints.position_min, limits.joints.position_max
-    below = lo - s.q
-    above = s.q - hi
+    q = by_joint(s.q)
+    below = lo[:, None] - q
+    above = q - hi[:, None]
     worst = np.maximum(below, above)
-    rows = np.argmax(worst, axis=0)  # per joint: its first worst sample
+    at = worst.argmax(axis=1)  # per joint: its first worst sample
     joints = np.arange(4)
-    out = worst[rows, joints] > REL_TOL * (hi - lo)
+    out = worst[joints, at] > REL_TOL * (hi - lo)
     violations: list[LimitViolation] = []
     for j in np.flatnonzero(out):
-        i = rows[j]
-        bound = lo[j] if below[i, j] > above[i, j] else hi[j]
+        i = at[j]
+        bound = lo[j] if below[j, i] > above[j, i] else hi[j]
         violations.append(
             LimitViolation(
                 "position",
