@@ -281,6 +281,9 @@ class Trajectory:
             return Samples(t, q, qd, qdd, qddd, self.magnet_on(t))
         k = np.searchsorted(self.starts, t, side="right") - 1
         k = np.minimum(np.maximum(k, 0), len(self.segments) - 1)
+        if self._poly is not None:  # all pieces at once, in any order
+            q, qd, qdd, qddd = self._poly.sample(k, t - self.starts.take(k))
+            return Samples(t, q, qd, qdd, qddd, self.magnet_on(t))
         if len(t) > 1 and not bool(np.all(k[1:] >= k[:-1])):
             # Out of time order: sampled in order, then put back (each time's state is the
             # same either way).
@@ -293,13 +296,11 @@ class Trajectory:
             )
         # Each segment's times are a slice of them.
         edges = np.searchsorted(k, np.arange(len(self.segments) + 1), side="left").tolist()
-        parts = [(i, slice(lo, hi)) for i, (lo, hi) in enumerate(pairwise(edges)) if hi > lo]
         local = t - self.starts.take(k)
-        if self._poly is not None:
-            q, qd, qdd, qddd = self._poly.sample(k, local, parts)
-        else:
-            q, qd, qdd, qddd = (np.empty((len(t), DOF)) for _ in range(4))
-            for i, part in parts:
+        q, qd, qdd, qddd = (np.empty((len(t), DOF)) for _ in range(4))
+        for i, (lo, hi) in enumerate(pairwise(edges)):
+            if hi > lo:
+                part = slice(lo, hi)
                 q[part], qd[part], qdd[part], qddd[part] = self.segments[i].sample(local[part])
         return Samples(t, q, qd, qdd, qddd, self.magnet_on(t))
 
@@ -341,8 +342,7 @@ class Trajectory:
         t = np.concatenate([local + self.starts[i] for i, local in enumerate(locals_)])
         if self._poly is not None:
             k = np.repeat(np.arange(len(self.segments)), sizes)
-            parts = [(i, slice(lo, hi)) for i, (lo, hi) in enumerate(pairwise(edges))]
-            q, qd, qdd, qddd = self._poly.sample(k, np.concatenate(locals_), parts)
+            q, qd, qdd, qddd = self._poly.sample(k, np.concatenate(locals_))
         else:
             q, qd, qdd, qddd = (np.empty((len(t), DOF)) for _ in range(4))
             for i, (seg, local) in enumerate(zip(self.segments, locals_, strict=True)):
@@ -383,46 +383,59 @@ class _PolyTable:
     them all in one pass with the arithmetic of :meth:`PolySegment.sample` (equal results).
 
     Attributes:
-        segments: The segments.
-        planes: Their :attr:`PolySegment.planes`, concatenated, each (M, 4).
+        planes: The segments' :attr:`PolySegment.planes`, concatenated, each (M, 4).
         first: Index of each segment's first piece in ``planes``, shape (segments,).
         last: Index of each segment's last piece, shape (segments,).
         starts: Local start time of every piece [s], shape (M,).
         durations: Each segment's duration [s], shape (segments,).
+        breaks: (segment, break) of every break of every segment, as complex numbers
+            (numpy orders them lexicographically: by segment, then by break).
+        shift: Per segment, what turns a count of ``breaks`` into its piece index.
     """
 
-    segments: tuple[PolySegment, ...]
     planes: tuple[np.ndarray, ...]
     first: np.ndarray
     last: np.ndarray
     starts: np.ndarray
     durations: np.ndarray
+    breaks: np.ndarray
+    shift: np.ndarray
 
     @staticmethod
     def of(segments: Sequence[PolySegment]) -> _PolyTable:
         counts = np.array([len(seg.breaks) - 1 for seg in segments])
         first = np.concatenate([[0], np.cumsum(counts)[:-1]])
         planes = tuple(np.concatenate([seg.planes[i] for seg in segments]) for i in range(5))
+        breaks = np.concatenate([seg.breaks for seg in segments]).astype(complex)
+        breaks.real = np.repeat(np.arange(len(segments)), counts + 1)
+        breaks.imag = np.concatenate([seg.breaks for seg in segments])
+        before = np.concatenate([[0], np.cumsum(counts + 1)[:-1]])  # breaks of earlier segments
         return _PolyTable(
-            tuple(segments),
             planes,
             first,
             first + counts - 1,
             np.concatenate([seg.breaks[:-1] for seg in segments]),
             np.array([seg.duration_s for seg in segments]),
+            breaks,
+            before - first + 1,
         )
 
     def sample(
-        self, k: np.ndarray, local: np.ndarray, parts: Sequence[tuple[int, slice]]
+        self, k: np.ndarray, local: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(q, qd, qdd, qddd) at local times ``local`` [s] of segments ``k`` (each point's
-        segment), ``parts`` the points of each segment that has any."""
-        local = np.minimum(np.maximum(local, 0.0), self.durations[k])
-        count = np.empty(len(local), dtype=np.intp)
-        for i, part in parts:
-            count[part] = np.searchsorted(self.segments[i].breaks, local[part], side="right")
-        piece = np.minimum(np.maximum(count - 1 + self.first[k], self.first[k]), self.last[k])
-        return poly_states(self.planes, piece, local - self.starts[piece])
+        segment, any order)."""
+        local = np.minimum(np.maximum(local, 0.0), self.durations.take(k))
+        # Per point, how many breaks of its segment it has reached (PolySegment.sample's
+        # search), from one search of (segment, local time) among all (segment, break).
+        key = np.empty(len(local), dtype=complex)
+        key.real = k
+        key.imag = local
+        count = np.searchsorted(self.breaks, key, side="right")
+        piece = np.minimum(
+            np.maximum(count - self.shift.take(k), self.first.take(k)), self.last.take(k)
+        )
+        return poly_states(self.planes, piece, local - self.starts.take(piece))
 
 
 def concatenate(parts: Sequence[Trajectory]) -> Trajectory:
