@@ -243,7 +243,12 @@ def local_sample_times(seg: Segment, rate_hz: float) -> np.ndarray:
     if not len(knots) and d / (n - 1) >= np.finfo(float).tiny:
         return _grid(d, n)  # a normal step: already increasing, np.unique would keep it all
     left = np.minimum(np.maximum(knots - 1e-12, 0.0), d)
-    return np.unique(np.concatenate([_grid(d, n), knots, left]))
+    times = np.concatenate([_grid(d, n), knots, left])
+    times.sort()  # np.unique's own steps (its sort, its mask), without its overhead
+    keep = np.empty(len(times), dtype=bool)
+    keep[:1] = True
+    np.not_equal(times[1:], times[:-1], out=keep[1:])
+    return times[keep]
 
 
 def _grid(d: float, n: int) -> np.ndarray:

@@ -106,10 +106,13 @@ class _RowUse:
         }
         # Per kind present: its rows, their joints, and per row (offset, divisor) [(g, 1)].
         self.groups: list[tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+        of_kind: dict[int, list[int]] = {}
+        for r, kind in enumerate(kinds.tolist()):
+            of_kind.setdefault(kind, []).append(r)
         for b, name in enumerate(names):
-            rows = np.flatnonzero(kinds == b)
-            if rows.size:
-                joints = cols[rows] % 4
+            if b in of_kind:
+                rows = np.array(of_kind[b])
+                joints = cols.take(rows) % 4
                 if name == "position":
                     off, div = mid[joints][:, None], half[joints][:, None]
                 elif name == "retention":
@@ -136,7 +139,7 @@ class _RowUse:
             if at is None:
                 used, which = rows, np.arange(len(rows))
             else:
-                used, which = np.unique(src, return_inverse=True)
+                used, which = _runs(src)  # src does not decrease
             if len(used) == n_x:  # every sequence (used is 0 … n_x − 1): all the samples
                 q, qd, qdd, magnet = smp.q, smp.qd, smp.qdd, smp.magnet
             else:
@@ -151,6 +154,20 @@ class _RowUse:
                 acc = retention_at(self.work, q, qd, qdd, magnet).reshape(-1, n_pts)
                 out[rows] = acc.take(which, axis=0) / div
         return out, smp
+
+
+def _first_of_runs(x: np.ndarray) -> np.ndarray:
+    """Where each run of equal values of ``x`` (non-decreasing) starts, as a mask."""
+    first = np.empty(len(x), dtype=bool)
+    first[:1] = True
+    np.not_equal(x[1:], x[:-1], out=first[1:])
+    return first
+
+
+def _runs(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(x, return_inverse=True)`` of a non-decreasing ``x``."""
+    first = _first_of_runs(x)
+    return x[first], np.cumsum(first) - 1
 
 
 def _search(
@@ -168,24 +185,23 @@ def _search(
     peak = use >= REFINE_FROM
     peak[:, 1:] &= use[:, 1:] > use[:, :-1]
     peak[:, :-1] &= use[:, :-1] >= use[:, 1:]
-    cols, rows = np.nonzero(peak)
-    lo_a, lo_c = rows - 1, cols  # the step before the sample
-    keep = lo_a >= 0
-    lo_a, lo_c = lo_a[keep], lo_c[keep]
-    a_idx = np.concatenate([lo_a, rows[rows < len(t) - 1]])
-    c_idx = np.concatenate([lo_c, cols[rows < len(t) - 1]])
-    ok = steps[a_idx]
-    a_idx, c_idx = a_idx[ok], c_idx[ok]
-    if a_idx.size == 0:
+    cols, rows = np.divmod(np.flatnonzero(peak), len(t))
+    before = rows >= 1  # the step before the sample
+    after = rows < len(t) - 1  # the step after it
+    a_idx = np.concatenate([rows[before] - 1, rows[after]])
+    c_idx = np.concatenate([cols[before], cols[after]])
+    ok = steps.take(a_idx)
+    if not ok.any():
         return none
     # A step searched twice for one quantity (beside two of its peaks) is searched once.
     n_col = use.shape[0]
-    pair = np.unique(a_idx * n_col + c_idx)
+    pair = np.sort((a_idx * n_col + c_idx)[ok])
+    pair = pair[_first_of_runs(pair)]
     a_idx, c_idx = pair // n_col, pair % n_col
     rows = np.arange(len(a_idx))
     value = _RowUse(traj, work, limits, c_idx)
     # The first stage's points depend on the step alone: sampled once per step.
-    steps_used, at = np.unique(a_idx, return_inverse=True)
+    steps_used, at = _runs(a_idx)
     a, b = t.take(steps_used), t.take(steps_used + 1)
 
     for stage in range(PEAK_STAGES):
