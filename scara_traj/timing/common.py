@@ -28,6 +28,7 @@ from scara_traj.trajectory import (
     local_sample_times,
 )
 from scara_traj.validation import LimitSet, ValidationReport, joint_torques, validate
+from scara_traj.validation.quantities import by_joint
 
 SCALE_MARGIN = 0.999
 """Safety factor on a computed slow-down, for what lies between dense samples."""
@@ -234,14 +235,16 @@ def slow_down_factor(
     """
     lim = limits.joints
     bounds = [1.0]
+    # Per joint rows (4, n): numpy's fast layout for the per-joint bounds (the same values).
     with np.errstate(divide="ignore", invalid="ignore"):
-        bounds.append(float(np.min(lim.velocity / np.max(np.abs(samples.qd), axis=0))))
+        bounds.append(float(np.min(lim.velocity / np.abs(by_joint(samples.qd)).max(axis=1))))
         bounds.append(
-            math.sqrt(float(np.min(lim.acceleration / np.max(np.abs(samples.qdd), axis=0))))
+            math.sqrt(float(np.min(lim.acceleration / np.abs(by_joint(samples.qdd)).max(axis=1))))
         )
         if jerk:
-            bounds.append(float(np.min(lim.jerk / np.max(np.abs(samples.qddd), axis=0))) ** (1 / 3))
-        tau = joint_torques(samples, work, limits.payload_kg)
+            peak_jerk = np.abs(by_joint(samples.qddd)).max(axis=1)
+            bounds.append(float(np.min(lim.jerk / peak_jerk)) ** (1 / 3))
+        tau = by_joint(joint_torques(samples, work, limits.payload_kg))
         # Gravity acts along the quill only: its torque depends on the carried mass alone,
         # so two evaluations (magnet off and on) stand for every sample.
         ends = Samples(
@@ -253,27 +256,29 @@ def slow_down_factor(
             np.array([False, True]),
         )
         g_off, g_on = joint_torques(ends, work, limits.payload_kg)
-        tau_g = np.where(samples.magnet[:, None], g_on, g_off)
-        if np.any(np.abs(tau_g) > lim.effort):
-            j = int(np.argmax(np.max(np.abs(tau_g) / lim.effort, axis=0)))
-            i = int(np.argmax(np.abs(tau_g[:, j])))
+        tau_g = np.where(samples.magnet, g_on[:, None], g_off[:, None])
+        effort = lim.effort[:, None]
+        if np.any(np.abs(tau_g) > effort):
+            j = int(np.argmax(np.max(np.abs(tau_g) / effort, axis=1)))
+            i = int(np.argmax(np.abs(tau_g[j])))
             unit = "N" if j == 2 else "N·m"
             payload = limits.payload_kg if samples.magnet[i] else 0.0
             raise InfeasibleError(
-                f"gravity alone needs {abs(tau_g[i, j]):.3g} {unit} on J{j + 1}, over its "
+                f"gravity alone needs {abs(tau_g[j, i]):.3g} {unit} on J{j + 1}, over its "
                 f"limit {lim.effort[j]:.3g} {unit}: lower the payload ({payload:g} kg)"
             )
         dyn = tau - tau_g
         same = np.sign(dyn) == np.sign(tau_g)
-        room = np.where(same, lim.effort - np.abs(tau_g), lim.effort + np.abs(tau_g))
+        room = np.where(same, effort - np.abs(tau_g), effort + np.abs(tau_g))
         lam2 = np.where(np.abs(dyn) > 0, room / np.abs(dyn), np.inf)
         bounds.append(math.sqrt(float(np.min(lam2))))
-        if np.any(samples.magnet):
+        on = np.flatnonzero(samples.magnet)
+        if on.size:
             from scara_traj.kinematics import tool_xy_acceleration
 
-            m = samples.magnet
             ax, ay = tool_xy_acceleration(
-                work.robot.geometry, samples.q[m], samples.qd[m], samples.qdd[m]
+                work.robot.geometry,
+                *(x.take(on, axis=0) for x in (samples.q, samples.qd, samples.qdd)),
             )
             peak = float(np.max(np.hypot(ax, ay)))
             if peak > 0:
