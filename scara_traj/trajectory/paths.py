@@ -122,6 +122,16 @@ class _PieceTable:
     lift4: np.ndarray
     form: np.ndarray
 
+    @cached_property
+    def forms(self) -> frozenset[int]:
+        """The forms of the pieces."""
+        return frozenset(self.form.tolist())
+
+    @cached_property
+    def end(self) -> float:
+        """Past this parameter a point lies beyond the last piece (1e-12 after its end)."""
+        return float(self.s1[-1] + 1e-12)
+
     @staticmethod
     def of(pieces: tuple[PathPiece, ...]) -> _PieceTable:
         lengths = [p.s1 - p.s0 for p in pieces]
@@ -149,18 +159,25 @@ def _table_derivatives(
     """
     k = np.searchsorted(tab.s0[1:], s, side="right")
     sig = np.minimum(np.maximum((s - tab.s0.take(k)) / tab.length.take(k), 0.0), 1.0)
-    form = tab.form.take(k)
     d = tab.d.take(k, axis=1)
-    transit = form == 3
-    any_transit = bool(transit.any())
-    eased_out, eased_in = form == 1, form == 2
-    eased = bool(eased_out.any() or eased_in.any())
+    # The forms present among the pieces decide what the points need.
+    forms = tab.forms
+    any_transit = eased = False
+    if 3 in forms:
+        transit = tab.form.take(k) == 3
+        any_transit = bool(transit.any())
+    if 1 in forms or 2 in forms:
+        form = tab.form.take(k)
+        eased_out, eased_in = form == 1, form == 2
+        eased = bool(eased_out.any() or eased_in.any())
     c = tab.lift4.take(k) if any_transit else None
-    beyond = s > tab.s1[-1] + 1e-12
+    beyond = s > tab.end
     any_beyond = bool(beyond.any())
+    zero = np.zeros_like(sig)
+    plain = (sig, np.ones_like(sig), zero, zero)  # u(σ) of a plain line and its derivatives
     outs = []
     for order in orders:
-        u = _line_u(order, sig, eased_out, eased_in) if eased else _PLAIN[order](sig)
+        u = _line_u(order, sig, eased_out, eased_in) if eased else plain[order]
         if any_transit:
             u = np.where(transit, _TRANSIT_H[order](sig), u)
         v = d * u
@@ -191,8 +208,6 @@ def _line_u(order: int, sig: np.ndarray, out: np.ndarray, into: np.ndarray) -> n
     return np.zeros_like(sig)
 
 
-_PLAIN = (lambda sig: sig, np.ones_like, np.zeros_like, np.zeros_like)
-"""u(σ) of a plain line and its derivatives (:func:`_line`)."""
 _TRANSIT_H = (
     lambda sig: sig * sig * (3 - 2 * sig),
     lambda sig: 6 * sig * (1 - sig),

@@ -178,10 +178,11 @@ class PathSegment:
         t = _clip_times(t, self.duration_s)
         k = np.searchsorted(self.times, t, side="right") - 1
         k = np.minimum(np.maximum(k, 0), len(self.times) - 2)
-        tau = t - self.times[k]
-        u = self.sdd[k]
-        sd = self.sd[k] + u * tau
-        s = np.minimum(self.grid[k] + self.sd[k] * tau + 0.5 * u * tau * tau, self.grid[k + 1])
+        tau = t - self.times.take(k)
+        u = self.sdd.take(k)
+        sd_k = self.sd.take(k)
+        sd = sd_k + u * tau
+        s = np.minimum(self.grid.take(k) + sd_k * tau + 0.5 * u * tau * tau, self.grid.take(k + 1))
         by_joint = getattr(self.path, "derivatives_by_joint", None)
         if by_joint is not None:  # one pass over the path's pieces, one row per joint
             q, p1, p2, p3 = by_joint(s)
