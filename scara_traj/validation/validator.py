@@ -219,17 +219,19 @@ def _check(
 
     # Vertical rule: below clearance, within the drift radius of some location.
     locs = _places(traj, work)
-    low = pose[:, 2] < cell.clear_z_m - 1e-9
-    if np.any(low):
-        d = np.hypot(pose[low, 0, None] - locs[None, :, 0], pose[low, 1, None] - locs[None, :, 1])
-        drift = d.min(axis=1)
+    low = np.flatnonzero(pose[:, 2] < cell.clear_z_m - 1e-9)
+    if low.size:
+        # Distance of every low sample (columns) from every place (rows).
+        x, y = pose[:, 0].take(low), pose[:, 1].take(low)
+        d = np.hypot(x - locs[:, 0, None], y - locs[:, 1, None])
+        drift = d.min(axis=0)
         i = int(np.argmax(drift))
         if drift[i] > cell.vertical_drift_m * (1 + REL_TOL):
             violations.append(
                 LimitViolation(
                     "vertical",
                     None,
-                    float(s.t[low][i]),
+                    float(s.t[low[i]]),
                     float(drift[i]),
                     cell.vertical_drift_m,
                     "m",
