@@ -294,15 +294,32 @@ class Trajectory:
             return Samples(
                 *(getattr(s, f).take(back, axis=0) for f in Samples.__dataclass_fields__)
             )
-        # Each segment's times are a slice of them.
+        # Each segment's times are a slice of them; the PolySegments' all in one pass.
         edges = np.searchsorted(k, np.arange(len(self.segments) + 1), side="left").tolist()
         local = t - self.starts.take(k)
         q, qd, qdd, qddd = (np.empty((len(t), DOF)) for _ in range(4))
+        polys, among = self._polys
+        if polys is not None:
+            at = np.flatnonzero(among.take(k) >= 0)
+            if at.size:
+                vals = polys.sample(among.take(k.take(at)), local.take(at))
+                q[at], qd[at], qdd[at], qddd[at] = vals
         for i, (lo, hi) in enumerate(pairwise(edges)):
-            if hi > lo:
+            if hi > lo and (polys is None or among[i] < 0):
                 part = slice(lo, hi)
                 q[part], qd[part], qdd[part], qddd[part] = self.segments[i].sample(local[part])
         return Samples(t, q, qd, qdd, qddd, self.magnet_on(t))
+
+    @cached_property
+    def _polys(self) -> tuple[_PolyTable | None, np.ndarray]:
+        """The :class:`PolySegment` s among other segments in one table (sampled in one
+        pass), and each segment's index in it (−1 for the others); None without any."""
+        among = np.full(len(self.segments), -1)
+        polys = [i for i, seg in enumerate(self.segments) if isinstance(seg, PolySegment)]
+        if not polys:
+            return None, among
+        among[polys] = np.arange(len(polys))
+        return _PolyTable.of([self.segments[i] for i in polys]), among  # type: ignore[misc]
 
     @cached_property
     def _poly(self) -> _PolyTable | None:
@@ -345,9 +362,16 @@ class Trajectory:
             q, qd, qdd, qddd = self._poly.sample(k, np.concatenate(locals_))
         else:
             q, qd, qdd, qddd = (np.empty((len(t), DOF)) for _ in range(4))
+            polys, among = self._polys
+            if polys is not None:  # the PolySegments' samples in one pass
+                k = np.repeat(among, sizes)
+                at = np.flatnonzero(k >= 0)
+                vals = polys.sample(k.take(at), np.concatenate(locals_).take(at))
+                q[at], qd[at], qdd[at], qddd[at] = vals
             for i, (seg, local) in enumerate(zip(self.segments, locals_, strict=True)):
-                part = slice(edges[i], edges[i + 1])
-                q[part], qd[part], qdd[part], qddd[part] = seg.sample(local)
+                if polys is None or among[i] < 0:
+                    part = slice(edges[i], edges[i + 1])
+                    q[part], qd[part], qdd[part], qddd[part] = seg.sample(local)
         return Samples(t, q, qd, qdd, qddd, np.repeat(on, sizes))
 
     def place_xy(self, name: str) -> tuple[float, float] | None:
