@@ -96,8 +96,8 @@ class Quantities:
     """The limited quantities at samples that are not joint states.
 
     Attributes:
-        torque: :func:`joint_torques`, shape (n, 4).
-        retention: :func:`retention_accelerations`, shape (n,).
+        torque: :func:`joint_torques` [N·m, N·m, N, N·m], shape (n, 4).
+        retention: :func:`retention_accelerations` [m/s²], shape (n,).
     """
 
     torque: np.ndarray
