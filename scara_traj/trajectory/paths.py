@@ -5,6 +5,7 @@ transits) and their derivatives up to order 3. How a leg's path is built is
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -47,6 +48,37 @@ class LegPath:
         """The derivatives ``orders`` of q with respect to s at ``s``, each shape (n, 4), from
         one pass over the pieces."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
+        table = self._table
+        if table is None:
+            return self._derivatives_by_piece(s, orders)
+        return tuple(np.ascontiguousarray(x.T) for x in _table_derivatives(table, s, orders))
+
+    def derivatives_by_joint(
+        self, s: np.ndarray, orders: tuple[int, ...] = (0, 1, 2, 3)
+    ) -> tuple[np.ndarray, ...]:
+        """:meth:`derivatives`, each transposed: shape (4, n), one row per joint (the
+        layout numpy computes fastest in; the same values)."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        table = self._table
+        if table is None:
+            return tuple(x.T for x in self._derivatives_by_piece(s, orders))
+        return _table_derivatives(table, s, orders)
+
+    @cached_property
+    def _table(self) -> _PieceTable | None:
+        """The pieces as arrays, for :func:`_table_derivatives`; None unless they are laid end
+        to end, each of positive length (every point is then evaluated piece by piece)."""
+        pieces = self.pieces
+        if not pieces or any(not p.s1 > p.s0 for p in pieces):
+            return None
+        if any(p.s1 != n.s0 for p, n in zip(pieces, pieces[1:], strict=False)):
+            return None
+        return _PieceTable.of(pieces)
+
+    def _derivatives_by_piece(
+        self, s: np.ndarray, orders: tuple[int, ...]
+    ) -> tuple[np.ndarray, ...]:
+        """:meth:`derivatives`, one masked pass per piece (any layout of the pieces)."""
         outs = tuple(np.zeros((len(s), 4)) for _ in orders)
         for idx, p in enumerate(self.pieces):
             last = idx == len(self.pieces) - 1
@@ -61,6 +93,135 @@ class LegPath:
             for out, order in zip(outs, orders, strict=True):
                 out[m] = _piece(p, sig, order, d, L)
         return outs
+
+
+_EASE = {"none": 0, "out": 1, "in": 2}
+
+
+@dataclass(frozen=True)
+class _PieceTable:
+    """A path's pieces as arrays, one column per piece (:func:`_table_derivatives`).
+
+    Attributes:
+        s0, s1: Parameter interval of each piece, shape (k,).
+        a: Start joint vectors, shape (4, k).
+        d: End minus start, shape (4, k).
+        length: s1 − s0, shape (k,).
+        powers: length**order for order 0..3, shape (4, k) (Python's float power, as
+            :func:`_piece` takes it).
+        lift4: 4 × lift of each piece (0 for a line), shape (k,).
+        form: 0, 1, 2 for a line eased none, out, in; 3 for a transit, shape (k,).
+    """
+
+    s0: np.ndarray
+    s1: np.ndarray
+    a: np.ndarray
+    d: np.ndarray
+    length: np.ndarray
+    powers: np.ndarray
+    lift4: np.ndarray
+    form: np.ndarray
+
+    @cached_property
+    def forms(self) -> frozenset[int]:
+        """The forms of the pieces."""
+        return frozenset(self.form.tolist())
+
+    @cached_property
+    def end(self) -> float:
+        """Past this parameter a point lies beyond the last piece (1e-12 after its end)."""
+        return float(self.s1[-1] + 1e-12)
+
+    @staticmethod
+    def of(pieces: tuple[PathPiece, ...]) -> _PieceTable:
+        lengths = [p.s1 - p.s0 for p in pieces]
+        return _PieceTable(
+            np.array([p.s0 for p in pieces], dtype=float),
+            np.array([p.s1 for p in pieces], dtype=float),
+            np.ascontiguousarray(np.array([p.a for p in pieces], dtype=float).T),
+            np.ascontiguousarray(np.array([p.b - p.a for p in pieces], dtype=float).T),
+            np.array(lengths, dtype=float),
+            np.array([[L**o for L in lengths] for o in range(4)], dtype=float),
+            np.array([4.0 * p.lift if p.kind != "line" else 0.0 for p in pieces]),
+            np.array([3 if p.kind != "line" else _EASE.get(p.ease, 2) for p in pieces]),
+        )
+
+
+def _table_derivatives(
+    tab: _PieceTable, s: np.ndarray, orders: tuple[int, ...]
+) -> tuple[np.ndarray, ...]:
+    """:meth:`LegPath.derivatives_by_joint` for pieces laid end to end, all pieces in one
+    vectorised pass, each result (4, n).
+
+    The same formulas as :func:`_piece`, operation for operation (the results are equal to
+    the last bit): each point takes the piece it lies in (the first piece also before its
+    start, the last one up to 1e-12 past its end; zeros beyond).
+    """
+    k = np.searchsorted(tab.s0[1:], s, side="right")
+    sig = np.minimum(np.maximum((s - tab.s0.take(k)) / tab.length.take(k), 0.0), 1.0)
+    d = tab.d.take(k, axis=1)
+    # The forms present among the pieces decide what the points need.
+    forms = tab.forms
+    any_transit = eased = False
+    if 3 in forms:
+        transit = tab.form.take(k) == 3
+        any_transit = bool(transit.any())
+    if 1 in forms or 2 in forms:
+        form = tab.form.take(k)
+        eased_out, eased_in = form == 1, form == 2
+        eased = bool(eased_out.any() or eased_in.any())
+    c = tab.lift4.take(k) if any_transit else None
+    beyond = s > tab.end
+    any_beyond = bool(beyond.any())
+    zero = np.zeros_like(sig)
+    plain = (sig, np.ones_like(sig), zero, zero)  # u(σ) of a plain line and its derivatives
+    outs = []
+    for order in orders:
+        u = _line_u(order, sig, eased_out, eased_in) if eased else plain[order]
+        if any_transit:
+            u = np.where(transit, _TRANSIT_H[order](sig), u)
+        v = d * u
+        if any_transit:
+            col = v[2]
+            lift = _LIFT[order](c, sig)
+            v[2] = np.where(transit, col - lift if order == 0 else col + lift, col)
+        if order == 0:
+            out = tab.a.take(k, axis=1) + v
+        else:
+            out = v / tab.powers[order].take(k)
+        if any_beyond:  # past the last piece: zeros
+            out[:, beyond] = 0.0
+        outs.append(out)
+    return tuple(outs)
+
+
+def _line_u(order: int, sig: np.ndarray, out: np.ndarray, into: np.ndarray) -> np.ndarray:
+    """u(σ) of :func:`_line`, derivative ``order``, per point: eased ``out``, ``into``, else
+    plain."""
+    if order == 0:
+        return np.select([out, into], [sig * (2 - sig), sig * sig], sig)
+    if order == 1:
+        return np.select([out, into], [2 - 2 * sig, 2 * sig], np.ones_like(sig))
+    if order == 2:
+        full = np.full_like
+        return np.select([out, into], [full(sig, -2.0), full(sig, 2.0)], np.zeros_like(sig))
+    return np.zeros_like(sig)
+
+
+_TRANSIT_H = (
+    lambda sig: sig * sig * (3 - 2 * sig),
+    lambda sig: 6 * sig * (1 - sig),
+    lambda sig: 6 - 12 * sig,
+    lambda sig: np.full_like(sig, -12.0),
+)
+"""h(σ) of a transit and its derivatives (:func:`_piece`)."""
+_LIFT = (
+    lambda c, sig: c * sig * (1 - sig),
+    lambda c, sig: -c * (1 - 2 * sig),
+    lambda c, sig: 2 * c,
+    lambda c, sig: 0 * sig,
+)
+"""The J3 lift term of a transit and its derivatives (subtracted at order 0, else added)."""
 
 
 def _piece(p: PathPiece, sig: np.ndarray, order: int, d: np.ndarray, L: float) -> np.ndarray:

@@ -47,23 +47,40 @@ def _unit(order: int, joint: int) -> str:
 
 
 def _worst(
-    rule: str, order: int, err: np.ndarray, tol: np.ndarray, t: np.ndarray
+    rule: str, ratio: np.ndarray, err: np.ndarray, tol: np.ndarray, t: np.ndarray
 ) -> list[LimitViolation]:
-    """The worst sample of every joint where ``err`` exceeds ``tol`` (both (n, 4))."""
+    """The worst sample of every row where ``err`` exceeds ``tol``, from their ratio (each
+    (4 k, n), ``tol`` maybe one column for every sample; row 4 o + j: derivative order o of
+    joint j)."""
     out: list[LimitViolation] = []
-    if err.size == 0:
+    if ratio.size == 0:
         return out
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(tol > 0, err / tol, np.inf)
-    for j, name in enumerate(JOINT_NAMES):
-        i = int(np.argmax(ratio[:, j]))
-        if ratio[i, j] > 1.0:
-            out.append(
-                LimitViolation(
-                    rule, name, float(t[i]), float(err[i, j]), float(tol[i, j]), _unit(order, j)
-                )
+    at = ratio.argmax(axis=1)  # per row: its first worst sample
+    rows = np.arange(ratio.shape[0])
+    broken = ratio[rows, at] > 1.0
+    if not broken.any():
+        return out
+    tol = np.broadcast_to(tol, err.shape)
+    for c in np.flatnonzero(broken).tolist():
+        i = at[c]
+        order, j = divmod(c, 4)
+        out.append(
+            LimitViolation(
+                rule,
+                JOINT_NAMES[j],
+                float(t[i]),
+                float(err[c, i]),
+                float(tol[c, i]),
+                _unit(order, j),
             )
+        )
     return out
+
+
+def _ratio(err: np.ndarray, tol: np.ndarray) -> np.ndarray:
+    """err / tol, infinite where tol is not positive."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(tol > 0, err / tol, np.inf)
 
 
 def pair_violations(samples: Samples, joints: JointLimits, jerk: bool) -> list[LimitViolation]:
@@ -95,35 +112,40 @@ def pair_violations(samples: Samples, joints: JointLimits, jerk: bool) -> list[L
     t = samples.t
     if len(t) < 2:
         return []
-    h = np.diff(t)[:, None]
+    h = t[1:] - t[:-1]
     v_max, a_max, j_max = joints.velocity, joints.acceleration, joints.jerk
-    states = (samples.q, samples.qd, samples.qdd, samples.qddd)
-    deltas = [np.diff(x, axis=0) for x in states[:3]]
-    jump = (h < JUMP_S)[:, 0]
+    k = 3 if jerk else 2  # derivative orders checked against the next
+    # Row 4 o + j: derivative o of joint j at every sample, o = 0 … k (positions …).
+    states = (samples.q, samples.qd, samples.qdd, samples.qddd)[: k + 1]
+    x = np.concatenate([s.T for s in states])
+    deltas = x[: 4 * k, 1:] - x[: 4 * k, :-1]
+    jump = h < JUMP_S
+    at_jump = np.flatnonzero(jump)
     slack = 1.0 + REL_TOL
     out: list[LimitViolation] = []
 
     # Continuity: one instant seen from both sides.
     cont_bounds: list[np.ndarray] = [v_max, a_max] + ([j_max] if jerk else [])
-    tj = t[1:][jump]
-    for order, rate in enumerate(cont_bounds):
-        err = np.abs(deltas[order][jump])
-        tol = np.broadcast_to(rate * JUMP_S * slack + ROUND_TOL, err.shape)
-        out += _worst("continuity", order, err, tol, tj)
+    tol = np.concatenate([rate * JUMP_S * slack + ROUND_TOL for rate in cont_bounds])[:, None]
+    err = np.abs(deltas[:, at_jump])
+    out += _worst("continuity", _ratio(err, tol), err, tol, t[1:].take(at_jump))
 
-    # Consistency: each derivative integrates to the change of the one below it.
-    step = ~jump
-    hs = h[step]
-    tc = t[1:][step]
-    bounds = [a_max * hs * hs / 4.0]  # position vs velocity
-    bounds.append(j_max * hs * hs / 4.0 if jerk else 2.0 * a_max * hs)  # velocity vs accel.
-    if jerk:
-        bounds.append(2.0 * j_max * hs)  # acceleration vs jerk
-    for order, bound in enumerate(bounds):
-        d = deltas[order][step]
-        mean_rate = 0.5 * (states[order + 1][:-1][step] + states[order + 1][1:][step])
-        err = np.abs(d - mean_rate * hs)
-        out += _worst("consistency", order, err, bound * slack + ROUND_TOL, tc)
+    # Consistency: each derivative integrates to the change of the one below it, over every
+    # other pair (computed over all pairs, the instants seen from both sides left out).
+    if len(at_jump) == len(h):
+        return out
+    if jerk:  # position vs velocity, velocity vs acceleration; acceleration vs jerk
+        quad = np.concatenate([a_max, j_max])[:, None]
+        bound = np.concatenate([quad * h * h / 4.0, (2.0 * j_max)[:, None] * h])
+    else:  # position vs velocity; velocity vs acceleration
+        bound = np.concatenate([a_max[:, None] * h * h / 4.0, (2.0 * a_max)[:, None] * h])
+    rate = x[4:]
+    mean_rate = 0.5 * (rate[:, :-1] + rate[:, 1:])
+    err = np.abs(deltas - mean_rate * h)
+    tol = bound * slack + ROUND_TOL
+    ratio = _ratio(err, tol)
+    ratio[:, at_jump] = -np.inf
+    out += _worst("consistency", ratio, err, tol, t[1:])
     return out
 
 
