@@ -91,9 +91,10 @@ def fill_cycle(
     progress: Any | None = None,
 ) -> int:
     """Time, in worker processes, the legs a cycle will ask ``cache`` for — when its method
-    persists (else nothing: the method is fast). Returns the number of legs timed;
-    ``progress`` as :func:`~scara_traj.timing.fill_caches` takes it."""
-    if not cache.timing_method.persist:
+    is :attr:`~scara_traj.timing.TimingMethod.prefilled` (else nothing: the method is fast).
+    Returns the number of legs timed; ``progress`` as :func:`~scara_traj.timing.fill_caches`
+    takes it."""
+    if not cache.timing_method.prefilled:
         return 0
     legs = cycle_legs(cache.work, moves, cache.limits, policy, order)
     return fill_cache(cache, legs, workers, progress=progress)
@@ -108,9 +109,9 @@ def fill_sort(
     progress: Any | None = None,
 ) -> int:
     """Time, in worker processes, the legs of a sort's move-time matrix — when ``cache``'s
-    method persists. Returns the number of legs timed; ``progress`` as
-    :func:`~scara_traj.timing.fill_caches` takes it."""
-    if not cache.timing_method.persist:
+    method is :attr:`~scara_traj.timing.TimingMethod.prefilled`. Returns the number of legs
+    timed; ``progress`` as :func:`~scara_traj.timing.fill_caches` takes it."""
+    if not cache.timing_method.prefilled:
         return 0
     legs = sort_legs(cache.work, board, cache.limits, start, empty_slots)
     return fill_cache(cache, legs, workers, progress=progress)

@@ -88,7 +88,7 @@ def _all_games(work, limits, caches, quiet: bool = False, scheduler: str | None 
     )
     from scara_traj.executor import executor_from_args
 
-    slow = [cache for cache in caches.values() if cache.timing_method.persist]
+    slow = [cache for cache in caches.values() if cache.timing_method.prefilled]
     if slow:
         legs = all_games_legs(work)
         with Progress(0, "all-games legs", not quiet, sys.stderr) as bar:
@@ -202,11 +202,10 @@ def run(args: argparse.Namespace) -> int:
         name, (policy, order) = entry.name, plan_choice(entry.name, args.plan)
         t0 = time.perf_counter()
         cache = LegCache(work, name, limits, store=store)
-        if entry.persist and name != PROXY:
+        if entry.prefilled:
             # The legs this strategy's planning will ask for (the candidates of its optimal
             # choices) and those the other strategies asked for: timed at once in worker
-            # processes rather than one by one as the planner asks. (The stand-in's own
-            # planning is what shows them: it reads or times its legs as it asks.)
+            # processes rather than one by one as the planner asks.
             known = [leg for other in caches.values() for leg in other.legs()]
             if (policy, order) not in planned:  # with the stand-in's legs when it ran
                 proxy = caches.get(PROXY)

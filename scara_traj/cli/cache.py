@@ -92,7 +92,8 @@ def _prefill(args: argparse.Namespace, store) -> int:  # noqa: ANN001 - a LegSto
     with StoreFill(args, store, "leg store") as bar:
         timed = fill_caches(jobs, progress=bar)
     total = sum(len(legs) for _, legs in jobs)
-    shipped = sum(c.leg_store.stats.shipped for c, _ in jobs if c.leg_store is not None)
+    stores = {id(c.leg_store): c.leg_store for c, _ in jobs if c.leg_store is not None}
+    shipped = sum(s.stats.shipped for s in stores.values())  # one store, several caches
     also = f" ({shipped} of them shipped with the package)" if shipped else ""
     print(
         f"leg store {store.root}: {total} legs of {', '.join(m.name for m in chosen)}, "

@@ -15,8 +15,10 @@ BUNDLED: tuple[str, ...] = (
     "grid4x4.yaml",
     "grid5x5.yaml",
     "reference_game.txt",
+    "legs.jsonl.xz",
 )
-"""Every bundled file, by name."""
+"""Every bundled file, by name (the last, the legs shipped with the package:
+:mod:`scara_traj.timing.shipped`)."""
 
 _extracted = contextlib.ExitStack()
 atexit.register(_extracted.close)

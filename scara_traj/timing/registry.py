@@ -101,6 +101,14 @@ class TimingMethod:
         """Whether the method is its family's baseline (the report's stop-and-go)."""
         return self.baseline == self.name
 
+    @property
+    def prefilled(self) -> bool:
+        """Whether commands time this method's legs beforehand in worker processes (and show
+        their progress): a method that persists and is not a stop-and-go baseline. A
+        baseline's leg takes milliseconds, less than starting a pool of workers: its legs
+        are read from the store, or timed and stored, as they are asked for."""
+        return self.persist and not self.is_baseline
+
     def resolve(self) -> TimeLegFunction:
         """The timing function (imported now if given by its path)."""
         return _load(self.function) if isinstance(self.function, str) else self.function

@@ -28,7 +28,6 @@ import json
 import lzma
 import os
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 ARCHIVE = "legs.jsonl.xz"
@@ -65,8 +64,10 @@ class ShippedLegs:
 
 
 def archive_path() -> Path:
-    """Where the archive is (whether or not it exists)."""
-    return Path(str(resources.files("scara_traj.data") / ARCHIVE))
+    """Where the archive is (:func:`scara_traj.data.bundled_path`)."""
+    from scara_traj.data import bundled_path
+
+    return bundled_path(ARCHIVE)
 
 
 def enabled(environ: dict[str, str] | None = None) -> bool:

@@ -86,5 +86,5 @@ def test_prefill_counts_the_shipped_legs_and_info_names_them(cli, tmp_path) -> N
     assert m and m.group(1) == m.group(2) == m.group(3), out
     code, out, _ = cli("cache", "info", "--cache", store)
     assert "empty (not created yet)" in out
-    assert re.search(r"shipped legs: \d+ \(ocp \d+, ocp-jerk \d+, ruckig \d+, toppra \d+\)", out)
+    assert re.search(r"shipped legs: \d+ \(ocp \d+, ocp-jerk \d+, ruckig \d+, seed \d+, ", out)
     assert "used for a leg the store does not hold" in out

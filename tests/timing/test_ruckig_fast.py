@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from legs import place_leg
 
 from scara_traj.kinematics import forward_xy
-from scara_traj.planner import make_leg, station_of
 from scara_traj.timing import ruckig_ as rk
 from scara_traj.timing import ruckig_chain as rc
 from scara_traj.validation import limit_set
@@ -19,16 +19,6 @@ def limits(work):
     return limit_set(work)
 
 
-def _leg(work, src: str = "s1,1", dst: str = "c5", carrying: bool = True):
-    return make_leg(
-        station_of(work, src),
-        station_of(work, dst),
-        src_down=True,
-        dst_down=True,
-        carrying=carrying,
-    )
-
-
 def _same_piece(a, b) -> None:
     assert (a is None) == (b is None)
     if a is not None:
@@ -36,7 +26,7 @@ def _same_piece(a, b) -> None:
 
 
 def test_shared_j3_pieces_equal_each_chains_own(work, limits):
-    leg = _leg(work)
+    leg = place_leg(work)
     shared: dict = {}
     j3_acc = rc.j3_acceleration_bounds(work, limits, True, leg.waypoints[0])
     for bounds in [(1.0, None, (1.0, 1.0)), (0.8, j3_acc, (1.0, 1.0)), (1.0, j3_acc, (0.7, 0.9))]:
@@ -50,7 +40,7 @@ def test_shared_j3_pieces_equal_each_chains_own(work, limits):
 
 
 def test_pieces_on_demand_equal_chained(work, limits):
-    leg = _leg(work, "s2,4", "c1")
+    leg = place_leg(work, "s2,4", "c1")
     v_max = float(limits.joints.velocity[2])
     segments, kinds, vias = rc.chained(rc.Chain(leg, limits), leg, v_max)
     timed = rk._Timed(rc.Chain(leg, limits), leg, v_max)
@@ -62,7 +52,7 @@ def test_pieces_on_demand_equal_chained(work, limits):
 
 @pytest.mark.parametrize("at_start", [True, False])
 def test_scalar_drift_bisection_equals_numpy(work, limits, at_start):
-    leg = _leg(work, "s1,3", "c7")
+    leg = place_leg(work, "s1,3", "c7")
     chain = rc.Chain(leg, limits)
     i = leg.kinds.index("transit")
     drift = 0.9 * work.cell.vertical_drift_m
@@ -81,7 +71,7 @@ def test_scalar_drift_bisection_equals_numpy(work, limits, at_start):
 
 
 def test_memoised_slow_downs_equal_fresh_ones(work, limits):
-    runs = rk._Runs(_leg(work), work, limits)
+    runs = rk._Runs(place_leg(work), work, limits)
     timed = runs.timed((1.0, None, (1.0, 1.0)))
     assert runs.timed((1.0, None, (1.0, 1.0))) is timed
     fresh = runs.factor(rk.segment_samples(timed.segment("transit"), True))
@@ -90,7 +80,7 @@ def test_memoised_slow_downs_equal_fresh_ones(work, limits):
 
 
 def test_blended_from_converted_pieces_equals_its_own(work, limits):
-    leg = _leg(work, "s2,1", "c9")
+    leg = place_leg(work, "s2,1", "c9")
     timed = rk._Timed(rc.Chain(leg, limits), leg, float(limits.joints.velocity[2]))
     own = rc.overlapped(timed.chain, leg, work, *timed.vias)
     reused = rc.overlapped(timed.chain, leg, work, *timed.vias, converted=timed.segment)
@@ -105,7 +95,7 @@ def test_no_phase_needs_a_slow_down_when_the_transit_needs_none(work, speed):
     limits = limit_set(work, speed)
     seen = set()
     for src, dst in [("s1,1", "c5"), ("s1,5", "c3"), ("s2,2", "c7"), ("s2,5", "c1")]:
-        runs = rk._Runs(_leg(work, src, dst), work, limits)
+        runs = rk._Runs(place_leg(work, src, dst), work, limits)
         timed = runs.timed((1.0, None, (1.0, 1.0)))
         whole = runs.transit_factor(timed)
         phases = rk._phase_factors(runs, timed)

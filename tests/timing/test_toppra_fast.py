@@ -13,11 +13,11 @@ import pytest
 import toppra
 import toppra.algorithm
 import toppra.constraint
+from legs import place_leg
 from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
 
 from scara_traj.config import JointFriction
 from scara_traj.dynamics import Dynamics
-from scara_traj.planner import make_leg, station_of
 from scara_traj.timing import toppra_ as tp
 from scara_traj.timing.context import TimingContext
 from scara_traj.timing.paths import drift_sigmas, leg_grid, leg_path
@@ -29,16 +29,6 @@ INTERP = toppra.constraint.DiscretizationType.Interpolation
 @pytest.fixture(scope="module")
 def limits(work):
     return limit_set(work)
-
-
-def _leg(work, src: str, dst: str, carrying: bool = True):
-    return make_leg(
-        station_of(work, src),
-        station_of(work, dst),
-        src_down=True,
-        dst_down=True,
-        carrying=carrying,
-    )
 
 
 def _path(work, limits, leg, lift: float = 0.06):
@@ -60,7 +50,7 @@ def test_torque_params_equal_toppras_own_with_pinocchio(work, limits, payload, f
     robot = work.robot
     if friction:  # Pinocchio's RNEA has none; neither has the constraint
         robot = replace(robot, friction=JointFriction([0.5, 0.3, 20.0, 0.1], [1.0, 0.5, 5, 0.2]))
-    path, grid = _path(work, limits, _leg(work, "s1,1", "c5"))
+    path, grid = _path(work, limits, place_leg(work, "s1,1", "c5"))
     tau_lim = np.stack([-limits.joints.effort, limits.joints.effort], axis=1)
     ours = tp._TorqueConstraint(robot, payload, tau_lim)
     theirs = toppra.constraint.JointTorqueConstraint(
@@ -77,7 +67,7 @@ def test_torque_params_equal_toppras_own_with_pinocchio(work, limits, payload, f
 
 
 def test_path_on_its_grid_equals_the_path(work, limits):
-    path, grid = _path(work, limits, _leg(work, "s2,3", "c1"))
+    path, grid = _path(work, limits, place_leg(work, "s2,3", "c1"))
     cached = tp._Path(path, grid)
     for order in (0, 1, 2):
         np.testing.assert_array_equal(cached(grid, order), path(grid, order))
@@ -89,7 +79,7 @@ def test_path_on_its_grid_equals_the_path(work, limits):
 
 @pytest.mark.parametrize(("src", "dst", "carrying"), [("s1,1", "c5", True), ("s2,5", "c9", False)])
 def test_rest_to_rest_equals_toppras_parameterization(work, limits, src, dst, carrying):
-    leg = _leg(work, src, dst, carrying)
+    leg = place_leg(work, src, dst, carrying)
     path, grid = _path(work, limits, leg)
     constraints = tp._constraints(leg, work, limits, tp.MARGIN, TimingContext(work.robot))
     got = tp._rest_to_rest(tp._stages(constraints, tp._Path(path, grid), grid))
@@ -101,7 +91,7 @@ def test_rest_to_rest_equals_toppras_parameterization(work, limits, src, dst, ca
 
 
 def test_rest_to_rest_is_none_where_toppra_finds_nothing(work, limits):
-    leg = _leg(work, "s1,1", "c5")
+    leg = place_leg(work, "s1,1", "c5")
     path, grid = _path(work, limits, leg)
     heavy = replace(limits, payload_kg=1e3)  # gravity alone breaks J3's force limit
     constraints = tp._constraints(leg, work, heavy, tp.MARGIN, TimingContext(work.robot))
@@ -113,7 +103,7 @@ def test_rest_to_rest_is_none_where_toppra_finds_nothing(work, limits):
 
 
 def test_retention_polygon_once_equals_its_copy_per_grid_point(work, limits):
-    leg = _leg(work, "s1,4", "c3")
+    leg = place_leg(work, "s1,4", "c3")
     path, grid = _path(work, limits, leg)
     retention = tp._RetentionConstraint(work, limits.retention_accel_m_s2)
 
@@ -141,7 +131,7 @@ def test_retention_polygon_once_equals_its_copy_per_grid_point(work, limits):
 
 @pytest.mark.parametrize(("src", "dst"), [("s1,1", "c5"), ("s2,2", "c7"), ("c4", "c4")])
 def test_drift_sigmas_once_give_the_same_paths(work, limits, src, dst):
-    leg = _leg(work, src, dst)
+    leg = place_leg(work, src, dst)
     drift = tp.BLEND_DRIFT * work.cell.vertical_drift_m
     geo, j3_min = work.robot.geometry, float(limits.joints.position_min[2])
     sigmas = drift_sigmas(leg, geo, drift)

@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from legs import place_leg
 
 from scara_traj.config import JOINT_NAMES
-from scara_traj.planner import make_leg, station_of
 from scara_traj.timing import TimingContext, time_leg
 from scara_traj.validation import bound_use, limit_set, validate
 
@@ -53,14 +53,9 @@ def legs(work):
     lim = limit_set(work)
     out = []
     for method in ("seed", "toppra", "ruckig"):
-        leg = make_leg(
-            station_of(work, "s1,1"),
-            station_of(work, "c5"),
-            src_down=True,
-            dst_down=True,
-            carrying=True,
+        out.append(
+            (method, time_leg(place_leg(work), work, method, lim, TimingContext(work.robot)))
         )
-        out.append((method, time_leg(leg, work, method, lim, TimingContext(work.robot))))
     return lim, out
 
 
