@@ -102,7 +102,7 @@ def legs_task(item: tuple[str, int]) -> dict:
 
 def profile_task(item: tuple[str, int]) -> dict:
     """cProfile over ``count`` legs of one method, each cold leg stored in a fresh store."""
-    from scara_traj.timing import LegCache
+    from scara_traj.timing import LegCache, LegStore
     from scara_traj.validation import limit_set
 
     method, count = item
@@ -110,7 +110,9 @@ def profile_task(item: tuple[str, int]) -> dict:
     limits = limit_set(work)
     legs = _carrying_legs(work)
     with tempfile.TemporaryDirectory() as tmp:
-        cache = LegCache(work, method, limits, store=Path(tmp))
+        # every leg timed here: none read from the legs shipped with the package
+        store = LegStore(Path(tmp), use_shipped=False)
+        cache = LegCache(work, method, limits, store=store)
         cache.leg(legs[-1])  # imports
         prof = cProfile.Profile()
         t0 = time.perf_counter()
@@ -418,9 +420,25 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", metavar="FILE", help="write the results")
     ap.add_argument("--docs", metavar="FILE", help="rewrite the report's subsection")
     ap.add_argument("--from-json", metavar="FILE", help="render earlier results, run nothing")
+    ap.add_argument(
+        "--again",
+        default="",
+        metavar="PART,...",
+        help="with --from-json: run these parts again (profile, bench), keep the rest",
+    )
     args = ap.parse_args(argv)
     if args.from_json:
         res = json.loads(Path(args.from_json).read_text(encoding="utf-8"))
+        again = {p for p in args.again.split(",") if p}
+        if again - {"profile", "bench"}:
+            ap.error(f"--again: unknown parts {sorted(again - {'profile', 'bench'})}")
+        if "profile" in again:
+            from scara_traj.timing.registry import method_names
+
+            count = 6 if res["mode"] == "quick" else 20
+            res["profile"] = _fresh(profile_task, [(m, count) for m in method_names()])
+        if "bench" in again:
+            res["bench"] = run_bench()
     else:
         res = run(args.quick, args.workers)
     if args.json:

@@ -32,10 +32,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pinocchio as pin
+
+if TYPE_CHECKING:  # pinocchio itself is imported where it is used
+    import pinocchio as pin
 
 from scara_traj.config import JOINT_NAMES, Robot
 from scara_traj.errors import ConfigError
@@ -124,6 +126,8 @@ def _joint_origins(robot: Robot) -> tuple[tuple[float, float, float], ...]:
 
 
 def _pin_inertia(body: _Body) -> pin.Inertia:
+    import pinocchio as pin
+
     return pin.Inertia(body.mass_kg, np.array(body.com_m), np.diag(body.inertia_kgm2))
 
 
@@ -146,6 +150,8 @@ def build_model(robot: Robot, payload_kg: float = 0.0) -> pin.Model:
     Raises:
         ConfigError: if ``payload_kg`` is negative or not finite.
     """
+    import pinocchio as pin
+
     bodies = _bodies(robot, payload_kg)
     lim = robot.limits
     joint_models = (
@@ -235,6 +241,8 @@ class Dynamics:
         Raises:
             ValueError: if the shapes differ or are not (4,) / (n, 4).
         """
+        import pinocchio as pin
+
         (qs, vs, as_), single = _as_states(q, qd, qdd)
         tau = np.empty_like(qs)
         for k in range(qs.shape[0]):
@@ -247,6 +255,8 @@ class Dynamics:
 
         These are the forces that hold the robot at rest (J3: negative, i.e. upward).
         """
+        import pinocchio as pin
+
         (qs,), single = _as_states(q)
         tau = np.empty_like(qs)
         for k in range(qs.shape[0]):
@@ -258,6 +268,8 @@ class Dynamics:
 
         Units: [kg·m²] for the revolute rows/columns, [kg] for J3, [kg·m] for cross terms.
         """
+        import pinocchio as pin
+
         (qs,), single = _as_states(q)
         out = np.empty((qs.shape[0], 4, 4))
         for k in range(qs.shape[0]):
@@ -267,6 +279,8 @@ class Dynamics:
 
     def tool_position(self, q: Any) -> np.ndarray:
         """Tool-tip position in the robot frame by Pinocchio, shape (3,) or (n, 3), in [m]."""
+        import pinocchio as pin
+
         (qs,), single = _as_states(q)
         fid = self.tool_frame_id
         out = np.empty((qs.shape[0], 3))

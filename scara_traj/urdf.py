@@ -3,11 +3,13 @@ with simple shapes, the joints' limits and friction; and a URDF read back with P
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
-import pinocchio as pin
+
+if TYPE_CHECKING:  # pinocchio itself is imported where it is used
+    import pinocchio as pin
 
 from scara_traj.config import JOINT_NAMES, Robot
 from scara_traj.dynamics import (
@@ -191,6 +193,8 @@ def model_from_urdf(text: str, gravity_m_s2: float = 9.81) -> pin.Model:
         ConfigError: if the text does not parse, or the model is not four joints J1..J4
             with one degree of freedom each.
     """
+    import pinocchio as pin
+
     try:
         model = pin.buildModelFromXML(text)
     except (RuntimeError, ValueError) as err:

@@ -28,7 +28,6 @@ from scara_traj.cycle import PARTS, time_cycle
 from scara_traj.errors import UsageError
 from scara_traj.export import metadata, to_csv, to_json, to_ros, to_ros_goal
 from scara_traj.game import parse_transcript
-from scara_traj.rosbag import write_rosbag
 from scara_traj.trajectory import Trajectory, concatenate
 from scara_traj.validation import limit_set
 
@@ -123,6 +122,8 @@ def write_trajectory(traj: Trajectory, fmt: str, output: str, rate_hz: float, me
     """Write a validated trajectory in one of :data:`FORMATS` but ``vplus`` (atomically; a
     rosbag as a folder)."""
     if fmt == "rosbag":
+        from scara_traj.rosbag import write_rosbag  # rosbags only when a bag is written
+
         write_rosbag(traj, output, rate_hz, meta=meta)
         return
     writers = {

@@ -20,10 +20,12 @@ are not estimated.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pinocchio as pin
+
+if TYPE_CHECKING:  # pinocchio itself is imported where it is used
+    import pinocchio as pin
 
 from scara_traj.config import JOINT_NAMES, JointFriction, Robot
 from scara_traj.dynamics import _bodies, build_model
@@ -64,6 +66,8 @@ _SAMPLES = 120
 def full_parameters(robot: Robot) -> np.ndarray:
     """θ of ``robot`` without payload, shape (48,), in the order of :data:`FULL_PARAMETERS`
     (the bodies of :func:`~scara_traj.dynamics.build_model`, as its model holds them)."""
+    import pinocchio as pin
+
     inertial = [
         pin.Inertia(b.mass_kg, np.array(b.com_m), np.diag(b.inertia_kgm2)).toDynamicParameters()
         for b in _bodies(robot, 0.0)
@@ -78,6 +82,8 @@ def full_regressor(model: pin.Model, q: Any, qd: Any, qdd: Any) -> np.ndarray:
     kinematics); the friction columns take the exact sign
     (:func:`~scara_traj.friction.motion_sign`).
     """
+    import pinocchio as pin
+
     qs, vs, as_ = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, qd, qdd))
     data = model.createData()
     out = np.empty((len(qs), 4, len(FULL_PARAMETERS)))

@@ -144,7 +144,11 @@ class LegCache:
         self._store = resolve_store(self.store) if self._entry.persist else None
         # the context reads the legs its method needs from another method (a warm start)
         # from the same folder, through a store of its own (this cache's counts stay its own)
-        other = None if self._store is None else LegStore(self._store.root)
+        other = (
+            None
+            if self._store is None
+            else LegStore(self._store.root, use_shipped=self._store.use_shipped)
+        )
         self.context = TimingContext(self.work.robot, store=other)
 
     @property

@@ -63,8 +63,9 @@ class ShippedLegs:
         return m.get("package") == package and m.get("code") == code and m.get("format") == fmt
 
 
+@functools.lru_cache(maxsize=1)
 def archive_path() -> Path:
-    """Where the archive is (:func:`scara_traj.data.bundled_path`)."""
+    """Where the archive is (:func:`scara_traj.data.bundled_path`; found once per process)."""
     from scara_traj.data import bundled_path
 
     return bundled_path(ARCHIVE)

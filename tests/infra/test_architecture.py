@@ -285,15 +285,16 @@ def test_no_module_level_getattr() -> None:
 
 def test_the_command_line_starts_without_the_heavy_extras() -> None:
     """Building the parser (every ``scara-traj`` command, ``--version`` too) imports neither
-    plotly (the replay page), scipy.signal/optimize (identification) nor mujoco (the twin):
-    each is imported where it is used."""
+    plotly (the replay page), scipy.signal/optimize (identification), mujoco (the twin),
+    pinocchio (the closed forms serve validation and the collocation) nor rosbags (a bag
+    written): each is imported where it is used."""
     import subprocess
     import sys
 
     code = (
         "import sys; from scara_traj.cli import build_parser; build_parser(); "
-        "print(','.join(m for m in ('plotly', 'scipy.signal', 'scipy.optimize', 'mujoco') "
-        "if m in sys.modules))"
+        "print(','.join(m for m in ('plotly', 'scipy.signal', 'scipy.optimize', 'mujoco', "
+        "'pinocchio', 'rosbags') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
