@@ -239,10 +239,10 @@ def _handlers_installed(pid: int) -> bool:
     return True
 
 
-@pytest.mark.parametrize("delay_s", [0.05, 0.2, 0.35, 0.5])
+@pytest.mark.parametrize("delay_s", [0.05, 0.15, 0.25, 0.35])
 def test_sigint_during_the_imports_is_one_line(tmp_path: Path, delay_s: float) -> None:
-    """``scara-traj info`` signalled 0.05 to 0.5 s after its start, while it imports
-    the package (about half a second): one line and exit 130, no ``KeyboardInterrupt``
+    """``scara-traj info`` signalled 0.05 to 0.35 s after its start, while it imports
+    the package (about 0.4 s): one line and exit 130, no ``KeyboardInterrupt``
     traceback. The delay counts from the start, but never from before the entry point's
     handlers are in place: nothing can handle a signal in the interpreter's own start-up."""
     started = time.monotonic()
