@@ -264,8 +264,11 @@ def render(res: dict) -> list[str]:
         f"`python benchmarks/bench_speed.py --json docs/data/speed.json --docs "
         f"docs/benchmarks.md` ({res['mode']} run of {res['date']}, {res['cpus']} CPUs"
         + (f", load average {load[0]:.1f} at the end" if load else "")
-        + "; the machine is shared, so wall times are upper estimates). Each cold measurement "
-        "runs in a fresh process, one at a time.",
+        + "; the machine is shared, so wall times are upper estimates"
+        + "".join(
+            f"; the {part} part run again on {day}" for part, day in res.get("again", {}).items()
+        )
+        + "). Each cold measurement runs in a fresh process, one at a time.",
         "",
         "One carrying leg from scratch (every (slot, circle) job, no leg store; the first leg "
         "builds the `ocp` problem of its shape; wall time, and the process's CPU time, which "
@@ -439,6 +442,11 @@ def main(argv: list[str] | None = None) -> int:
             res["profile"] = _fresh(profile_task, [(m, count) for m in method_names()])
         if "bench" in again:
             res["bench"] = run_bench()
+        if again:
+            res["again"] = {
+                **res.get("again", {}),
+                **dict.fromkeys(again, time.strftime("%Y-%m-%d")),
+            }
     else:
         res = run(args.quick, args.workers)
     if args.json:
