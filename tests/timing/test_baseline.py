@@ -8,9 +8,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from independent import assert_valid
+from legs import place_leg
 
 from scara_traj.cell import Workcell
-from scara_traj.planner import make_leg, plan_jobs, station_of
+from scara_traj.planner import plan_jobs
 from scara_traj.tasks import Job
 from scara_traj.timing import time_leg, time_plan
 from scara_traj.trajectory import PolySegment
@@ -43,13 +44,7 @@ def line_time(q0, q1, v_max, a_max) -> float:
 
 
 def leg(work, src, dst, src_down, dst_down, carrying=False):
-    return make_leg(
-        station_of(work, src),
-        station_of(work, dst),
-        src_down=src_down,
-        dst_down=dst_down,
-        carrying=carrying,
-    )
+    return place_leg(work, src, dst, carrying, src_down, dst_down)
 
 
 @pytest.fixture(scope="module")

@@ -13,13 +13,14 @@ from dataclasses import replace
 import matplotlib
 import numpy as np
 import pytest
+from legs import place_leg
 from tiers import SLOW_METHODS
 
 from scara_traj.cell import Workcell
 from scara_traj.errors import InfeasibleError
 from scara_traj.game import replay
 from scara_traj.kinematics import forward
-from scara_traj.planner import Leg, Plan, make_leg, plan_pairs, station_of
+from scara_traj.planner import Leg, Plan, plan_pairs, station_of
 from scara_traj.timing import LegCache, time_leg, time_plan
 from scara_traj.timing import toppra_ as toppra_mod
 from scara_traj.timing.common import leg_trajectory
@@ -142,13 +143,7 @@ def timings(work: Workcell, plans, seed_leg_store) -> Timings:
 
 
 def _leg(work: Workcell, a: str, b: str, carrying: bool, src_down: bool = True) -> Leg:
-    return make_leg(
-        station_of(work, a),
-        station_of(work, b),
-        src_down=src_down,
-        dst_down=True,
-        carrying=carrying,
-    )
+    return place_leg(work, a, b, carrying, src_down)
 
 
 def _with_joints(limits: LimitSet, **arrays) -> LimitSet:
