@@ -489,7 +489,9 @@ def test_cli_writes_to_dev_null(cli) -> None:
 # --- interrupted exports, end to end -------------------------------------------------------
 
 
-EXPORT = ["export", "--method", "seed", "--moves", "5", "--part", "game"]
+EXPORT = ["export", "--method", "seed", "--moves", "5", "--part", "game", "--no-cache"]
+"""An export whose only atomic write is its output (no leg store entries: every method
+persists its legs, and the fake disk and rename see every atomic write)."""
 
 
 @pytest.fixture
