@@ -67,6 +67,7 @@ def _lands(work, text: str, moves: list[int]) -> None:
     assert len(result.places) == pawns and result.ok, result.verdict()
 
 
+@pytest.mark.slow  # fifteen seconds of MuJoCo: make test runs it, make test-fast does not
 def test_the_live_program_plays_two_seeded_games_on_the_twin(work, ttt_text) -> None:
     rng = random.Random(23)
     for _ in range(2):

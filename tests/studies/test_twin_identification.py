@@ -82,6 +82,7 @@ def _replan_and_run(paths: dict[str, Path], folder: Path) -> None:
     assert r.code == 0 and "verdict: pass" in r.out, r.out + r.err
 
 
+@pytest.mark.slow  # the twin's record and identification: make test runs it, not test-fast
 def test_the_loop_identifies_the_twin(loop, cell, tmp_path) -> None:
     """The must-show on the twin (the seed's timing of the reference game here, ocp in the deep
     tier): the identified config's torques are within 3 % RMS of the twin robot's (relative to
