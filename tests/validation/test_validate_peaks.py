@@ -74,7 +74,10 @@ def _analytic_max_abs_qd(seg: PolySegment) -> np.ndarray:
         h = seg.breaks[k + 1] - seg.breaks[k]
         for j in range(DOF):
             _, v, a, jj = seg.coeffs[k, j]
-            taus = [0.0, h] + ([-a / jj] if jj != 0 and 0 < -a / jj < h else [])
+            # a stationary point inside the piece: 0 < -a/j < h, tested without dividing
+            # (a tiny jerk would overflow the quotient)
+            inside = jj != 0 and 0 < -a * np.sign(jj) < h * abs(jj)
+            taus = [0.0, h] + ([-a / jj] if inside else [])
             best[j] = max(best[j], max(abs(v + a * t + jj * t * t / 2) for t in taus))
     return best
 
