@@ -206,19 +206,22 @@ def context_material(work: Workcell, limits: LimitSet, method: str) -> dict:
     )
 
 
+def _leg_fields(leg: Leg) -> dict:
+    """What a leg's key holds of it: its places, flags, via-points and pieces."""
+    return {
+        "src": _place(leg.src),
+        "dst": _place(leg.dst),
+        "src_down": leg.src_down,
+        "dst_down": leg.dst_down,
+        "carrying": leg.carrying,
+        "waypoints": leg.waypoints,
+        "kinds": leg.kinds,
+    }
+
+
 def leg_material(leg: Leg) -> dict:
     """The leg as plain JSON values: its places, flags, via-points and pieces."""
-    return _canonical(
-        {
-            "src": _place(leg.src),
-            "dst": _place(leg.dst),
-            "src_down": leg.src_down,
-            "dst_down": leg.dst_down,
-            "carrying": leg.carrying,
-            "waypoints": leg.waypoints,
-            "kinds": leg.kinds,
-        }
-    )
+    return _canonical(_leg_fields(leg))
 
 
 def key_material(leg: Leg, work: Workcell, limits: LimitSet, method: str) -> dict:
@@ -227,9 +230,19 @@ def key_material(leg: Leg, work: Workcell, limits: LimitSet, method: str) -> dic
     return {"context": context_material(work, limits, method), "leg": leg_material(leg)}
 
 
-def _place_ident(place) -> tuple:
-    x, y = float(place.x_m).hex(), float(place.y_m).hex()  # -0.0 is not 0.0 in a key
-    return (place.name, x, y, place.q_pick.tobytes(), place.q_clear.tobytes())
+def _ident(value: Any) -> Any:
+    """``value`` (what :func:`_leg_fields` returns) as a hashable value that tells apart
+    exactly what :func:`_canonical` does: arrays by their shape and bytes, floats by their
+    bits (-0.0 is not 0.0 in a key)."""
+    if isinstance(value, dict):
+        return tuple((k, _ident(v)) for k, v in value.items())
+    if isinstance(value, np.ndarray):
+        return (value.shape, value.dtype.str, value.tobytes())
+    if isinstance(value, list | tuple):
+        return tuple(_ident(v) for v in value)
+    if isinstance(value, float | np.floating):
+        return float(value).hex()
+    return value
 
 
 _LEG_TEXTS: dict[tuple, str] = {}
@@ -238,23 +251,14 @@ _LEG_TEXTS_KEPT = 4096
 
 def _leg_material_text(leg: Leg) -> str:
     """The canonical JSON text of :func:`leg_material`, made once per distinct leg (a leg
-    is keyed for every method that persists); everything the material holds is in the
-    memo's key, bit for bit."""
-    ident = (
-        _place_ident(leg.src),
-        _place_ident(leg.dst),
-        leg.src_down,
-        leg.dst_down,
-        leg.carrying,
-        leg.waypoints.shape,
-        leg.waypoints.tobytes(),
-        leg.kinds,
-    )
+    is keyed for every method that persists)."""
+    fields = _leg_fields(leg)
+    ident = _ident(fields)
     text = _LEG_TEXTS.get(ident)
     if text is None:
         if len(_LEG_TEXTS) >= _LEG_TEXTS_KEPT:
             _LEG_TEXTS.clear()
-        text = _LEG_TEXTS[ident] = _dumps(leg_material(leg))
+        text = _LEG_TEXTS[ident] = _dumps(_canonical(fields))
     return text
 
 
