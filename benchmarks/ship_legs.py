@@ -14,7 +14,6 @@ checks that it times no leg. Run it after any change to the timing code
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import sys
@@ -25,15 +24,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _cli(args: list[str], env: dict[str, str]) -> str:
-    run = subprocess.run(
+def _cli(args: list[str], env: dict[str, str]) -> None:
+    """``scara-traj *args`` in a fresh process (its output kept for the error, if any)."""
+    subprocess.run(
         [sys.executable, "-m", "scara_traj", *args],
         env=env,
         check=True,
         capture_output=True,
         text=True,
     )
-    return run.stdout + run.stderr
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -52,18 +51,14 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.perf_counter()
         _cli(["bench", "-q", "--json", str(Path(tmp) / "fill.json")], env)
         print(f"bench from nothing: {time.perf_counter() - t0:.1f} s")
-        files = LegStore(store).entry_files()
-        entries = [f.read_bytes() for f in files]
-        methods: dict[str, int] = {}
-        for e in entries:
-            m = json.loads(e.partition(b"\n")[0])["method"]
-            methods[m] = methods.get(m, 0) + 1
+        filled = LegStore(store)
+        entries = [f.read_bytes() for f in filled.entry_files()]
         manifest = {
             "format": FORMAT,
             "package": __version__,
             "code": source_fingerprint(),
             "entries": len(entries),
-            "methods": dict(sorted(methods.items())),
+            "methods": dict(filled.summary().by_method),  # from the entries' headers
             "made_by": "benchmarks/ship_legs.py",
         }
         size = pack(entries, manifest, args.out)

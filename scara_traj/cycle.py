@@ -196,8 +196,7 @@ def time_cycle(
     """Plan and time a game and its sort; every trajectory is densely validated.
 
     With ``validate`` False the game and the sort are not validated here (each leg was): for
-    a caller that validates ``part("both")``, which checks every sample of both and more
-    (the places of both for the pawn clearance, the junction between them).
+    a caller that validates them itself and keeps the reports (``bench``'s active limits).
 
     Raises:
         InvalidMoveError: for an illegal transcript.
