@@ -22,7 +22,10 @@ between knots, is a valid trajectory. These two methods export it:
    margin), then bisected back up towards 1 while it still validates;
 4. the fastest valid candidate among the collocated motion, the warm start and the family's
    stop-and-go (``seed`` / ``seed-scurve``, exact optimum of the pure vertical depart), renamed
-   to the method.
+   to the method. The stop-and-go leg is timed only when it could be the fastest: not when
+   a candidate is already at most its floor (its pieces at full speed,
+   :func:`~scara_traj.timing.baseline.stop_and_go_floor_s`), which on a leg with a transit
+   it always is.
 
 So ``ocp`` is never slower than ``toppra`` on the same leg, nor ``ocp-jerk`` than ``ruckig``.
 A solver failure falls back to the warm start; a leg whose warm start is infeasible is solved
@@ -42,6 +45,7 @@ from scara_traj.bound.solve import solve_bound, start_from, stop_and_go
 from scara_traj.cell import Workcell
 from scara_traj.errors import InfeasibleError, ScaraTrajError
 from scara_traj.planner import Leg
+from scara_traj.timing.baseline import stop_and_go_floor_s
 from scara_traj.timing.common import leg_trajectory, slow_down_factor
 from scara_traj.timing.context import TimingContext
 from scara_traj.timing.legs import timed_by
@@ -53,14 +57,17 @@ OCP_NODES = {False: 30, True: 40}
 the solve time, for a reference cycle 0.2–0.3 % above the 60-interval bound of its legs."""
 SOLVER_OPTIONS: dict[str, object] = {
     "detect_simple_bounds": True,
-    "ipopt.tol": 1e-7,
+    "ipopt.tol": 1e-6,
     "ipopt.constr_viol_tol": 1e-8,
+    "ipopt.mu_superlinear_decrease_power": 1.9,
 }
 """Over the bound's ipopt options: the variable bounds (controls, knot rates, phase durations)
-handed to ipopt as bounds rather than constraint rows (a smaller system per iteration), and a
-looser tolerance than the bound's 1e-9, which saves a third of the iterations and moves a
-leg's duration by about 1e-6 relative (the motion is corrected to end exactly at rest and
-validated densely anyway)."""
+handed to ipopt as bounds rather than constraint rows (a smaller system per iteration); a
+looser tolerance than the bound's 1e-9, and the barrier driven down faster once it is small
+(μ ← μ^1.9 instead of μ^1.5): from the warm start, 20 % (acceleration-limited) and 16 %
+(jerk-limited) fewer iterations than with a tolerance of 1e-7 and ipopt's decrease, for legs
+1e-5 to 4e-5 relative longer (``benchmarks/bench_ocp_options.py``, docs/benchmarks.md (d)). The motion is corrected to
+end exactly at rest and validated densely anyway."""
 BISECTION_STEPS = 8
 """Bisection steps on the slow-down factor between ``validate_solution``'s and 1 (when the
 exact factor, :func:`exact_slow_down`, does not validate)."""
@@ -123,15 +130,27 @@ def _time_leg(
         context = TimingContext(work.robot)
     candidates: list[Trajectory] = []
     first_error: InfeasibleError | None = None
-    for method in (warm, base):
+
+    def add(method: str) -> None:
+        nonlocal first_error
         try:
             candidates.append(timed_by(method, leg, work, limits, context))
         except InfeasibleError as err:
             first_error = first_error or err
-    start = candidates[0] if candidates else None  # the warm start, else the stop-and-go
-    solved = collocated(leg, work, limits, jerk, name, start)
+
+    add(warm)
+    if not candidates:
+        add(base)  # the stop-and-go timing is the start instead
+    solved = collocated(leg, work, limits, jerk, name, candidates[0] if candidates else None)
     if solved is not None:
         candidates.insert(0, solved)
+    timed = {t.method for t in candidates}
+    if base not in timed and not (
+        candidates
+        and min(t.duration_s for t in candidates)
+        <= stop_and_go_floor_s(leg, work, limits, scurve=jerk)
+    ):
+        add(base)  # it may be the fastest (a pure vertical leg): time it
     if not candidates:
         raise first_error or InfeasibleError(f"{name}: {leg.label} has no valid timing")
     best = min(candidates, key=lambda t: t.duration_s)  # the first of equals: the collocated

@@ -59,6 +59,23 @@ def time_leg_seed(
     return traj
 
 
+def stop_and_go_floor_s(
+    leg: Leg, work: Workcell, limits: LimitSet, *, scurve: bool = False
+) -> float:
+    """A lower bound on the stop-and-go timing's duration (:func:`time_leg_seed`) [s].
+
+    Its pieces at full speed with their settles: the timing slows a piece down where it
+    would break a torque or retention limit, and never speeds one up, so it is at least
+    this long. Microseconds to compute where the timing takes milliseconds: a method that
+    only needs the stop-and-go leg when it is the fastest (``ocp``) skips it when something
+    valid is already at most this long.
+    """
+    line = scurve_line if scurve else trapezoid_line
+    w = leg.waypoints
+    pieces = sum(line(w[i], w[i + 1], limits).duration_s for i in range(len(leg.kinds)))
+    return pieces + len(leg.kinds) * max(work.cell.settle_s, 0.0)
+
+
 def time_leg_seed_scurve(
     leg: Leg, work: Workcell, limits: LimitSet, context: TimingContext | None = None
 ) -> Trajectory:

@@ -241,3 +241,29 @@ def test_settle_adds_exactly_settle_per_piece(robot, cell, work, game_plan, meth
             _, qd, _, _ = seg.sample(np.linspace(0, settle, 5))
             np.testing.assert_allclose(qd, 0.0)
     assert_valid(settled, slow_cell, limit_set(slow_cell))
+
+
+@pytest.mark.parametrize("scurve", [False, True])
+def test_stop_and_go_floor_is_the_timing_at_full_speed(work, scurve):
+    """The floor equals the stop-and-go duration where no piece is slowed down (an empty leg),
+    and stays below it where one is (retention while carrying, torque with 5 kg): a lower
+    bound that a faster candidate may rely on to skip the timing."""
+    from scara_traj.timing.baseline import stop_and_go_floor_s
+
+    method = "seed-scurve" if scurve else "seed"
+    for payload in (None, 5.0):
+        lim = limit_set(work, payload_kg=payload)
+        for src, dst, carrying in (
+            ("s1,1", "c2", False),
+            ("s1,1", "c2", True),
+            ("c5", "s2,4", True),
+            ("c1", "c1", False),
+        ):
+            one = leg(work, src, dst, True, src != dst, carrying=carrying)
+            floor = stop_and_go_floor_s(one, work, lim, scurve=scurve)
+            timed = time_leg(one, work, method, lim).duration_s
+            assert floor <= timed * (1 + 1e-12), (one.label, payload)
+            if not carrying:
+                assert floor == pytest.approx(timed, rel=1e-12)
+            elif src == "s1,1":
+                assert floor < timed * 0.99  # retention slows the transit

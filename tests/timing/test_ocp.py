@@ -246,3 +246,34 @@ def test_one_ocp_leg_is_strictly_faster_than_toppra_and_its_own_motion(work, lim
     assert traj.duration_s < warm.duration_s * (1 - 5e-3)
     assert traj.segments and all(isinstance(s, PolySegment) for s in traj.segments)
     assert_valid(traj, work, limits)
+
+
+@pytest.mark.parametrize("method", ["ocp", "ocp-jerk"])
+def test_the_stop_and_go_leg_is_skipped_only_where_it_cannot_win(
+    work, limits, method, monkeypatch
+):
+    """Timing the stop-and-go candidate on every leg (its floor made useless) gives the same
+    leg as skipping it where the floor says it cannot be the fastest. On a leg with a transit
+    it is skipped; on a pure vertical depart it is timed for ``ocp`` (it wins) and skipped for
+    ``ocp-jerk`` (ruckig's leg is the same one-dimensional optimum, already at the floor)."""
+    import scara_traj.timing.baseline as baseline
+
+    timed: list[str] = []
+    original = baseline.time_leg_seed
+
+    def counting(leg, *args, **kwargs):
+        timed.append(leg.label)
+        return original(leg, *args, **kwargs)
+
+    monkeypatch.setattr(baseline, "time_leg_seed", counting)
+    c = station_of(work, "c1")
+    depart = make_leg(c, c, src_down=True, dst_down=False, carrying=False)
+    legs = [*sample_legs(work, 2, seed=SEED + 2), depart]
+    skipped = [time_leg(leg, work, method, limits) for leg in legs]
+    assert timed == ([depart.label] if method == "ocp" else [])
+    monkeypatch.setattr(ocp_mod, "stop_and_go_floor_s", lambda *a, **k: -np.inf)
+    for leg, fast in zip(legs, skipped, strict=True):
+        full = time_leg(leg, work, method, limits)
+        assert full.duration_s == fast.duration_s
+        assert np.array_equal(full.segments[-1].breaks, fast.segments[-1].breaks)
+    assert len(timed) == len(legs) + (method == "ocp")
