@@ -31,7 +31,7 @@ import numpy as np  # noqa: E402
 from bench_moves import bundled_work, carrying_legs  # noqa: E402
 
 from scara_traj.bound.build import build_bound_problem  # noqa: E402
-from scara_traj.bound.ocp import OCP_NODES, SOLVER_OPTIONS, WARM_PUSHES  # noqa: E402
+from scara_traj.bound.ocp import OCP_NODES, WARM_PUSHES, solver_options  # noqa: E402
 from scara_traj.bound.problem import DEFAULT_REGULARISATION, MIN_PHASE_S, MOVING  # noqa: E402
 from scara_traj.bound.solve import solve_bound, start_from  # noqa: E402
 from scara_traj.dynamics import closed_form_torques  # noqa: E402
@@ -169,9 +169,9 @@ def run(n_legs: int) -> dict:
         warm_traj = time_leg(leg, work, "toppra", limits, context)
         p = build_bound_problem(leg, work, limits, False, OCP_NODES[False])
         restarts = [start_from(warm_traj, push) for push in WARM_PUSHES]
-        solve_bound(p, restarts, options=SOLVER_OPTIONS)  # builds its solver
+        solve_bound(p, restarts, options=solver_options(False))  # builds its solver
         c0 = time.process_time()
-        ref = solve_bound(p, restarts, options=SOLVER_OPTIONS)
+        ref = solve_bound(p, restarts, options=solver_options(False))
         r = rows["production ipopt"]
         r["cpu_s"].append(time.process_time() - c0)
         r["iterations"].append(ref.iterations)

@@ -5,9 +5,9 @@
 Every ``--step``-th carrying leg of the bundled cell is solved from its warm start (the
 ``toppra`` leg for ``ocp``, the ``ruckig`` leg for ``ocp-jerk``) with the problem and restarts
 of :func:`scara_traj.bound.ocp.collocated`, once per option set: the reference (a tolerance of
-1e-7 and ipopt's default barrier decrease, what ``ocp`` used before), the tolerance alone
-loosened, the barrier decrease alone made faster, and both (``SOLVER_OPTIONS``, the options
-``ocp`` uses now). Iterations are what the options change (the machine is noisy, so wall
+1e-7 and ipopt's own barrier decrease and multipliers, what ``ocp`` used before), each change
+of :func:`~scara_traj.bound.ocp.solver_options` alone, and all of them (the options ``ocp`` and
+``ocp-jerk`` use now). Iterations are what the options change (the machine is noisy, so wall
 time is reported but not compared); the durations are those of ipopt's optimum before the
 motion is corrected and validated, relative to the reference on the same leg.
 """
@@ -29,32 +29,31 @@ from bench_moves import bundled_work, carrying_legs  # noqa: E402
 from bench_speed import splice  # noqa: E402
 
 HEADING = "### ipopt's options for `ocp` (`benchmarks/bench_ocp_options.py`)"
-REFERENCE = {"ipopt.tol": 1e-7}
-"""The options ``ocp`` used before: those of :data:`~scara_traj.bound.ocp.SOLVER_OPTIONS` with
-this tolerance and without the faster barrier decrease."""
+REFERENCE = {
+    "detect_simple_bounds": True,
+    "ipopt.tol": 1e-7,
+    "ipopt.constr_viol_tol": 1e-8,
+}
+"""The options ``ocp`` used before: variable bounds as bounds, a tolerance of 1e-7, ipopt's
+own barrier decrease and constraint multipliers."""
 
 
-def option_sets() -> dict[str, dict]:
-    """Name → ipopt options over ``SOLVER_OPTIONS`` with its own two changes taken back."""
-    from scara_traj.bound.ocp import SOLVER_OPTIONS
+def option_sets(jerk: bool) -> dict[str, dict]:
+    """Name → ipopt options: the reference, each of ``solver_options``'s changes alone, and
+    ``solver_options(jerk)`` itself (what ``ocp`` / ``ocp-jerk`` use now)."""
+    from scara_traj.bound.ocp import solver_options
 
-    base = {k: v for k, v in SOLVER_OPTIONS.items() if k != "ipopt.mu_superlinear_decrease_power"}
-    power = {
-        "ipopt.mu_superlinear_decrease_power": SOLVER_OPTIONS.get(
-            "ipopt.mu_superlinear_decrease_power", 1.5
-        )
-    }
-    tol = {"ipopt.tol": SOLVER_OPTIONS["ipopt.tol"]}
-    return {
-        "reference (tol 1e-7)": {**base, **REFERENCE},
-        f"tol {tol['ipopt.tol']:g}": {**base, **tol},
-        f"tol 1e-7, μ ← μ^{power['ipopt.mu_superlinear_decrease_power']:g}": {
-            **base,
-            **REFERENCE,
-            **power,
-        },
-        "`SOLVER_OPTIONS` (both)": dict(SOLVER_OPTIONS),
-    }
+    now = solver_options(jerk)
+    sets = {"reference (tol 1e-7)": dict(REFERENCE)}
+    for key, label in (
+        ("ipopt.tol", "tol {:g}"),
+        ("ipopt.mu_superlinear_decrease_power", "μ ← μ^{:g}"),
+        ("ipopt.constr_mult_init_max", "multipliers start at 0 (max {:g})"),
+    ):
+        if key in now and now[key] != REFERENCE.get(key):
+            sets[label.format(now[key])] = {**REFERENCE, key: now[key]}
+    sets["`solver_options` (all)"] = now
+    return sets
 
 
 def run(step: int) -> dict:
@@ -72,7 +71,7 @@ def run(step: int) -> dict:
         context = TimingContext(work.robot)
         starts = [time_leg(leg, work, warm, limits, context) for leg in legs]
         reference: list[float] = []
-        for name, options in option_sets().items():
+        for name, options in option_sets(jerk).items():
             iterations, rel, failed, cpu = [], [], 0, []
             for k, (leg, start) in enumerate(zip(legs, starts, strict=True)):
                 problem = build_bound_problem(leg, work, limits, jerk, OCP_NODES[jerk])

@@ -12,7 +12,7 @@ between knots, is a valid trajectory. These two methods export it:
    problem of the leg's shape, built once per process and reused with the leg's numbers as
    parameters — solved by :func:`~scara_traj.bound.solve_bound` from the warm start (a small
    barrier, bounds pushed in by 1e-8 then 1e-6; see :mod:`scara_traj.bound.solve`; with
-   :data:`SOLVER_OPTIONS`);
+   :func:`solver_options`);
 3. :meth:`~scara_traj.bound.BoundSolution.trajectory`: the exact piecewise polynomials, one
    :class:`~scara_traj.trajectory.PolySegment` per phase (``rise``, ``transit``,
    ``descend``), validated densely by :func:`~scara_traj.validation.validate`; if invalid, slowed
@@ -61,13 +61,19 @@ SOLVER_OPTIONS: dict[str, object] = {
     "ipopt.constr_viol_tol": 1e-8,
     "ipopt.mu_superlinear_decrease_power": 1.9,
 }
-"""Over the bound's ipopt options: the variable bounds (controls, knot rates, phase durations)
-handed to ipopt as bounds rather than constraint rows (a smaller system per iteration); a
-looser tolerance than the bound's 1e-9, and the barrier driven down faster once it is small
-(μ ← μ^1.9 instead of μ^1.5): from the warm start, 20 % (acceleration-limited) and 16 %
-(jerk-limited) fewer iterations than with a tolerance of 1e-7 and ipopt's decrease, for legs
-1e-5 to 4e-5 relative longer (``benchmarks/bench_ocp_options.py``, docs/benchmarks.md (d)). The motion is corrected to
-end exactly at rest and validated densely anyway."""
+"""Over the bound's ipopt options, for both problems: the variable bounds (controls, knot
+rates, phase durations) handed to ipopt as bounds rather than constraint rows (a smaller
+system per iteration); a looser tolerance than the bound's 1e-9; and the barrier driven down
+faster once it is small (μ ← μ^1.9 instead of μ^1.5). The motion is corrected to end exactly
+at rest and validated densely anyway."""
+FAMILY_OPTIONS: dict[bool, dict[str, object]] = {
+    False: {"ipopt.constr_mult_init_max": 0.0},
+    True: {},
+}
+"""Over :data:`SOLVER_OPTIONS`, by problem (jerk-limited or not). The acceleration-limited one
+starts with zero constraint multipliers rather than ipopt's least-squares estimate (one
+factorisation less, and fewer iterations from the warm start); the jerk-limited one needs more
+iterations that way, so it keeps the estimate."""
 BISECTION_STEPS = 8
 """Bisection steps on the slow-down factor between ``validate_solution``'s and 1 (when the
 exact factor, :func:`exact_slow_down`, does not validate)."""
@@ -157,6 +163,15 @@ def _time_leg(
     return best if best.method == name else replace(best, method=name)
 
 
+def solver_options(jerk: bool) -> dict[str, object]:
+    """ipopt's options of the (jerk-limited) problem: :data:`SOLVER_OPTIONS` and
+    :data:`FAMILY_OPTIONS`. From the warm start, 32 % (acceleration-limited) and 16 %
+    (jerk-limited) fewer iterations than with a tolerance of 1e-7 and ipopt's own barrier
+    decrease and multipliers, for optima 1e-5 to 4e-5 relative longer
+    (``benchmarks/bench_ocp_options.py``, docs/benchmarks.md (d))."""
+    return {**SOLVER_OPTIONS, **FAMILY_OPTIONS[jerk]}
+
+
 def collocated(
     leg: Leg,
     work: Workcell,
@@ -184,7 +199,7 @@ def collocated(
             restarts = [start_from(start, push) for push in WARM_PUSHES]
         else:
             restarts = [start_from(None, WARM_PUSHES[-1]), stop_and_go(WARM_PUSHES[-1])]
-        solution = solve_bound(problem, restarts, options=SOLVER_OPTIONS)
+        solution = solve_bound(problem, restarts, options=solver_options(jerk))
         raw = solution.trajectory(name)
         if validate(raw, work, limits).ok:
             return raw
@@ -250,11 +265,13 @@ def _least_slow_down(
 __all__ = [
     "BISECTION_STEPS",
     "EXACT_MARGIN",
+    "FAMILY_OPTIONS",
     "OCP_NODES",
     "SOLVER_OPTIONS",
     "WARM_PUSHES",
     "collocated",
     "exact_slow_down",
+    "solver_options",
     "time_leg_ocp",
     "time_leg_ocp_jerk",
 ]

@@ -112,7 +112,7 @@ def test_slowed_down_only_as_validation_requires(work, limits):
     """Where the raw collocated motion breaks torque or retention between knots, the kept
     slow-down is no larger than validate_solution's (bisected back towards 1)."""
     from scara_traj.bound import build_bound_problem, solve_bound, start_from, validate_solution
-    from scara_traj.bound.ocp import OCP_NODES, SOLVER_OPTIONS, WARM_PUSHES, exact_slow_down
+    from scara_traj.bound.ocp import OCP_NODES, WARM_PUSHES, exact_slow_down, solver_options
 
     leg = make_leg(
         station_of(work, "s1,3"),
@@ -124,7 +124,7 @@ def test_slowed_down_only_as_validation_requires(work, limits):
     warm = time_leg(leg, work, "ruckig", limits)
     problem = build_bound_problem(leg, work, limits, True, OCP_NODES[True])
     solution = solve_bound(
-        problem, [start_from(warm, p) for p in WARM_PUSHES], options=SOLVER_OPTIONS
+        problem, [start_from(warm, p) for p in WARM_PUSHES], options=solver_options(True)
     )
     checked = validate_solution(solution, method="ocp-jerk")
     traj = collocated(leg, work, limits, True, "ocp-jerk", warm)
@@ -249,9 +249,7 @@ def test_one_ocp_leg_is_strictly_faster_than_toppra_and_its_own_motion(work, lim
 
 
 @pytest.mark.parametrize("method", ["ocp", "ocp-jerk"])
-def test_the_stop_and_go_leg_is_skipped_only_where_it_cannot_win(
-    work, limits, method, monkeypatch
-):
+def test_the_stop_and_go_leg_is_skipped_only_where_it_cannot_win(work, limits, method, monkeypatch):
     """Timing the stop-and-go candidate on every leg (its floor made useless) gives the same
     leg as skipping it where the floor says it cannot be the fastest. On a leg with a transit
     it is skipped; on a pure vertical depart it is timed for ``ocp`` (it wins) and skipped for
