@@ -13,7 +13,8 @@ Every measurement that should start cold runs in a fresh process (``spawn``), on
 * *profile*: cProfile over the first legs of each method, the cumulative time per leg of the
   functions that build the problem, solve it, validate and store;
 * *cycles*: the reference game and its sort per strategy from a fresh ``LegCache`` (no store),
-  as ``benchmarks/run_all.py`` (b) does;
+  as ``benchmarks/run_all.py`` (b) does, and again on an empty leg store with the legs shipped
+  with the package (a new user's first run);
 * *bench*: ``scara-traj bench --json`` with ``SCARA_TRAJ_CACHE`` on an empty folder (cold),
   then again (warm), wall time and totals against :data:`BEFORE`;
 * *bound*: every move of docs/benchmarks.md (a) (90 jobs, 200 random moves) timed by ``ocp``
@@ -57,7 +58,7 @@ its docs/benchmarks.md (b) shows them): the reference the new totals are compare
 PROFILED = {
     "build problem": "build_bound_problem",
     "ipopt": "casadi.py:solve",
-    "warm start, stop-and-go": "legs.py:timed_by",
+    "warm start": "legs.py:timed_by",
     "toppra": "toppra_.py:parametrize",
     "ruckig": "ruckig_.py:ruckig_candidates",
     "validate": "validator.py:validate",
@@ -148,6 +149,36 @@ def cycle_task(strategy: str) -> dict:
     return {k: row[k] for k in ("strategy", "total_s", "compute_s")}
 
 
+def shipped_cycle_task(strategy: str) -> dict:
+    """The reference game and its sort by one strategy on an empty leg store, the legs shipped
+    with the package looked up as a new user's first run does (a fresh process)."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from run_all_compute import REFERENCE_GAME, S350, TICTACTOE, _limits
+    from run_all_compute import _work as run_all_work
+
+    from scara_traj.cli.bench import strategies
+    from scara_traj.cycle import time_cycle
+    from scara_traj.game import parse_transcript
+    from scara_traj.timing import LegCache, LegStore
+
+    moves = tuple(parse_transcript(REFERENCE_GAME.read_text(), 3))
+    work, limits = run_all_work(S350, TICTACTOE), _limits(S350, TICTACTOE, 1.0)
+    policy, order = strategies()[strategy]
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        legs = LegCache(work, strategy, limits, store=LegStore(Path(tmp), use_shipped=True))
+        timed = time_cycle(work, moves, strategy, limits, policy, order, legs)
+        compute = time.perf_counter() - t0
+        stats = legs.leg_store.stats if legs.leg_store is not None else None
+    return {
+        "strategy": strategy,
+        "total_s": timed.game_s + timed.sort_s,
+        "compute_s": compute,
+        "shipped": getattr(stats, "shipped", None),
+        "timed": getattr(stats, "misses", None),
+    }
+
+
 def _fresh(fn, items: list) -> list:
     """``fn`` on each item, each in a fresh process, one after the other."""
     ctx = multiprocessing.get_context("spawn")
@@ -228,6 +259,8 @@ def run(quick: bool, workers: int) -> dict:
     profile = _fresh(profile_task, [(m, 6 if quick else 20) for m in methods])
     print("reference game + sort from scratch", file=sys.stderr)
     cycles = _fresh(cycle_task, methods)
+    print("reference game + sort on an empty store, the shipped legs looked up", file=sys.stderr)
+    shipped = _fresh(shipped_cycle_task, methods)
     print(
         "scara-traj bench: from nothing, warm, a first run with the shipped legs", file=sys.stderr
     )
@@ -245,6 +278,7 @@ def run(quick: bool, workers: int) -> dict:
         "legs": legs,
         "profile": profile,
         "cycles": cycles,
+        "shipped_cycles": shipped,
         "bench": bench,
         "before": BEFORE,
         "bound": bound,
@@ -303,19 +337,23 @@ def render(res: dict) -> list[str]:
     b = res["bench"]
     lines += [
         "",
-        "The reference game and its sort from scratch (fresh `LegCache`, no store), and "
-        "`scara-traj bench` on an empty leg store (cold) and again (warm):",
+        "The reference game and its sort from scratch (fresh `LegCache`, no store: every leg "
+        "timed in one process), the same on an empty leg store with the legs shipped with the "
+        "package looked up (a new user's first run), and `scara-traj bench` on an empty leg "
+        "store with nothing shipped (cold: its worker processes time every leg):",
         "",
-        "| strategy | game + sort from scratch [s] | cold bench, its row [s] | total [s] "
-        "| before [s] | change |",
-        "|---|---|---|---|---|---|",
+        "| strategy | game + sort from scratch [s] | empty store, shipped legs [s] "
+        "| cold bench, its row [s] | total [s] | before [s] | change |",
+        "|---|---|---|---|---|---|---|",
     ]
+    shipped = {c["strategy"]: c for c in res.get("shipped_cycles", [])}
     for c in res["cycles"]:
         name = c["strategy"]
         total, before = b["cold_totals_s"][name], res["before"][name]
+        first = f"{shipped[name]['compute_s']:.2f}" if name in shipped else "—"
         lines.append(
-            f"| {name} | {c['compute_s']:.2f} | {b['cold_compute_s'][name]:.2f} | {total:.4f} "
-            f"| {before:.4f} | {100 * (total / before - 1):+.3f} % |"
+            f"| {name} | {c['compute_s']:.2f} | {first} | {b['cold_compute_s'][name]:.2f} "
+            f"| {total:.4f} | {before:.4f} | {100 * (total / before - 1):+.3f} % |"
         )
     same = b["cold_totals_s"] == b["warm_totals_s"] == b.get("first_totals_s", b["warm_totals_s"])
     lines += [
@@ -357,6 +395,8 @@ def targets(res: dict) -> list[str]:
     spread = max(max(t) / med[m] for m, t in legs.items())
     cycles = {c["strategy"]: c["compute_s"] for c in res["cycles"]}
     slowest = max(cycles, key=cycles.get)
+    shipped_cycles = [c["compute_s"] for c in res.get("shipped_cycles", [])]
+    shipped_max = max(shipped_cycles) if shipped_cycles else None
     b = res["bench"]
     change = max(abs(b["cold_totals_s"][m] / res["before"][m] - 1) for m in b["cold_totals_s"])
     worst_move = max(r["ocp"] for r in res["bound"] if r["ocp"] is not None)
@@ -375,7 +415,12 @@ def targets(res: dict) -> list[str]:
         ("worst leg ≤ 10 × median, every method", f"{spread:.1f} ×", spread <= 10),
         (
             "game + sort from scratch ≤ 1 s, every method",
-            f"slowest {slowest} {cycles[slowest]:.2f} s",
+            f"slowest {slowest} {cycles[slowest]:.2f} s with nothing stored"
+            + (
+                f"; {shipped_max:.2f} s at most on an empty store with the shipped legs"
+                if shipped_max is not None
+                else ""
+            ),
             cycles[slowest] <= 1.0,
         ),
         (
