@@ -24,8 +24,9 @@ between knots, is a valid trajectory. These two methods export it:
    stop-and-go (``seed`` / ``seed-scurve``, exact optimum of the pure vertical depart), renamed
    to the method. The stop-and-go leg is timed only when it could be the fastest: not when
    a candidate is already at most its floor (its pieces at full speed,
-   :func:`~scara_traj.timing.baseline.stop_and_go_floor_s`), which on a leg with a transit
-   it always is.
+   :func:`~scara_traj.timing.baseline.stop_and_go_floor_s`): on 208 of the 231 legs of the
+   reference ``bench`` for ``ocp`` (a carrying transit that retention slows down has a low
+   floor), on all of them for ``ocp-jerk``.
 
 So ``ocp`` is never slower than ``toppra`` on the same leg, nor ``ocp-jerk`` than ``ruckig``.
 A solver failure falls back to the warm start; a leg whose warm start is infeasible is solved
