@@ -28,7 +28,7 @@ from scara_traj.trajectory import (
     local_sample_times,
 )
 from scara_traj.validation import LimitSet, ValidationReport, joint_torques, validate
-from scara_traj.validation.quantities import by_joint
+from scara_traj.validation.quantities import Quantities, by_joint
 
 SCALE_MARGIN = 0.999
 """Safety factor on a computed slow-down, for what lies between dense samples."""
@@ -135,6 +135,43 @@ def scurve_line(q0: np.ndarray, q1: np.ndarray, limits: LimitSet) -> PolySegment
     return _line_segment(q0, delta, _ruckig_1dof(v, a, j))
 
 
+def _profile_pieces(prof: ruckig.Profile) -> list[tuple[float, float, float, float, float]]:
+    """One degree of freedom's pieces of a ruckig profile: (start [s], p, v, a, j) of its
+    brake phases and its 7 phases that last, then its end state (jerk 0)."""
+    pieces = []
+    t0 = 0.0
+    brake = prof.brake
+    if brake.duration > 0:
+        bt, bp, bv, ba, bj = brake.t, brake.p, brake.v, brake.a, brake.j
+        for k in range(2):
+            if bt[k] > 0:
+                pieces.append((t0, bp[k], bv[k], ba[k], bj[k]))
+                t0 += bt[k]
+    pt, pp, pv, pa, pj = prof.t, prof.p, prof.v, prof.a, prof.j  # each read is a copy
+    for k in range(7):
+        if pt[k] > 0:
+            pieces.append((t0, pp[k], pv[k], pa[k], pj[k]))
+            t0 += pt[k]
+    pieces.append((t0, pp[7], pv[7], pa[7], 0.0))
+    return pieces
+
+
+def _states_at(pieces: list[tuple], times: np.ndarray) -> np.ndarray:
+    """(p, v, a, j) at ``times`` [s] of the pieces (start, p, v, a, j) of one degree of
+    freedom, each time in the last piece starting before it (1e-12 s of rounding), shape
+    (len(times), 4): the cubic of that piece, Horner's form."""
+    starts, p, v, a, j = (np.array(col) for col in zip(*pieces, strict=True))
+    k = np.maximum(np.searchsorted(starts, times + 1e-12, side="right") - 1, 0)
+    p, v, a, j = p.take(k), v.take(k), a.take(k), j.take(k)
+    tau = times - starts.take(k)
+    out = np.empty((len(times), 4))
+    out[:, 0] = p + tau * (v + tau * (a / 2 + tau * j / 6))
+    out[:, 1] = v + tau * (a + tau * j / 2)
+    out[:, 2] = a + tau * j
+    out[:, 3] = j
+    return out
+
+
 def poly_from_ruckig(traj: ruckig.Trajectory, offset: np.ndarray, basis: np.ndarray) -> PolySegment:
     """Convert a ruckig trajectory over n degrees of freedom x to a :class:`PolySegment`.
 
@@ -150,37 +187,13 @@ def poly_from_ruckig(traj: ruckig.Trajectory, offset: np.ndarray, basis: np.ndar
     edges = {0.0, duration}
     per_dof = []
     for prof in traj.profiles[0]:
-        pieces = []
-        t0 = 0.0
-        brake = prof.brake
-        if brake.duration > 0:
-            for k in range(2):
-                if brake.t[k] > 0:
-                    pieces.append((t0, brake.p[k], brake.v[k], brake.a[k], brake.j[k]))
-                    t0 += brake.t[k]
-        for k in range(7):
-            if prof.t[k] > 0:
-                pieces.append((t0, prof.p[k], prof.v[k], prof.a[k], prof.j[k]))
-                t0 += prof.t[k]
-        pieces.append((t0, prof.p[7], prof.v[7], prof.a[7], 0.0))
+        pieces = _profile_pieces(prof)
         per_dof.append(pieces)
         edges.update(p[0] for p in pieces if p[0] < duration)
     breaks = np.array(sorted(e for e in edges if e <= duration))
     breaks = breaks[np.concatenate([[True], np.diff(breaks) > 1e-12])]
     breaks[-1] = duration
-    x = np.zeros((len(breaks) - 1, len(per_dof), 4))
-    for d, pieces in enumerate(per_dof):
-        starts = np.array([p[0] for p in pieces])
-        for i, tb in enumerate(breaks[:-1]):
-            k = max(int(np.searchsorted(starts, tb + 1e-12, side="right")) - 1, 0)
-            t_k, p, v, a, j = pieces[k]
-            tau = tb - t_k
-            x[i, d] = (
-                p + tau * (v + tau * (a / 2 + tau * j / 6)),
-                v + tau * (a + tau * j / 2),
-                a + tau * j,
-                j,
-            )
+    x = np.stack([_states_at(pieces, breaks[:-1]) for pieces in per_dof], axis=1)
     coeffs = np.einsum("jd,idc->ijc", np.asarray(basis, dtype=float), x)
     coeffs[:, :, 0] += np.asarray(offset, dtype=float)
     return PolySegment(breaks, coeffs)
@@ -214,12 +227,58 @@ def leg_trajectory(
     )
 
 
+def gravity_torques(work: Workcell, limits: LimitSet, q: np.ndarray) -> np.ndarray:
+    """The torques [N·m, N·m, N, N·m] that hold the arm at rest at pose ``q`` (4,), magnet
+    off (row 0) and on (row 1, ``limits.payload_kg`` at the tool), shape (2, 4).
+
+    Gravity acts along the quill only, so these depend on the carried mass alone: the same
+    at every pose, they stand for the gravity share of every sample's torque
+    (:func:`slow_down_factor`), and a caller may compute them once per leg.
+    """
+    at_rest = np.zeros((2, DOF))
+    ends = Samples(
+        np.zeros(2), np.stack([q, q]), at_rest, at_rest, at_rest, np.array([False, True])
+    )
+    return joint_torques(ends, work, limits.payload_kg)
+
+
+def _torque_room(
+    limits: LimitSet, tau: np.ndarray, magnet: np.ndarray, gravity: np.ndarray
+) -> float:
+    """Largest λ² that keeps torques ``tau`` (4, n) inside their limits under a slow-down,
+    ``gravity`` (:func:`gravity_torques`) not scaling with it.
+
+    Raises:
+        InfeasibleError: when gravity alone exceeds a torque limit (too heavy a payload).
+    """
+    lim = limits.joints
+    g_off, g_on = gravity
+    tau_g = np.where(magnet, g_on[:, None], g_off[:, None])
+    effort = lim.effort[:, None]
+    if np.any(np.abs(tau_g) > effort):
+        j = int(np.argmax(np.max(np.abs(tau_g) / effort, axis=1)))
+        i = int(np.argmax(np.abs(tau_g[j])))
+        unit = "N" if j == 2 else "N·m"
+        payload = limits.payload_kg if magnet[i] else 0.0
+        raise InfeasibleError(
+            f"gravity alone needs {abs(tau_g[j, i]):.3g} {unit} on J{j + 1}, over its "
+            f"limit {lim.effort[j]:.3g} {unit}: lower the payload ({payload:g} kg)"
+        )
+    dyn = tau - tau_g
+    same = np.sign(dyn) == np.sign(tau_g)
+    room = np.where(same, effort - np.abs(tau_g), effort + np.abs(tau_g))
+    lam2 = np.where(np.abs(dyn) > 0, room / np.abs(dyn), np.inf)
+    return float(np.min(lam2))
+
+
 def slow_down_factor(
     work: Workcell,
     limits: LimitSet,
     samples: Samples,
     jerk: bool,
     margin: float = SCALE_MARGIN,
+    quantities: Quantities | None = None,
+    gravity: np.ndarray | None = None,
 ) -> float:
     """Largest time-scaling factor λ ≤ 1 that brings ``samples`` inside every rate limit,
     times ``margin`` (1 when no slow-down is needed).
@@ -229,6 +288,10 @@ def slow_down_factor(
     τ_g the gravity torque, which does not scale. The scaled motion passes through the same
     states in the same order, so on samples that include the continuous maxima
     (:func:`~scara_traj.validation.with_peaks`) λ with ``margin`` 1 is the exact factor.
+
+    ``quantities`` (the torques and retention accelerations of ``samples``, e.g. rows of
+    those of a larger set of samples: each sample's values are its own) and ``gravity``
+    (:func:`gravity_torques`) are computed here unless the caller has them.
 
     Raises:
         InfeasibleError: when gravity alone exceeds a torque limit (too heavy a payload).
@@ -244,48 +307,36 @@ def slow_down_factor(
         if jerk:
             peak_jerk = np.abs(by_joint(samples.qddd)).max(axis=1)
             bounds.append(float(np.min(lim.jerk / peak_jerk)) ** (1 / 3))
-        tau = by_joint(joint_torques(samples, work, limits.payload_kg))
-        # Gravity acts along the quill only: its torque depends on the carried mass alone,
-        # so two evaluations (magnet off and on) stand for every sample.
-        ends = Samples(
-            samples.t[:2] * 0,
-            samples.q[:2],
-            0 * samples.qd[:2],
-            0 * samples.qdd[:2],
-            samples.qddd[:2],
-            np.array([False, True]),
-        )
-        g_off, g_on = joint_torques(ends, work, limits.payload_kg)
-        tau_g = np.where(samples.magnet, g_on[:, None], g_off[:, None])
-        effort = lim.effort[:, None]
-        if np.any(np.abs(tau_g) > effort):
-            j = int(np.argmax(np.max(np.abs(tau_g) / effort, axis=1)))
-            i = int(np.argmax(np.abs(tau_g[j])))
-            unit = "N" if j == 2 else "N·m"
-            payload = limits.payload_kg if samples.magnet[i] else 0.0
-            raise InfeasibleError(
-                f"gravity alone needs {abs(tau_g[j, i]):.3g} {unit} on J{j + 1}, over its "
-                f"limit {lim.effort[j]:.3g} {unit}: lower the payload ({payload:g} kg)"
-            )
-        dyn = tau - tau_g
-        same = np.sign(dyn) == np.sign(tau_g)
-        room = np.where(same, effort - np.abs(tau_g), effort + np.abs(tau_g))
-        lam2 = np.where(np.abs(dyn) > 0, room / np.abs(dyn), np.inf)
-        bounds.append(math.sqrt(float(np.min(lam2))))
+        if quantities is None:
+            tau = by_joint(joint_torques(samples, work, limits.payload_kg))
+        else:
+            tau = by_joint(quantities.torque)
+        if gravity is None:
+            gravity = gravity_torques(work, limits, samples.q[0])
+        bounds.append(math.sqrt(_torque_room(limits, tau, samples.magnet, gravity)))
         on = np.flatnonzero(samples.magnet)
         if on.size:
-            from scara_traj.kinematics import tool_xy_acceleration
-
-            ax, ay = tool_xy_acceleration(
-                work.robot.geometry,
-                *(x.take(on, axis=0) for x in (samples.q, samples.qd, samples.qdd)),
-            )
-            peak = float(np.max(np.hypot(ax, ay)))
+            peak = float(np.max(_retention_on(work, samples, on, quantities)))
             if peak > 0:
                 bounds.append(math.sqrt(limits.retention_accel_m_s2 / peak))
     lam = min(bounds)
     # A bound met to rounding (a trapezoid exactly at its limits) needs no slow-down.
     return 1.0 if lam >= 1.0 - ROUNDING else lam * margin
+
+
+def _retention_on(
+    work: Workcell, samples: Samples, on: np.ndarray, quantities: Quantities | None
+) -> np.ndarray:
+    """The horizontal tool acceleration [m/s²] at the samples ``on`` (indices), read from
+    ``quantities`` when given (the same per-sample values) or computed."""
+    if quantities is not None:
+        return quantities.retention.take(on)
+    from scara_traj.kinematics import tool_xy_acceleration
+
+    ax, ay = tool_xy_acceleration(
+        work.robot.geometry, *(x.take(on, axis=0) for x in (samples.q, samples.qd, samples.qdd))
+    )
+    return np.hypot(ax, ay)
 
 
 _RATE_POWERS = {"velocity": 1.0, "acceleration": 2.0, "jerk": 3.0, "torque": 2.0, "retention": 2.0}

@@ -41,6 +41,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -49,6 +50,7 @@ from scara_traj.errors import InfeasibleError
 from scara_traj.planner import Leg
 from scara_traj.timing.common import (
     fit_and_validate,
+    gravity_torques,
     scurve_line,
     segment_samples,
     slow_down_factor,
@@ -65,6 +67,7 @@ from scara_traj.timing.ruckig_chain import (
 )
 from scara_traj.trajectory import PolySegment, Samples, Segment, Trajectory
 from scara_traj.validation import LimitSet
+from scara_traj.validation.quantities import Quantities
 
 CANDIDATES: tuple[str, ...] = (
     "split",
@@ -134,7 +137,7 @@ class _Runs:
         self.leg, self.work, self.limits = leg, work, limits
         self._done: dict[_Bounds, _Timed] = {}
         self._j3_pieces: dict = {}  # the J3-only pieces, shared by every chain of the leg
-        self._samples: dict[int, Samples] = {}
+        self._samples: dict[int, tuple[Samples, Quantities]] = {}
         self._factors: dict[tuple[int, str], float | tuple[float, float]] = {}
 
     def timed(self, bounds: _Bounds) -> _Timed:
@@ -144,21 +147,33 @@ class _Runs:
             self._done[bounds] = _Timed(chain, self.leg, v_max)
         return self._done[bounds]
 
-    def transit_samples(self, timed: _Timed) -> Samples:
+    def transit_samples(self, timed: _Timed) -> tuple[Samples, Quantities]:
+        """The dense samples of the transit of ``timed`` and their torques and retention
+        accelerations (computed once: every slow-down of the transit or of a part of it
+        reads them)."""
         # Keyed by identity: every _Timed stays alive in self._done.
         if id(timed) not in self._samples:
-            self._samples[id(timed)] = segment_samples(timed.segment("transit"), self.leg.carrying)
+            samples = segment_samples(timed.segment("transit"), self.leg.carrying)
+            self._samples[id(timed)] = (samples, Quantities.of(samples, self.work, self.limits))
         return self._samples[id(timed)]
 
-    def factor(self, samples: Samples) -> float:
-        """Uniform slow-down ``samples`` need (1 when inside every limit)."""
-        return slow_down_factor(self.work, self.limits, samples, True)
+    def factor(self, samples: Samples, quantities: Quantities | None = None) -> float:
+        """Uniform slow-down ``samples`` need (1 when inside every limit); ``quantities``:
+        their torques and retention accelerations, if known."""
+        return slow_down_factor(
+            self.work, self.limits, samples, True, quantities=quantities, gravity=self.gravity
+        )
+
+    @cached_property
+    def gravity(self) -> np.ndarray:
+        """:func:`gravity_torques` of the leg's limits (the same at every pose: once a leg)."""
+        return gravity_torques(self.work, self.limits, np.asarray(self.leg.waypoints[0], float))
 
     def transit_factor(self, timed: _Timed) -> float:
         """Uniform slow-down the transit of ``timed`` needs (computed once)."""
         key = (id(timed), "all")
         if key not in self._factors:
-            self._factors[key] = self.factor(self.transit_samples(timed))
+            self._factors[key] = self.factor(*self.transit_samples(timed))
         return self._factors[key]  # type: ignore[return-value]
 
     def phase_factors(self, timed: _Timed) -> tuple[float, float]:
@@ -189,7 +204,7 @@ def _phase_factors(runs: _Runs, timed: _Timed) -> tuple[float, float]:
     """Slow-downs the accelerating and the braking part of the transit need, each alone
     (1 when inside every limit): the samples where J1, J2 accelerate along their line, and
     those where they brake."""
-    samples = runs.transit_samples(timed)
+    samples, quantities = runs.transit_samples(timed)
     along = samples.qdd @ timed.chain.line
     factors = []
     for mask in (along > 0.0, along < 0.0):
@@ -204,7 +219,8 @@ def _phase_factors(runs: _Runs, timed: _Timed) -> tuple[float, float]:
             samples.qddd[mask],
             samples.magnet[mask],
         )
-        factors.append(runs.factor(part))
+        part_quantities = Quantities(quantities.torque[mask], quantities.retention[mask])
+        factors.append(runs.factor(part, part_quantities))
     return factors[0], factors[1]
 
 
@@ -238,14 +254,12 @@ def _stop_and_go_pieces(leg: Leg, limits: LimitSet) -> list[PolySegment]:
     ]
 
 
-def _stop_and_go(
-    leg: Leg, work: Workcell, limits: LimitSet, pieces: list[PolySegment]
-) -> list[Segment]:
+def _stop_and_go(runs: _Runs, pieces: list[PolySegment]) -> list[Segment]:
     """The ``seed-scurve`` timing of ``pieces``: each slowed down alone where it breaks a
     torque or retention limit, as a lower V+ ``SPEED`` on that motion would (no settling)."""
     segments: list[Segment] = []
     for seg in pieces:
-        lam = slow_down_factor(work, limits, segment_samples(seg, leg.carrying), True)
+        lam = runs.factor(segment_samples(seg, runs.leg.carrying))
         segments.append(seg.time_scaled(lam) if lam < 1.0 else seg)
     return segments
 
@@ -257,14 +271,14 @@ def _total_s(segments: list[Segment] | list[PolySegment]) -> float:
     return sum(seg.duration_s for seg in segments)
 
 
-def _builds(leg: Leg, work: Workcell, limits: LimitSet) -> tuple[list[_Build], list[Exception]]:
+def _builds(runs: _Runs) -> tuple[list[_Build], list[Exception]]:
     """Every chained strategy's unvalidated pieces, in :data:`CANDIDATES` order, and the
     errors of those that found none. A strategy that arrives at the same bounds as an
     earlier one (no torque or retention limit binding) is the same timing and is listed
     once, under the earlier name."""
+    leg, work, limits = runs.leg, runs.work, runs.limits
     builds: list[_Build] = []
     errors: list[Exception] = []
-    runs = _Runs(leg, work, limits)
     strategies: list[tuple[str, Callable[[], _Timed]]] = []
     try:
         j3_acc = j3_acceleration_bounds(work, limits, leg.carrying, leg.waypoints[0])
@@ -319,7 +333,8 @@ def ruckig_candidates(
     Raises:
         InfeasibleError: when no strategy yields a valid timing (the first reason).
     """
-    builds, errors = _builds(leg, work, limits)
+    runs = _Runs(leg, work, limits)
+    builds, errors = _builds(runs)
     order = {name: k for k, name in enumerate(CANDIDATES)}
     if not exhaustive:
         builds.sort(key=lambda b: (_total_s(b[1]), order[b[0]]))
@@ -344,7 +359,7 @@ def ruckig_candidates(
     pieces = _stop_and_go_pieces(leg, limits)
     if exhaustive or _total_s(pieces) < best:
         try:
-            consider("stop-and-go", _stop_and_go(leg, work, limits, pieces), list(leg.kinds))
+            consider("stop-and-go", _stop_and_go(runs, pieces), list(leg.kinds))
         except InfeasibleError as err:
             errors.append(err)
     if not found:

@@ -70,8 +70,7 @@ class Chain:
         self._cache: dict[tuple, _Solved | None] = {}
         self._j3_pieces = {} if j3_pieces is None else j3_pieces
         self._otg = {n: ruckig.Ruckig(n) for n in (1, 2)}
-        self._inputs = {n: ruckig.InputParameter(n) for n in (1, 2)}
-        self._bounds_of: dict[tuple, tuple] = {}
+        self._inputs: dict[tuple, ruckig.InputParameter] = {}
         if "transit" in self.kinds:
             i = self.kinds.index("transit")
             delta = self.wp[i + 1] - self.wp[i]
@@ -109,6 +108,21 @@ class Chain:
                 j.append(float(self.lim.jerk[d]))
         return v, a, a_min, j
 
+    def _input(self, dofs: tuple) -> ruckig.InputParameter:
+        """ruckig's input of ``dofs`` with their bounds and the zero boundary accelerations
+        set (once: every problem of these dofs shares them); a problem sets its boundary
+        positions and velocities, the only fields that change (ruckig's profiles depend on
+        the input's values alone, not on its history)."""
+        inp = self._inputs.get(dofs)
+        if inp is None:
+            n = len(dofs)
+            inp = self._inputs[dofs] = ruckig.InputParameter(n)
+            inp.current_acceleration = [0.0] * n
+            inp.target_acceleration = [0.0] * n
+            bounds = self._bounds(dofs)
+            inp.max_velocity, inp.max_acceleration, inp.min_acceleration, inp.max_jerk = bounds
+        return inp
+
     def _solve(self, key: tuple, dofs: tuple, p0, v0, p1, v1) -> _Solved | None:
         if key in self._cache:
             return self._cache[key]
@@ -119,18 +133,11 @@ class Chain:
                 self._cache[key] = solved
                 return solved
         n = len(dofs)
-        bounds = self._bounds_of.get(dofs)
-        if bounds is None:
-            bounds = self._bounds_of[dofs] = self._bounds(dofs)
-        # One input per size, every field set anew (the profiles do not depend on history).
-        inp = self._inputs[n]
+        inp = self._input(dofs)
         inp.current_position = list(p0)
         inp.current_velocity = list(v0)
-        inp.current_acceleration = [0.0] * n
         inp.target_position = list(p1)
         inp.target_velocity = list(v1)
-        inp.target_acceleration = [0.0] * n
-        inp.max_velocity, inp.max_acceleration, inp.min_acceleration, inp.max_jerk = bounds
         traj = ruckig.Trajectory(n)
         try:
             result = self._otg[n].calculate(inp, traj)
@@ -147,8 +154,9 @@ class Chain:
     def _ok(self, traj: ruckig.Trajectory, dofs: tuple, key: tuple) -> bool:
         """Position rules from the segment's extrema (ruckig ignores position limits)."""
         kind = key[0]
+        extrema = traj.position_extrema  # each read builds the list anew
         for k, j in enumerate(dofs):
-            ext = traj.position_extrema[k]
+            ext = extrema[k]
             if j == "u":  # the J1-J2 line must not overshoot its ends
                 if ext.min < -_TOL or ext.max > 1.0 + _TOL:
                     return False
@@ -157,7 +165,7 @@ class Chain:
                 or ext.max > self.lim.position_max[j] + _TOL
             ):
                 return False
-        j3 = traj.position_extrema[dofs.index(2)]
+        j3 = extrema[dofs.index(2)]
         i = self.kinds.index(kind)
         a3, b3 = self.wp[i, 2], self.wp[i + 1, 2]
         if kind == "rise":  # from the pick height (larger J3) up to clearance

@@ -1,6 +1,9 @@
 """The shortcuts of the ruckig chains change nothing: J3-only pieces shared by the chains of a
 leg equal each chain's own, pieces converted on demand equal ``chained``'s, the scalar drift
-bisection equals the numpy one, and the strategies' memoised slow-downs equal fresh ones."""
+bisection equals the numpy one, the strategies' memoised slow-downs equal fresh ones (also
+from torques computed once for the whole transit, and gravity once a leg), a reused ruckig
+input equals a fresh one, and the vectorised conversion of ruckig profiles equals the
+piece-by-piece one."""
 
 from __future__ import annotations
 
@@ -9,8 +12,10 @@ import pytest
 from legs import place_leg
 
 from scara_traj.kinematics import forward_xy
+from scara_traj.timing import common
 from scara_traj.timing import ruckig_ as rk
 from scara_traj.timing import ruckig_chain as rc
+from scara_traj.trajectory import PolySegment, Samples
 from scara_traj.validation import limit_set
 
 
@@ -104,3 +109,98 @@ def test_no_phase_needs_a_slow_down_when_the_transit_needs_none(work, speed):
         if whole >= 1.0:
             assert phases == (1.0, 1.0)
     assert seen == {True, False}  # both cases on these legs
+
+
+@pytest.mark.parametrize(("src", "dst", "payload"), [("s1,1", "c5", None), ("s2,5", "c1", 1.5)])
+def test_phase_factors_from_shared_torques_equal_fresh_ones(work, src, dst, payload):
+    limits = limit_set(work, 1.0, payload)
+    runs = rk._Runs(place_leg(work, src, dst), work, limits)
+    timed = runs.timed((1.0, None, (1.0, 1.0)))
+    samples = rk.segment_samples(timed.segment("transit"), True)
+    along = samples.qdd @ timed.chain.line
+    fresh = []
+    for mask in (along > 0.0, along < 0.0):
+        part = Samples(*(getattr(samples, f)[mask] for f in Samples.__dataclass_fields__))
+        fresh.append(common.slow_down_factor(work, limits, part, True))
+    assert rk._phase_factors(runs, timed) == tuple(fresh)
+    assert runs.transit_factor(timed) == common.slow_down_factor(work, limits, samples, True)
+
+
+def test_gravity_torques_are_the_same_at_every_pose(work, limits):
+    poses = [np.asarray(q, dtype=float) for q in list(work.q_pick.values())[:5]]
+    first = common.gravity_torques(work, limits, poses[0])
+    for q in poses[1:]:
+        np.testing.assert_array_equal(common.gravity_torques(work, limits, q), first)
+    assert first[0, 2] != first[1, 2]  # the payload weighs on J3
+
+
+def test_reused_ruckig_input_equals_a_fresh_one(work, limits):
+    leg = place_leg(work, "s1,2", "c6")
+    reused = rc.Chain(leg, limits)
+    v = float(limits.joints.velocity[2])
+    for v_up, v_dn in [(0.1 * v, 0.3 * v), (0.5 * v, 0.0), (0.9 * v, 0.7 * v)]:
+        fresh = rc.Chain(leg, limits)  # its inputs set once, for this one problem
+        for kind in leg.kinds:
+            _same_piece(reused.piece(kind, v_up, v_dn), fresh.piece(kind, v_up, v_dn))
+
+
+def _poly_piece_by_piece(traj, offset, basis) -> PolySegment:
+    """:func:`common.poly_from_ruckig` as it was written before, one break at a time."""
+    duration = traj.duration
+    edges = {0.0, duration}
+    per_dof = []
+    for prof in traj.profiles[0]:
+        pieces = []
+        t0 = 0.0
+        brake = prof.brake
+        if brake.duration > 0:
+            for k in range(2):
+                if brake.t[k] > 0:
+                    pieces.append((t0, brake.p[k], brake.v[k], brake.a[k], brake.j[k]))
+                    t0 += brake.t[k]
+        for k in range(7):
+            if prof.t[k] > 0:
+                pieces.append((t0, prof.p[k], prof.v[k], prof.a[k], prof.j[k]))
+                t0 += prof.t[k]
+        pieces.append((t0, prof.p[7], prof.v[7], prof.a[7], 0.0))
+        per_dof.append(pieces)
+        edges.update(p[0] for p in pieces if p[0] < duration)
+    breaks = np.array(sorted(e for e in edges if e <= duration))
+    breaks = breaks[np.concatenate([[True], np.diff(breaks) > 1e-12])]
+    breaks[-1] = duration
+    x = np.zeros((len(breaks) - 1, len(per_dof), 4))
+    for d, pieces in enumerate(per_dof):
+        starts = np.array([p[0] for p in pieces])
+        for i, tb in enumerate(breaks[:-1]):
+            k = max(int(np.searchsorted(starts, tb + 1e-12, side="right")) - 1, 0)
+            t_k, p, v, a, j = pieces[k]
+            tau = tb - t_k
+            x[i, d] = (
+                p + tau * (v + tau * (a / 2 + tau * j / 6)),
+                v + tau * (a + tau * j / 2),
+                a + tau * j,
+                j,
+            )
+    coeffs = np.einsum("jd,idc->ijc", basis, x)
+    coeffs[:, :, 0] += offset
+    return PolySegment(breaks, coeffs)
+
+
+@pytest.mark.parametrize(("src", "dst"), [("s1,1", "c5"), ("s2,3", "c9"), ("s1,4", "c2")])
+def test_vectorised_ruckig_conversion_equals_piece_by_piece(work, limits, src, dst):
+    leg = place_leg(work, src, dst)
+    chain = rc.Chain(leg, limits, 0.9)
+    v = float(limits.joints.velocity[2])
+    for v_up, v_dn in [(0.0, 0.0), (0.4 * v, 0.6 * v)]:
+        for kind in leg.kinds:
+            solved = chain.piece(kind, v_up, v_dn)
+            if solved is None:
+                continue
+            basis = np.zeros((4, len(solved.dofs)))
+            for k, d in enumerate(solved.dofs):
+                basis[:, k] = chain.line if d == "u" else np.eye(4)[d]
+            offset = np.asarray(leg.waypoints[0], dtype=float)
+            ours = common.poly_from_ruckig(solved.traj, offset, basis)
+            theirs = _poly_piece_by_piece(solved.traj, offset, basis)
+            np.testing.assert_array_equal(ours.breaks, theirs.breaks)
+            np.testing.assert_array_equal(ours.coeffs, theirs.coeffs)
