@@ -26,7 +26,7 @@ each a candidate; :func:`time_leg_ruckig` keeps the fastest that passes dense va
 * ``global``: J3 at its full bounds, the arm joints' bounds lowered until the transit is
   inside its limits, the rest cured by a uniform slow-down of the leg;
 * ``grouped-blended``, ``global-blended``: either one with J1, J2 overlapping the rise and
-  the descent (:func:`overlapped`);
+  the descent (:func:`~scara_traj.timing.ruckig_chain.overlapped`);
 * ``stop-and-go``: the ``seed-scurve`` profile itself, every piece rest to rest (jerk-limited,
   the same family), which makes ruckig never slower than ``seed-scurve``.
 
@@ -41,7 +41,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, partial
 
 import numpy as np
 
@@ -62,7 +62,7 @@ from scara_traj.timing.ruckig_chain import (
     check_pieces,
     choose_via_speeds,
     j3_acceleration_bounds,
-    overlapped,
+    overlap_profiles,
     piece_segment,
 )
 from scara_traj.trajectory import PolySegment, Samples, Segment, Trajectory
@@ -127,6 +127,11 @@ class _Timed:
 
     def segments(self) -> list[PolySegment]:
         return [self.segment(kind) for kind in self.kinds]
+
+    @property
+    def duration_s(self) -> float:
+        """The duration [s] of :meth:`segments`, from the pieces' profiles (nothing converted)."""
+        return sum(self.chain.piece(kind, *self.vias).duration for kind in self.kinds)
 
 
 class _Runs:
@@ -264,7 +269,15 @@ def _stop_and_go(runs: _Runs, pieces: list[PolySegment]) -> list[Segment]:
     return segments
 
 
-_Build = tuple[str, list[Segment], list[str]]
+@dataclass(frozen=True)
+class _Build:
+    """One strategy's timing before validation: its duration [s], known from the ruckig
+    profiles, and ``make`` for its segments and their kinds (converted only for the builds
+    that get validated)."""
+
+    name: str
+    duration_s: float
+    make: Callable[[], tuple[list[Segment], list[str]]]
 
 
 def _total_s(segments: list[Segment] | list[PolySegment]) -> float:
@@ -303,11 +316,17 @@ def _builds(runs: _Runs) -> tuple[list[_Build], list[Exception]]:
         if id(timed) in seen:
             continue
         seen.add(id(timed))
-        builds.append((name, list(timed.segments()), list(timed.kinds)))
-        blended = overlapped(timed.chain, leg, work, *timed.vias, converted=timed.segment)
-        if blended is not None:
-            builds.append((f"{name}-blended", *blended))
+        builds.append(_Build(name, timed.duration_s, partial(_chained_build, timed)))
+        plan = overlap_profiles(timed.chain, leg, work, *timed.vias)
+        if plan is not None:
+            make = partial(plan.segments, timed.chain, timed.segment)
+            builds.append(_Build(f"{name}-blended", plan.duration_s, make))
     return builds, errors
+
+
+def _chained_build(timed: _Timed) -> tuple[list[Segment], list[str]]:
+    """The segments of a chained timing and their kinds."""
+    return list(timed.segments()), list(timed.kinds)
 
 
 def ruckig_candidates(
@@ -337,14 +356,16 @@ def ruckig_candidates(
     builds, errors = _builds(runs)
     order = {name: k for k, name in enumerate(CANDIDATES)}
     if not exhaustive:
-        builds.sort(key=lambda b: (_total_s(b[1]), order[b[0]]))
+        builds.sort(key=lambda b: (b.duration_s, order[b.name]))
     found: list[Candidate] = []
     best = math.inf
 
-    def consider(name: str, segments: list[Segment], kinds: list[str]) -> None:
+    def consider(build: _Build) -> None:
         nonlocal best
-        if not exhaustive and _total_s(segments) >= best:
+        if not exhaustive and build.duration_s >= best:
             return
+        segments, kinds = build.make()
+        name = build.name
         try:
             traj, _ = fit_and_validate(leg, segments, kinds, work, limits, "ruckig", True)
         except InfeasibleError as err:
@@ -353,15 +374,18 @@ def ruckig_candidates(
         found.append(Candidate(name, traj))
         best = min(best, traj.duration_s)
 
-    for name, segments, kinds in builds:
-        consider(name, segments, kinds)
+    for build in builds:
+        consider(build)
     # Last: its pieces before their slow-downs already bound its duration from below.
     pieces = _stop_and_go_pieces(leg, limits)
     if exhaustive or _total_s(pieces) < best:
         try:
-            consider("stop-and-go", _stop_and_go(runs, pieces), list(leg.kinds))
+            segments = _stop_and_go(runs, pieces)
         except InfeasibleError as err:
             errors.append(err)
+        else:
+            kinds = list(leg.kinds)
+            consider(_Build("stop-and-go", _total_s(segments), lambda: (segments, kinds)))
     if not found:
         raise errors[0] if errors else InfeasibleError(f"ruckig: no profile for {leg.label}")
     return tuple(sorted(found, key=lambda c: order[c.name]))

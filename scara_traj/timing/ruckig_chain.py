@@ -359,20 +359,99 @@ def _ruckig_1dof(
     return traj if result in (ruckig.Result.Working, ruckig.Result.Finished) else None
 
 
-def overlapped(
-    chain: Chain,
-    leg: Leg,
-    work: Workcell,
-    v_up: float,
-    v_dn: float,
-    converted: Callable[[str], PolySegment] | None = None,
-) -> tuple[list[PolySegment], list[str]] | None:
-    """The leg with J1, J2 starting before the rise ends and stopping after the descent
-    begins, as far as the tool's x/y drift below clearance height stays inside its bound
-    (docs/models.md: vertical below clearance, drift ≤ vertical_drift_m). None if not applicable.
+@dataclass(frozen=True)
+class Overlap:
+    """The ruckig profiles of a leg with J1, J2 overlapping its rise and descent
+    (:func:`overlap_profiles`), before their conversion to a segment (:meth:`segments`).
 
-    ``converted``: the chain's pieces at these via speeds as segments (:func:`piece_segment`
-    by kind), when the caller has them: their J3 is the rise's and the descent's here."""
+    Attributes:
+        transit: Index of the transit among the leg's pieces.
+        rise, descend: The chain's J3-only pieces (None where the leg has none).
+        u: The J1-J2 line's profile, rest to rest.
+        j3: J3's profile between clearance heights, while J1, J2 move.
+        lead_s: How long J1, J2 start before the rise ends [s].
+    """
+
+    transit: int
+    rise: _Solved | None
+    descend: _Solved | None
+    u: ruckig.Trajectory
+    j3: ruckig.Trajectory
+    lead_s: float
+
+    @property
+    def _wait_s(self) -> float:
+        """How long J1, J2 wait at the start [s]: the rise's part before they move."""
+        return (self.rise.duration if self.rise else 0.0) - self.lead_s
+
+    @property
+    def _j3_s(self) -> float:
+        """J3's whole motion [s]: rise, the part below the moving arm, descent, laid end to
+        end as :func:`_concat` adds them."""
+        ends = 0.0
+        for part in (self.rise, self.j3, self.descend):
+            if part is not None:
+                ends += part.duration
+        return ends
+
+    @property
+    def duration_s(self) -> float:
+        """The blended leg's duration [s], equal to that of its segment (:meth:`segments`),
+        known without converting anything."""
+        j3_s = self._j3_s
+        wait = self._wait_s
+        arm = 0.0  # the arm's hold, its line and its hold at the end, as _concat adds them
+        if wait > 0:
+            arm += wait
+        arm += self.u.duration
+        rest = j3_s - wait - self.u.duration
+        if rest > 1e-12:
+            arm += rest
+        return min(arm, j3_s)
+
+    def segments(
+        self, chain: Chain, converted: Callable[[str], PolySegment] | None = None
+    ) -> tuple[list[PolySegment], list[str]]:
+        """The blended leg as one segment, its kinds (``["blended"]``).
+
+        ``converted``: the chain's pieces as segments (:func:`piece_segment` by kind), when
+        the caller has them: their J3 is the rise's and the descent's here."""
+        rise, desc, j3, u = self.rise, self.descend, self.j3, self.u
+        q0 = np.array(chain.wp[0], dtype=float)
+        e3 = np.zeros((4, 1))
+        e3[2, 0] = 1.0
+        off3 = q0.copy()
+        off3[2] = 0.0
+        if converted is not None:  # only J3 is taken from these (the merge below)
+            pairs = (("rise", rise), ("descend", desc))
+            j3_parts = [converted(k) for k, t in pairs if t is not None]
+        else:
+            j3_parts = [poly_from_ruckig(t.traj, off3, e3) for t in (rise, desc) if t is not None]
+        j3_mid = poly_from_ruckig(j3, off3, e3)
+        j3_seq = ([j3_parts[0]] if rise else []) + [j3_mid] + ([j3_parts[-1]] if desc else [])
+        j3_seg = _concat(j3_seq)
+        line = chain.line.reshape(4, 1)
+        start = np.array(chain.wp[self.transit], dtype=float)
+        u_seg = poly_from_ruckig(u, start, line)
+        u_parts = []
+        wait = self._wait_s
+        if wait > 0:
+            u_parts.append(PolySegment.hold(start, wait))
+        u_parts.append(u_seg)
+        rest = j3_seg.duration_s - wait - u_seg.duration_s
+        if rest > 1e-12:
+            u_parts.append(PolySegment.hold(start + chain.line, rest))
+        merged = _merge(_concat(u_parts), j3_seg, np.array([False, False, True, False]))
+        return [merged], ["blended"]
+
+
+def overlap_profiles(
+    chain: Chain, leg: Leg, work: Workcell, v_up: float, v_dn: float
+) -> Overlap | None:
+    """The ruckig profiles of the leg with J1, J2 starting before the rise ends and stopping
+    after the descent begins, as far as the tool's x/y drift below clearance height stays
+    inside its bound (docs/models.md: vertical below clearance, drift ≤ vertical_drift_m).
+    None if not applicable."""
     kinds = leg.kinds
     if "transit" not in kinds:
         return None
@@ -416,30 +495,22 @@ def overlapped(
             return None
     else:
         return None
-    q0 = np.array(chain.wp[0], dtype=float)
-    e3 = np.zeros((4, 1))
-    e3[2, 0] = 1.0
-    off3 = q0.copy()
-    off3[2] = 0.0
-    if converted is not None:  # only J3 is taken from these (the merge below)
-        j3_parts = [converted(k) for k, t in (("rise", rise), ("descend", desc)) if t is not None]
-    else:
-        j3_parts = [poly_from_ruckig(t.traj, off3, e3) for t in (rise, desc) if t is not None]
-    j3_mid = poly_from_ruckig(j3, off3, e3)
-    j3_seq = ([j3_parts[0]] if rise else []) + [j3_mid] + ([j3_parts[-1]] if desc else [])
-    j3_seg = _concat(j3_seq)
-    line = chain.line.reshape(4, 1)
-    start = np.array(chain.wp[i], dtype=float)
-    u_seg = poly_from_ruckig(u, start, line)
-    u_parts = []
-    if t_r - d1 > 0:
-        u_parts.append(PolySegment.hold(start, t_r - d1))
-    u_parts.append(u_seg)
-    rest = j3_seg.duration_s - (t_r - d1) - u_seg.duration_s
-    if rest > 1e-12:
-        u_parts.append(PolySegment.hold(start + chain.line, rest))
-    merged = _merge(_concat(u_parts), j3_seg, np.array([False, False, True, False]))
-    return [merged], ["blended"]
+    return Overlap(i, rise, desc, u, j3, d1)
+
+
+def overlapped(
+    chain: Chain,
+    leg: Leg,
+    work: Workcell,
+    v_up: float,
+    v_dn: float,
+    converted: Callable[[str], PolySegment] | None = None,
+) -> tuple[list[PolySegment], list[str]] | None:
+    """The leg with J1, J2 overlapping its rise and descent (:func:`overlap_profiles`) as
+    one segment and its kinds; None if not applicable. ``converted``: see
+    :meth:`Overlap.segments`."""
+    plan = overlap_profiles(chain, leg, work, v_up, v_dn)
+    return None if plan is None else plan.segments(chain, converted)
 
 
 def j3_acceleration_bounds(

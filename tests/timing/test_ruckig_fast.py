@@ -204,3 +204,17 @@ def test_vectorised_ruckig_conversion_equals_piece_by_piece(work, limits, src, d
             theirs = _poly_piece_by_piece(solved.traj, offset, basis)
             np.testing.assert_array_equal(ours.breaks, theirs.breaks)
             np.testing.assert_array_equal(ours.coeffs, theirs.coeffs)
+
+
+@pytest.mark.parametrize("payload", [None, 1.5])
+def test_build_durations_equal_their_segments(work, payload):
+    # What lets ruckig_candidates sort and skip builds before converting their profiles.
+    limits = limit_set(work, 1.0, payload)
+    names = set()
+    for src, dst in [("s1,1", "c5"), ("s2,4", "c1"), ("s1,5", "c9"), ("s2,2", "c3")]:
+        builds, _ = rk._builds(rk._Runs(place_leg(work, src, dst), work, limits))
+        for build in builds:
+            segments, _ = build.make()
+            assert build.duration_s == rk._total_s(segments), build.name
+            names.add(build.name)
+    assert {"split", "split-blended"} <= names
