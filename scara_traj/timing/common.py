@@ -121,7 +121,8 @@ def _ruckig_1dof(v: float, a: float, j: float) -> list[tuple]:
     if result not in (ruckig.Result.Working, ruckig.Result.Finished):
         raise InfeasibleError(f"ruckig found no S-curve for a unit line ({result})")
     prof = traj.profiles[0][0]
-    return [(prof.t[k], prof.p[k], prof.v[k], prof.a[k], prof.j[k]) for k in range(7)]
+    pt, pp, pv, pa, pj = prof.t, prof.p, prof.v, prof.a, prof.j  # each read is a copy
+    return [(pt[k], pp[k], pv[k], pa[k], pj[k]) for k in range(7)]
 
 
 def scurve_line(q0: np.ndarray, q1: np.ndarray, limits: LimitSet) -> PolySegment:
