@@ -71,6 +71,15 @@ class Chain:
         self._j3_pieces = {} if j3_pieces is None else j3_pieces
         self._otg = {n: ruckig.Ruckig(n) for n in (1, 2)}
         self._inputs: dict[tuple, ruckig.InputParameter] = {}
+        # J3 at each piece's ends (its first piece of a kind, as kinds.index finds it) and
+        # every joint's range with the tolerance, as floats: read on every ruckig solution.
+        self._j3_ends: dict[str, tuple[float, float]] = {}
+        for i, kind in enumerate(self.kinds):
+            self._j3_ends.setdefault(kind, (float(self.wp[i, 2]), float(self.wp[i + 1, 2])))
+        self._ranges = [
+            (float(lo) - _TOL, float(hi) + _TOL)
+            for lo, hi in zip(self.lim.position_min, self.lim.position_max, strict=True)
+        ]
         if "transit" in self.kinds:
             i = self.kinds.index("transit")
             delta = self.wp[i + 1] - self.wp[i]
@@ -160,14 +169,12 @@ class Chain:
             if j == "u":  # the J1-J2 line must not overshoot its ends
                 if ext.min < -_TOL or ext.max > 1.0 + _TOL:
                     return False
-            elif (
-                ext.min < self.lim.position_min[j] - _TOL
-                or ext.max > self.lim.position_max[j] + _TOL
-            ):
-                return False
+            else:
+                lo, hi = self._ranges[j]
+                if ext.min < lo or ext.max > hi:
+                    return False
         j3 = extrema[dofs.index(2)]
-        i = self.kinds.index(kind)
-        a3, b3 = self.wp[i, 2], self.wp[i + 1, 2]
+        a3, b3 = self._j3_ends[kind]
         if kind == "rise":  # from the pick height (larger J3) up to clearance
             return j3.max <= a3 + _TOL and j3.min >= b3 - _TOL
         if kind == "descend":
@@ -183,20 +190,12 @@ class Chain:
             key = ("transit", v_up, v_dn)
         if key in self._cache:  # the via-speed search asks for most pieces many times
             return self._cache[key]
-        i = self.kinds.index(kind)
-        a, b = self.wp[i], self.wp[i + 1]
+        a3, b3 = self._j3_ends[kind]
         if kind == "rise":
-            return self._solve(key, (2,), [a[2]], [0.0], [b[2]], [-v_up])
+            return self._solve(key, (2,), [a3], [0.0], [b3], [-v_up])
         if kind == "descend":
-            return self._solve(key, (2,), [a[2]], [v_dn], [b[2]], [0.0])
-        return self._solve(
-            key,
-            ("u", 2),
-            [0.0, a[2]],
-            [0.0, -v_up],
-            [1.0, b[2]],
-            [0.0, v_dn],
-        )
+            return self._solve(key, (2,), [a3], [v_dn], [b3], [0.0])
+        return self._solve(key, ("u", 2), [0.0, a3], [0.0, -v_up], [1.0, b3], [0.0, v_dn])
 
     def total(self, v_up: float, v_dn: float) -> float:
         t = 0.0
