@@ -26,7 +26,7 @@ each a candidate; :func:`time_leg_ruckig` keeps the fastest that passes dense va
 * ``global``: J3 at its full bounds, the arm joints' bounds lowered until the transit is
   inside its limits, the rest cured by a uniform slow-down of the leg;
 * ``grouped-blended``, ``global-blended``: either one with J1, J2 overlapping the rise and
-  the descent (:func:`overlapped`);
+  the descent (:func:`~scara_traj.timing.ruckig_chain.overlapped`);
 * ``stop-and-go``: the ``seed-scurve`` profile itself, every piece rest to rest (jerk-limited,
   the same family), which makes ruckig never slower than ``seed-scurve``.
 
@@ -41,6 +41,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property, partial
 
 import numpy as np
 
@@ -49,6 +50,7 @@ from scara_traj.errors import InfeasibleError
 from scara_traj.planner import Leg
 from scara_traj.timing.common import (
     fit_and_validate,
+    gravity_torques,
     scurve_line,
     segment_samples,
     slow_down_factor,
@@ -60,11 +62,12 @@ from scara_traj.timing.ruckig_chain import (
     check_pieces,
     choose_via_speeds,
     j3_acceleration_bounds,
-    overlapped,
+    overlap_profiles,
     piece_segment,
 )
 from scara_traj.trajectory import PolySegment, Samples, Segment, Trajectory
 from scara_traj.validation import LimitSet
+from scara_traj.validation.quantities import Quantities
 
 CANDIDATES: tuple[str, ...] = (
     "split",
@@ -125,6 +128,11 @@ class _Timed:
     def segments(self) -> list[PolySegment]:
         return [self.segment(kind) for kind in self.kinds]
 
+    @property
+    def duration_s(self) -> float:
+        """The duration [s] of :meth:`segments`, from the pieces' profiles (nothing converted)."""
+        return sum(self.chain.piece(kind, *self.vias).duration for kind in self.kinds)
+
 
 class _Runs:
     """Chained timings of one leg by their bounds, each computed once (strategies share), and
@@ -134,7 +142,7 @@ class _Runs:
         self.leg, self.work, self.limits = leg, work, limits
         self._done: dict[_Bounds, _Timed] = {}
         self._j3_pieces: dict = {}  # the J3-only pieces, shared by every chain of the leg
-        self._samples: dict[int, Samples] = {}
+        self._samples: dict[int, tuple[Samples, Quantities]] = {}
         self._factors: dict[tuple[int, str], float | tuple[float, float]] = {}
 
     def timed(self, bounds: _Bounds) -> _Timed:
@@ -144,21 +152,33 @@ class _Runs:
             self._done[bounds] = _Timed(chain, self.leg, v_max)
         return self._done[bounds]
 
-    def transit_samples(self, timed: _Timed) -> Samples:
+    def transit_samples(self, timed: _Timed) -> tuple[Samples, Quantities]:
+        """The dense samples of the transit of ``timed`` and their torques and retention
+        accelerations (computed once: every slow-down of the transit or of a part of it
+        reads them)."""
         # Keyed by identity: every _Timed stays alive in self._done.
         if id(timed) not in self._samples:
-            self._samples[id(timed)] = segment_samples(timed.segment("transit"), self.leg.carrying)
+            samples = segment_samples(timed.segment("transit"), self.leg.carrying)
+            self._samples[id(timed)] = (samples, Quantities.of(samples, self.work, self.limits))
         return self._samples[id(timed)]
 
-    def factor(self, samples: Samples) -> float:
-        """Uniform slow-down ``samples`` need (1 when inside every limit)."""
-        return slow_down_factor(self.work, self.limits, samples, True)
+    def factor(self, samples: Samples, quantities: Quantities | None = None) -> float:
+        """Uniform slow-down ``samples`` need (1 when inside every limit); ``quantities``:
+        their torques and retention accelerations, if known."""
+        return slow_down_factor(
+            self.work, self.limits, samples, True, quantities=quantities, gravity=self.gravity
+        )
+
+    @cached_property
+    def gravity(self) -> np.ndarray:
+        """:func:`gravity_torques` of the leg's limits (the same at every pose: once a leg)."""
+        return gravity_torques(self.work, self.limits, np.asarray(self.leg.waypoints[0], float))
 
     def transit_factor(self, timed: _Timed) -> float:
         """Uniform slow-down the transit of ``timed`` needs (computed once)."""
         key = (id(timed), "all")
         if key not in self._factors:
-            self._factors[key] = self.factor(self.transit_samples(timed))
+            self._factors[key] = self.factor(*self.transit_samples(timed))
         return self._factors[key]  # type: ignore[return-value]
 
     def phase_factors(self, timed: _Timed) -> tuple[float, float]:
@@ -189,7 +209,7 @@ def _phase_factors(runs: _Runs, timed: _Timed) -> tuple[float, float]:
     """Slow-downs the accelerating and the braking part of the transit need, each alone
     (1 when inside every limit): the samples where J1, J2 accelerate along their line, and
     those where they brake."""
-    samples = runs.transit_samples(timed)
+    samples, quantities = runs.transit_samples(timed)
     along = samples.qdd @ timed.chain.line
     factors = []
     for mask in (along > 0.0, along < 0.0):
@@ -204,7 +224,8 @@ def _phase_factors(runs: _Runs, timed: _Timed) -> tuple[float, float]:
             samples.qddd[mask],
             samples.magnet[mask],
         )
-        factors.append(runs.factor(part))
+        part_quantities = Quantities(quantities.torque[mask], quantities.retention[mask])
+        factors.append(runs.factor(part, part_quantities))
     return factors[0], factors[1]
 
 
@@ -238,33 +259,39 @@ def _stop_and_go_pieces(leg: Leg, limits: LimitSet) -> list[PolySegment]:
     ]
 
 
-def _stop_and_go(
-    leg: Leg, work: Workcell, limits: LimitSet, pieces: list[PolySegment]
-) -> list[Segment]:
+def _stop_and_go(runs: _Runs, pieces: list[PolySegment]) -> list[Segment]:
     """The ``seed-scurve`` timing of ``pieces``: each slowed down alone where it breaks a
     torque or retention limit, as a lower V+ ``SPEED`` on that motion would (no settling)."""
     segments: list[Segment] = []
     for seg in pieces:
-        lam = slow_down_factor(work, limits, segment_samples(seg, leg.carrying), True)
+        lam = runs.factor(segment_samples(seg, runs.leg.carrying))
         segments.append(seg.time_scaled(lam) if lam < 1.0 else seg)
     return segments
 
 
-_Build = tuple[str, list[Segment], list[str]]
+@dataclass(frozen=True)
+class _Build:
+    """One strategy's timing before validation: its duration [s], known from the ruckig
+    profiles, and ``make`` for its segments and their kinds (converted only for the builds
+    that get validated)."""
+
+    name: str
+    duration_s: float
+    make: Callable[[], tuple[list[Segment], list[str]]]
 
 
 def _total_s(segments: list[Segment] | list[PolySegment]) -> float:
     return sum(seg.duration_s for seg in segments)
 
 
-def _builds(leg: Leg, work: Workcell, limits: LimitSet) -> tuple[list[_Build], list[Exception]]:
+def _builds(runs: _Runs) -> tuple[list[_Build], list[Exception]]:
     """Every chained strategy's unvalidated pieces, in :data:`CANDIDATES` order, and the
     errors of those that found none. A strategy that arrives at the same bounds as an
     earlier one (no torque or retention limit binding) is the same timing and is listed
     once, under the earlier name."""
+    leg, work, limits = runs.leg, runs.work, runs.limits
     builds: list[_Build] = []
     errors: list[Exception] = []
-    runs = _Runs(leg, work, limits)
     strategies: list[tuple[str, Callable[[], _Timed]]] = []
     try:
         j3_acc = j3_acceleration_bounds(work, limits, leg.carrying, leg.waypoints[0])
@@ -289,11 +316,17 @@ def _builds(leg: Leg, work: Workcell, limits: LimitSet) -> tuple[list[_Build], l
         if id(timed) in seen:
             continue
         seen.add(id(timed))
-        builds.append((name, list(timed.segments()), list(timed.kinds)))
-        blended = overlapped(timed.chain, leg, work, *timed.vias, converted=timed.segment)
-        if blended is not None:
-            builds.append((f"{name}-blended", *blended))
+        builds.append(_Build(name, timed.duration_s, partial(_chained_build, timed)))
+        plan = overlap_profiles(timed.chain, leg, work, *timed.vias)
+        if plan is not None:
+            make = partial(plan.segments, timed.chain, timed.segment)
+            builds.append(_Build(f"{name}-blended", plan.duration_s, make))
     return builds, errors
+
+
+def _chained_build(timed: _Timed) -> tuple[list[Segment], list[str]]:
+    """The segments of a chained timing and their kinds."""
+    return list(timed.segments()), list(timed.kinds)
 
 
 def ruckig_candidates(
@@ -319,17 +352,20 @@ def ruckig_candidates(
     Raises:
         InfeasibleError: when no strategy yields a valid timing (the first reason).
     """
-    builds, errors = _builds(leg, work, limits)
+    runs = _Runs(leg, work, limits)
+    builds, errors = _builds(runs)
     order = {name: k for k, name in enumerate(CANDIDATES)}
     if not exhaustive:
-        builds.sort(key=lambda b: (_total_s(b[1]), order[b[0]]))
+        builds.sort(key=lambda b: (b.duration_s, order[b.name]))
     found: list[Candidate] = []
     best = math.inf
 
-    def consider(name: str, segments: list[Segment], kinds: list[str]) -> None:
+    def consider(build: _Build) -> None:
         nonlocal best
-        if not exhaustive and _total_s(segments) >= best:
+        if not exhaustive and build.duration_s >= best:
             return
+        segments, kinds = build.make()
+        name = build.name
         try:
             traj, _ = fit_and_validate(leg, segments, kinds, work, limits, "ruckig", True)
         except InfeasibleError as err:
@@ -338,15 +374,18 @@ def ruckig_candidates(
         found.append(Candidate(name, traj))
         best = min(best, traj.duration_s)
 
-    for name, segments, kinds in builds:
-        consider(name, segments, kinds)
+    for build in builds:
+        consider(build)
     # Last: its pieces before their slow-downs already bound its duration from below.
     pieces = _stop_and_go_pieces(leg, limits)
     if exhaustive or _total_s(pieces) < best:
         try:
-            consider("stop-and-go", _stop_and_go(leg, work, limits, pieces), list(leg.kinds))
+            segments = _stop_and_go(runs, pieces)
         except InfeasibleError as err:
             errors.append(err)
+        else:
+            kinds = list(leg.kinds)
+            consider(_Build("stop-and-go", _total_s(segments), lambda: (segments, kinds)))
     if not found:
         raise errors[0] if errors else InfeasibleError(f"ruckig: no profile for {leg.label}")
     return tuple(sorted(found, key=lambda c: order[c.name]))
