@@ -1,6 +1,7 @@
 """ipopt's options for ``ocp`` and ``ocp-jerk``: iterations against how much longer the legs get.
 
     python benchmarks/bench_ocp_options.py [--step 3] [--json FILE] [--docs docs/benchmarks.md]
+                                           [--from-json FILE]
 
 Every ``--step``-th carrying leg of the bundled cell is solved from its warm start (the
 ``toppra`` leg for ``ocp``, the ``ruckig`` leg for ``ocp-jerk``) with the problem and restarts
@@ -110,8 +111,9 @@ def render(res: dict) -> list[str]:
     lines = [
         HEADING,
         "",
-        f"`python benchmarks/bench_ocp_options.py` ({res['legs']} carrying legs, each solved "
-        "from its warm start; iterations over all of them, and each leg's optimum relative to "
+        "`python benchmarks/bench_ocp_options.py --json docs/data/ocp_options.json` "
+        f"({res['legs']} carrying legs, each solved from its warm start; iterations over all "
+        "of them, and each leg's optimum relative to "
         "the reference options on the same leg; CPU time is noisy on a shared machine):",
         "",
         "| method | options | failed | iterations | vs reference | median iterations "
@@ -134,8 +136,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--step", type=int, default=3, help="every STEP-th carrying leg (default 3)")
     ap.add_argument("--json", metavar="FILE", help="write the results")
     ap.add_argument("--docs", metavar="FILE", help="rewrite the report's subsection")
+    ap.add_argument("--from-json", metavar="FILE", help="render earlier results, run nothing")
     args = ap.parse_args(argv)
-    res = run(args.step)
+    if args.from_json:
+        res = json.loads(Path(args.from_json).read_text(encoding="utf-8"))
+    else:
+        res = run(args.step)
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=1) + "\n", encoding="utf-8")
     lines = render(res)
