@@ -1,8 +1,8 @@
 """The legs a cycle or a sort will ask for, timed beforehand in worker processes.
 
 The ``optimal`` slot policy and the ``optimal`` sort compare every candidate leg (a full game
-and its sort: about 230 legs), and a method flagged ``persist`` in the registry (``ocp``,
-``ocp-jerk``) spends about 0.2 s of ipopt on each. Timing them one by one as the planners ask
+and its sort: about 230 legs), and the minimum-time methods (``ocp``, ``ocp-jerk``) spend
+some 25–40 ms of ipopt on each. Timing them one by one as the planners ask
 would leave all but one core idle, so the planners are first run on a cheap stand-in method
 (``seed``, milliseconds a leg) to learn which legs they ask for; those are then timed at once
 by :func:`scara_traj.timing.fill_caches` in a pool of worker processes, and stored. The real run

@@ -165,10 +165,11 @@ def _time_leg(
 
 
 def solver_options(jerk: bool) -> dict[str, object]:
-    """ipopt's options of the (jerk-limited) problem: :data:`SOLVER_OPTIONS` and
-    :data:`FAMILY_OPTIONS`. From the warm start, 32 % (acceleration-limited) and 16 %
-    (jerk-limited) fewer iterations than with a tolerance of 1e-7 and ipopt's own barrier
-    decrease and multipliers, for optima 1e-5 to 4e-5 relative longer
+    """ipopt's options of the acceleration-limited (``jerk`` False) or jerk-limited problem:
+    :data:`SOLVER_OPTIONS` with :data:`FAMILY_OPTIONS` over them. From the warm start, 32 %
+    (acceleration-limited) and 16 % (jerk-limited) fewer iterations than with a tolerance of
+    1e-7 and ipopt's own barrier decrease and multipliers, for optima 1e-5 to 4e-5 relative
+    longer
     (``benchmarks/bench_ocp_options.py``, docs/benchmarks.md (d))."""
     return {**SOLVER_OPTIONS, **FAMILY_OPTIONS[jerk]}
 

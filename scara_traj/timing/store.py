@@ -1,7 +1,8 @@
 """A persistent store of timed legs: a slow leg is solved once per machine.
 
 A :class:`~scara_traj.timing.LegCache` whose method is flagged ``persist`` in the registry
-(``ocp``, ``ocp-jerk``: about 0.2 s of ipopt a leg) looks every leg up here before timing it
+(every built-in one; ``ocp`` and ``ocp-jerk`` spend some 25–40 ms of ipopt a leg, the others
+a few milliseconds of timing and validation) looks every leg up here before timing it
 and stores what it computes. One file per leg, ``<root>/<key[:2]>/<key>.json``, where the key
 is the SHA-256 of a canonical serialisation of everything the timing depends on
 (:func:`leg_key`): the robot's and the cell's config values, the limit set (scaled joint
