@@ -128,6 +128,19 @@ class _PieceTable:
         return frozenset(self.form.tolist())
 
     @cached_property
+    def inner_s0(self) -> np.ndarray:
+        """Starts of the pieces after the first, contiguous: the piece of a point is how
+        many of them lie at or before it."""
+        return np.ascontiguousarray(self.s0[1:])
+
+    @cached_property
+    def columns(self) -> np.ndarray:
+        """Every per-piece value as one (15, k) array, gathered for all points at once: s0,
+        length, lift4, form, d (4 rows), a (4 rows), length**1..3."""
+        rows = [self.s0, self.length, self.lift4, self.form, self.d, self.a, self.powers[1:]]
+        return np.vstack(rows).astype(float)
+
+    @cached_property
     def end(self) -> float:
         """Past this parameter a point lies beyond the last piece (1e-12 after its end)."""
         return float(self.s1[-1] + 1e-12)
@@ -157,20 +170,20 @@ def _table_derivatives(
     the last bit): each point takes the piece it lies in (the first piece also before its
     start, the last one up to 1e-12 past its end; zeros beyond).
     """
-    k = np.searchsorted(tab.s0[1:], s, side="right")
-    sig = np.minimum(np.maximum((s - tab.s0.take(k)) / tab.length.take(k), 0.0), 1.0)
-    d = tab.d.take(k, axis=1)
+    k = np.searchsorted(tab.inner_s0, s, side="right")
+    at = tab.columns.take(k, axis=1)  # every per-piece value of each point in one gather
+    s0, length, c, form = at[:4]
+    d, a, powers = at[_D_ROWS], at[_A_ROWS], at[_POWER_ROWS]
+    sig = np.minimum(np.maximum((s - s0) / length, 0.0), 1.0)
     # The forms present among the pieces decide what the points need.
     forms = tab.forms
     any_transit = eased = False
     if 3 in forms:
-        transit = tab.form.take(k) == 3
+        transit = form == 3
         any_transit = bool(transit.any())
     if 1 in forms or 2 in forms:
-        form = tab.form.take(k)
         eased_out, eased_in = form == 1, form == 2
         eased = bool(eased_out.any() or eased_in.any())
-    c = tab.lift4.take(k) if any_transit else None
     beyond = s > tab.end
     any_beyond = bool(beyond.any())
     zero = np.zeros_like(sig)
@@ -185,10 +198,7 @@ def _table_derivatives(
             col = v[2]
             lift = _LIFT[order](c, sig)
             v[2] = np.where(transit, col - lift if order == 0 else col + lift, col)
-        if order == 0:
-            out = tab.a.take(k, axis=1) + v
-        else:
-            out = v / tab.powers[order].take(k)
+        out = a + v if order == 0 else v / powers[order - 1]
         if any_beyond:  # past the last piece: zeros
             out[:, beyond] = 0.0
         outs.append(out)
@@ -206,6 +216,13 @@ def _line_u(order: int, sig: np.ndarray, out: np.ndarray, into: np.ndarray) -> n
         full = np.full_like
         return np.select([out, into], [full(sig, -2.0), full(sig, 2.0)], np.zeros_like(sig))
     return np.zeros_like(sig)
+
+
+_D_ROWS = slice(4, 8)
+_A_ROWS = slice(8, 12)
+_POWER_ROWS = slice(12, 15)
+"""Rows of :attr:`_PieceTable.columns` after s0, length, lift4 and form: d = b − a, the start
+vector a, and length**1..3."""
 
 
 _TRANSIT_H = (

@@ -176,13 +176,13 @@ class PathSegment:
 
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         t = _clip_times(t, self.duration_s)
-        k = np.searchsorted(self.times, t, side="right") - 1
-        k = np.minimum(np.maximum(k, 0), len(self.times) - 2)
-        tau = t - self.times.take(k)
-        u = self.sdd.take(k)
-        sd_k = self.sd.take(k)
+        # Interval k of each time: how many interior grid times lie at or before it (the
+        # clipped times lie in [0, duration], NaN in the last interval).
+        k = np.searchsorted(self._inner_times, t, side="right")
+        t0, u, sd_k, s0, s1 = self._intervals.take(k, axis=1)
+        tau = t - t0
         sd = sd_k + u * tau
-        s = np.minimum(self.grid.take(k) + sd_k * tau + 0.5 * u * tau * tau, self.grid.take(k + 1))
+        s = np.minimum(s0 + sd_k * tau + 0.5 * u * tau * tau, s1)
         by_joint = getattr(self.path, "derivatives_by_joint", None)
         if by_joint is not None:  # one pass over the path's pieces, one row per joint
             q, p1, p2, p3 = by_joint(s)
@@ -200,6 +200,17 @@ class PathSegment:
         qdd = p2 * (sd * sd)[:, None] + p1 * u[:, None]
         qddd = p3 * (sd**3)[:, None] + 3.0 * p2 * (sd * u)[:, None]
         return q, qd, qdd, qddd
+
+    @cached_property
+    def _inner_times(self) -> np.ndarray:
+        """The interior grid times [s], contiguous (what :meth:`sample` searches)."""
+        return np.ascontiguousarray(self.times[1:-1])
+
+    @cached_property
+    def _intervals(self) -> np.ndarray:
+        """Per interval, as one (5, N) array gathered for all times at once: start time [s],
+        s̈, ṡ at its start, s at its start and at its end."""
+        return np.vstack([self.times[:-1], self.sdd, self.sd[:-1], self.grid[:-1], self.grid[1:]])
 
     def time_scaled(self, factor: float) -> PathSegment:
         if not 0 < factor <= 1:
