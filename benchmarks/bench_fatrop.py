@@ -248,11 +248,14 @@ def conclusion(res: dict) -> list[str]:
     if not fat["cpu_s"]:
         return [f"fatrop converged on none of the {n} legs; `ocp` keeps ipopt."]
     ratio = statistics.median(prod["cpu_s"]) / statistics.median(fat["cpu_s"])
-    faster = f"{ratio:.1f} × faster" if ratio >= 1 else f"{1 / ratio:.1f} × slower"
+    if abs(ratio - 1.0) < 0.1:
+        faster = f"about as fast ({100 * (ratio - 1):+.0f} %) as"
+    else:
+        faster = f"{ratio:.1f} × faster than" if ratio >= 1 else f"{1 / ratio:.1f} × slower than"
     if not fat["failed"]:
-        return [f"fatrop converged on every leg, {faster} than `ocp`'s ipopt (median)."]
+        return [f"fatrop converged on every leg, {faster} `ocp`'s ipopt (median)."]
     return [
-        f"Where it converges fatrop is {faster} than `ocp`'s ipopt (median), but it stopped "
+        f"Where it converges fatrop is {faster} `ocp`'s ipopt (median), but it stopped "
         f"short of the tolerance on {len(fat['failed'])} of the {n} legs, where ipopt converged "
         "on every one (a fallback would pay both there); `ocp` keeps ipopt."
     ]
