@@ -44,16 +44,15 @@ def time_leg_seed(
     method = "seed-scurve" if scurve else "seed"
     segments: list[Segment] = []
     kinds: list[str] = []
-    for i, kind in enumerate(leg.kinds):
-        q0, q1 = leg.waypoints[i], leg.waypoints[i + 1]
-        seg = scurve_line(q0, q1, limits) if scurve else trapezoid_line(q0, q1, limits)
+    pieces = stop_and_go_pieces(leg, limits, scurve=scurve)
+    for i, (kind, seg) in enumerate(zip(leg.kinds, pieces, strict=True)):
         lam = slow_down_factor(work, limits, segment_samples(seg, leg.carrying), scurve)
         if lam < 1.0:
             seg = seg.time_scaled(lam)
         segments.append(seg)
         kinds.append(kind)
         if work.cell.settle_s > 0:
-            segments.append(PolySegment.hold(q1, work.cell.settle_s))
+            segments.append(PolySegment.hold(leg.waypoints[i + 1], work.cell.settle_s))
             kinds.append("settle")
     traj, _ = fit_and_validate(leg, segments, kinds, work, limits, method, scurve)
     return traj
@@ -70,10 +69,17 @@ def stop_and_go_floor_s(
     only needs the stop-and-go leg when it is the fastest (``ocp``) skips it when something
     valid is already at most this long.
     """
+    pieces = sum(seg.duration_s for seg in stop_and_go_pieces(leg, limits, scurve=scurve))
+    return pieces + len(leg.kinds) * max(work.cell.settle_s, 0.0)
+
+
+def stop_and_go_pieces(leg: Leg, limits: LimitSet, *, scurve: bool = False) -> list[PolySegment]:
+    """The stop-and-go pieces of ``leg`` before any slow-down, one per piece of the leg: each
+    rest to rest along its joint-space line at full speed, a trapezoid (``seed``) or an S-curve
+    at the jerk limits (``seed-scurve``)."""
     line = scurve_line if scurve else trapezoid_line
     w = leg.waypoints
-    pieces = sum(line(w[i], w[i + 1], limits).duration_s for i in range(len(leg.kinds)))
-    return pieces + len(leg.kinds) * max(work.cell.settle_s, 0.0)
+    return [line(w[i], w[i + 1], limits) for i in range(len(leg.kinds))]
 
 
 def time_leg_seed_scurve(

@@ -26,7 +26,7 @@ each a candidate; :func:`time_leg_ruckig` keeps the fastest that passes dense va
 * ``global``: J3 at its full bounds, the arm joints' bounds lowered until the transit is
   inside its limits, the rest cured by a uniform slow-down of the leg;
 * ``grouped-blended``, ``global-blended``: either one with J1, J2 overlapping the rise and
-  the descent (:func:`~scara_traj.timing.ruckig_chain.overlapped`);
+  the descent (:func:`~scara_traj.timing.ruckig_chain.overlap_profiles`);
 * ``stop-and-go``: the ``seed-scurve`` profile itself, every piece rest to rest (jerk-limited,
   the same family), which makes ruckig never slower than ``seed-scurve``.
 
@@ -48,10 +48,10 @@ import numpy as np
 from scara_traj.cell import Workcell
 from scara_traj.errors import InfeasibleError
 from scara_traj.planner import Leg
+from scara_traj.timing.baseline import stop_and_go_pieces
 from scara_traj.timing.common import (
     fit_and_validate,
     gravity_torques,
-    scurve_line,
     segment_samples,
     slow_down_factor,
 )
@@ -251,14 +251,6 @@ def _split(runs: _Runs, j3_acc: tuple[float, float] | None) -> _Timed:
     return timed
 
 
-def _stop_and_go_pieces(leg: Leg, limits: LimitSet) -> list[PolySegment]:
-    """The ``seed-scurve`` pieces before any slow-down: each rest to rest along its
-    joint-space line at the jerk limits."""
-    return [
-        scurve_line(leg.waypoints[i], leg.waypoints[i + 1], limits) for i in range(len(leg.kinds))
-    ]
-
-
 def _stop_and_go(runs: _Runs, pieces: list[PolySegment]) -> list[Segment]:
     """The ``seed-scurve`` timing of ``pieces``: each slowed down alone where it breaks a
     torque or retention limit, as a lower V+ ``SPEED`` on that motion would (no settling)."""
@@ -377,7 +369,7 @@ def ruckig_candidates(
     for build in builds:
         consider(build)
     # Last: its pieces before their slow-downs already bound its duration from below.
-    pieces = _stop_and_go_pieces(leg, limits)
+    pieces = stop_and_go_pieces(leg, limits, scurve=True)
     if exhaustive or _total_s(pieces) < best:
         try:
             segments = _stop_and_go(runs, pieces)

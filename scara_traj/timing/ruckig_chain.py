@@ -248,7 +248,7 @@ def choose_via_speeds(chain: Chain, v_max: float) -> tuple[float, float]:
 
 def check_pieces(chain: Chain, leg: Leg, v_up: float, v_dn: float) -> None:
     """Raise :class:`InfeasibleError` when a piece of the chain at these via speeds has no
-    profile (what :func:`chained` raises before converting anything)."""
+    profile (before any piece is converted, :func:`piece_segment`)."""
     for kind in leg.kinds:
         if chain.piece(kind, v_up, v_dn) is None:
             raise InfeasibleError(f"ruckig: no profile for the {kind} of {leg.label}")
@@ -272,21 +272,6 @@ def piece_segment(chain: Chain, leg: Leg, kind: str, v_up: float, v_dn: float) -
             basis[d, k] = 1.0
             offset[d] = 0.0
     return poly_from_ruckig(solved.traj, offset, basis)
-
-
-def chained(
-    chain: Chain, leg: Leg, v_max: float
-) -> tuple[list[PolySegment], list[str], tuple[float, float]]:
-    """The leg's pieces at the via speeds that minimise the chained duration, their kinds and
-    the via speeds (v_up, v_dn).
-
-    Raises:
-        InfeasibleError: when a piece has no profile at those speeds.
-    """
-    v_up, v_dn = choose_via_speeds(chain, v_max)
-    check_pieces(chain, leg, v_up, v_dn)
-    segments = [piece_segment(chain, leg, kind, v_up, v_dn) for kind in leg.kinds]
-    return segments, list(leg.kinds), (v_up, v_dn)
 
 
 def _concat(segments: list[PolySegment]) -> PolySegment:
@@ -495,21 +480,6 @@ def overlap_profiles(
     else:
         return None
     return Overlap(i, rise, desc, u, j3, d1)
-
-
-def overlapped(
-    chain: Chain,
-    leg: Leg,
-    work: Workcell,
-    v_up: float,
-    v_dn: float,
-    converted: Callable[[str], PolySegment] | None = None,
-) -> tuple[list[PolySegment], list[str]] | None:
-    """The leg with J1, J2 overlapping its rise and descent (:func:`overlap_profiles`) as
-    one segment and its kinds; None if not applicable. ``converted``: see
-    :meth:`Overlap.segments`."""
-    plan = overlap_profiles(chain, leg, work, v_up, v_dn)
-    return None if plan is None else plan.segments(chain, converted)
 
 
 def j3_acceleration_bounds(

@@ -1,8 +1,8 @@
 """The shortcuts of the ruckig chains change nothing: J3-only pieces shared by the chains of a
-leg equal each chain's own, pieces converted on demand equal ``chained``'s, the scalar drift
-bisection equals the numpy one, the strategies' memoised slow-downs equal fresh ones (also
-from torques computed once for the whole transit, and gravity once a leg), a reused ruckig
-input equals a fresh one, and the vectorised conversion of ruckig profiles equals the
+leg equal each chain's own, pieces converted on demand equal those converted at once, the
+scalar drift bisection equals the numpy one, the strategies' memoised slow-downs equal fresh
+ones (also from torques computed once for the whole transit, and gravity once a leg), a reused
+ruckig input equals a fresh one, and the vectorised conversion of ruckig profiles equals the
 piece-by-piece one."""
 
 from __future__ import annotations
@@ -44,12 +44,14 @@ def test_shared_j3_pieces_equal_each_chains_own(work, limits):
     assert {key[1] for key in shared} == {(-a3, a3), j3_acc}  # one set of pieces per J3 range
 
 
-def test_pieces_on_demand_equal_chained(work, limits):
+def test_pieces_on_demand_equal_converted_at_once(work, limits):
     leg = place_leg(work, "s2,4", "c1")
     v_max = float(limits.joints.velocity[2])
-    segments, kinds, vias = rc.chained(rc.Chain(leg, limits), leg, v_max)
+    chain = rc.Chain(leg, limits)
+    vias = rc.choose_via_speeds(chain, v_max)
+    segments = [rc.piece_segment(chain, leg, kind, *vias) for kind in leg.kinds]
     timed = rk._Timed(rc.Chain(leg, limits), leg, v_max)
-    assert timed.vias == vias and timed.kinds == kinds
+    assert timed.vias == vias and timed.kinds == list(leg.kinds)
     for a, b in zip(timed.segments(), segments, strict=True):
         np.testing.assert_array_equal(a.breaks, b.breaks)
         np.testing.assert_array_equal(a.coeffs, b.coeffs)
@@ -87,9 +89,11 @@ def test_memoised_slow_downs_equal_fresh_ones(work, limits):
 def test_blended_from_converted_pieces_equals_its_own(work, limits):
     leg = place_leg(work, "s2,1", "c9")
     timed = rk._Timed(rc.Chain(leg, limits), leg, float(limits.joints.velocity[2]))
-    own = rc.overlapped(timed.chain, leg, work, *timed.vias)
-    reused = rc.overlapped(timed.chain, leg, work, *timed.vias, converted=timed.segment)
-    assert own is not None and reused is not None and own[1] == reused[1] == ["blended"]
+    plan = rc.overlap_profiles(timed.chain, leg, work, *timed.vias)
+    assert plan is not None
+    own = plan.segments(timed.chain)
+    reused = plan.segments(timed.chain, timed.segment)
+    assert own[1] == reused[1] == ["blended"]
     np.testing.assert_array_equal(own[0][0].breaks, reused[0][0].breaks)
     np.testing.assert_array_equal(own[0][0].coeffs, reused[0][0].coeffs)
 
