@@ -309,35 +309,19 @@ def slow_down_factor(
             peak_jerk = np.abs(by_joint(samples.qddd)).max(axis=1)
             bounds.append(float(np.min(lim.jerk / peak_jerk)) ** (1 / 3))
         if quantities is None:
-            tau = by_joint(joint_torques(samples, work, limits.payload_kg))
-        else:
-            tau = by_joint(quantities.torque)
+            quantities = Quantities.of(samples, work, limits)
+        tau = by_joint(quantities.torque)
         if gravity is None:
             gravity = gravity_torques(work, limits, samples.q[0])
         bounds.append(math.sqrt(_torque_room(limits, tau, samples.magnet, gravity)))
         on = np.flatnonzero(samples.magnet)
         if on.size:
-            peak = float(np.max(_retention_on(work, samples, on, quantities)))
+            peak = float(np.max(quantities.retention.take(on)))
             if peak > 0:
                 bounds.append(math.sqrt(limits.retention_accel_m_s2 / peak))
     lam = min(bounds)
     # A bound met to rounding (a trapezoid exactly at its limits) needs no slow-down.
     return 1.0 if lam >= 1.0 - ROUNDING else lam * margin
-
-
-def _retention_on(
-    work: Workcell, samples: Samples, on: np.ndarray, quantities: Quantities | None
-) -> np.ndarray:
-    """The horizontal tool acceleration [m/s²] at the samples ``on`` (indices), read from
-    ``quantities`` when given (the same per-sample values) or computed."""
-    if quantities is not None:
-        return quantities.retention.take(on)
-    from scara_traj.kinematics import tool_xy_acceleration
-
-    ax, ay = tool_xy_acceleration(
-        work.robot.geometry, *(x.take(on, axis=0) for x in (samples.q, samples.qd, samples.qdd))
-    )
-    return np.hypot(ax, ay)
 
 
 _RATE_POWERS = {"velocity": 1.0, "acceleration": 2.0, "jerk": 3.0, "torque": 2.0, "retention": 2.0}
