@@ -323,11 +323,10 @@ class Trajectory:
 
     @cached_property
     def _poly(self) -> _PolyTable | None:
-        """The pieces of all segments in one table when every segment is a
-        :class:`PolySegment` (sampled in one pass), else None."""
-        if not all(isinstance(seg, PolySegment) for seg in self.segments):
-            return None
-        return _PolyTable.of(self.segments)  # type: ignore[arg-type]
+        """:attr:`_polys`' table when every segment is a :class:`PolySegment` (its index in
+        the table is its own: sampled in one pass), else None."""
+        polys, among = self._polys
+        return polys if polys is not None and bool(np.all(among >= 0)) else None
 
     def sample_uniform(self, rate_hz: float) -> Samples:
         """Samples on a uniform grid at ``rate_hz`` including both ends.
